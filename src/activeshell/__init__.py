@@ -1,0 +1,41 @@
+"""activeshell: thin viscous active shells for cell-cortex mechanics.
+
+The model is the thin viscous active shell of Borja da Rocha, Bleyer & Turlier; equation labels
+in docstrings (``eq:N_composite`` ...) refer to that paper.
+"""
+
+from activeshell.activity import make_activity
+from activeshell.errors import ActiveShellError, MeshError, ParameterError, SolverError
+from activeshell.geometry import (
+    SurfaceMesh,
+    SymmetryPlane,
+    eighth_sphere,
+    ellipsoid,
+    load_mesh,
+    mirror,
+    sphere,
+)
+from activeshell.model.parameters import Material, Terms
+from activeshell.solver.step import StepResult, solve_step
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ActiveShellError",
+    "Material",
+    "MeshError",
+    "ParameterError",
+    "SolverError",
+    "StepResult",
+    "SurfaceMesh",
+    "SymmetryPlane",
+    "Terms",
+    "__version__",
+    "eighth_sphere",
+    "ellipsoid",
+    "load_mesh",
+    "make_activity",
+    "mirror",
+    "solve_step",
+    "sphere",
+]

@@ -1,0 +1,46 @@
+"""Scalar reference forms (Laplace–Beltrami stiffness and mass) for P2 and CR spaces.
+
+They validate the kernel (sphere eigenvalues l(l+1)) and supply L2 projections.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from activeshell.fem.assembly import MatrixPattern
+from activeshell.fem.geometry import ElementGeometry
+
+
+def scalar_dofmap(mesh, space: str) -> tuple[np.ndarray, int]:
+    """Element-to-global map and size of the scalar ``"P2"`` or ``"CR"`` space."""
+    if space == "P2":
+        return mesh.triangles, mesh.n_nodes
+    if space == "CR":
+        return mesh.element_edges, mesh.n_edges
+    raise ValueError(f"unknown scalar space {space!r} (use 'P2' or 'CR')")
+
+
+def stiffness_and_mass(mesh, geo: ElementGeometry, space: str
+                       ) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+    """``K_ij = ∫ ∇φ_i·∇φ_j dA`` and ``M_ij = ∫ φ_i φ_j dA`` on the surface."""
+    l2g, n = scalar_dofmap(mesh, space)
+    values, grads = (geo.p2, geo.dp2) if space == "P2" else (geo.cr, geo.dcr)
+    k_loc = np.einsum("eq,eqak,eqbk->eab", geo.weights, grads, grads)
+    m_loc = np.einsum("eq,qa,qb->eab", geo.weights, values, values)
+    pattern = MatrixPattern(l2g, n)
+    return pattern.assemble(k_loc), pattern.assemble(m_loc)
+
+
+def p2_projection(mesh, geo: ElementGeometry, qp_values: np.ndarray) -> np.ndarray:
+    """Project a quadrature-point field ``(ne, nq)`` onto P2 nodes (consistent mass, exact).
+
+    Solves ``M u = ∫ f φ_i``; used for nodal curvature and surface divergence.
+    """
+    _, mass = stiffness_and_mass(mesh, geo, "P2")
+    rhs = np.bincount(mesh.triangles.ravel(),
+                      weights=np.einsum("eq,qa,eq->ea", geo.weights, geo.p2, qp_values).ravel(),
+                      minlength=mesh.n_nodes)
+    from scipy.sparse.linalg import spsolve
+
+    return spsolve(mass.tocsc(), rhs)

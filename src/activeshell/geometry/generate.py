@@ -1,0 +1,112 @@
+"""Initial cell surfaces meshed with gmsh: sphere, eighth of a sphere, ellipsoid.
+
+The meshes are second order: gmsh places the edge nodes on the exact curved surface, so the P2
+geometry error is O(h^3).
+"""
+
+from __future__ import annotations
+
+import math
+from contextlib import contextmanager
+
+import numpy as np
+
+from activeshell.errors import ParameterError
+from activeshell.geometry.mesh import SurfaceMesh, from_p2
+from activeshell.geometry.symmetry import SymmetryPlane
+
+# gmsh 6-node triangle: corners, then edges (0-1), (1-2), (2-0) -> ours (m12, m20, m01)
+_GMSH_TRI6_TO_OURS = [0, 1, 2, 4, 5, 3]
+
+
+@contextmanager
+def _gmsh_session():
+    import gmsh
+
+    owner = not gmsh.isInitialized()
+    if owner:
+        gmsh.initialize(interruptible=False)
+    gmsh.option.setNumber("General.Terminal", 0)
+    gmsh.model.add("activeshell")
+    try:
+        yield gmsh
+    finally:
+        gmsh.model.remove()
+        if owner:
+            gmsh.finalize()
+
+
+def _check_size(h: float, length: float) -> None:
+    if not (isinstance(h, (int, float)) and math.isfinite(h) and h > 0):
+        raise ParameterError(f"mesh size h must be a positive number, got {h!r}")
+    if h > length:
+        raise ParameterError(f"mesh size h = {h} is larger than the cell size {length}")
+
+
+def _mesh_surfaces(gmsh, surfaces: list[int], h: float) -> tuple[np.ndarray, np.ndarray]:
+    gmsh.option.setNumber("Mesh.MeshSizeMin", h)
+    gmsh.option.setNumber("Mesh.MeshSizeMax", h)
+    gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
+    gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 1)
+    gmsh.option.setNumber("Mesh.Algorithm", 6)
+    gmsh.model.mesh.generate(2)
+    gmsh.model.mesh.setOrder(2)
+    tags, coords, _ = gmsh.model.mesh.getNodes()
+    index = np.zeros(int(tags.max()) + 1, dtype=np.int64)
+    index[tags.astype(np.int64)] = np.arange(tags.size)
+    nodes = coords.reshape(-1, 3)
+    blocks = []
+    for s in surfaces:
+        types, _, node_tags = gmsh.model.mesh.getElements(2, s)
+        for t, nt in zip(types, node_tags, strict=True):
+            if t != 9:
+                raise RuntimeError(f"gmsh produced element type {t}, expected 6-node triangles")
+            blocks.append(index[nt.astype(np.int64)].reshape(-1, 6)[:, _GMSH_TRI6_TO_OURS])
+    return nodes, np.concatenate(blocks)
+
+
+def sphere(radius: float = 1.0, h: float = 0.1, center=(0.0, 0.0, 0.0)) -> SurfaceMesh:
+    """Closed sphere of ``radius`` meshed at size ``h``."""
+    _check_size(h, 2 * radius)
+    if radius <= 0:
+        raise ParameterError(f"radius must be positive, got {radius}")
+    with _gmsh_session() as gmsh:
+        vol = gmsh.model.occ.addSphere(*center, radius)
+        gmsh.model.occ.synchronize()
+        surfaces = [s for _, s in gmsh.model.getBoundary([(3, vol)], oriented=False)]
+        nodes, tri = _mesh_surfaces(gmsh, surfaces, h)
+    return from_p2(nodes, tri, closed=True)
+
+
+def ellipsoid(semi_axes=(1.2, 1.0, 0.8), h: float = 0.1) -> SurfaceMesh:
+    """Closed ellipsoid with the given semi-axes along x, y, z, meshed at size ``h``."""
+    a, b, c = (float(v) for v in semi_axes)
+    if min(a, b, c) <= 0:
+        raise ParameterError(f"ellipsoid semi-axes must be positive, got {semi_axes}")
+    _check_size(h, 2 * min(a, b, c))
+    with _gmsh_session() as gmsh:
+        vol = gmsh.model.occ.addSphere(0, 0, 0, 1.0)
+        gmsh.model.occ.dilate([(3, vol)], 0, 0, 0, a, b, c)
+        gmsh.model.occ.synchronize()
+        surfaces = [s for _, s in gmsh.model.getBoundary([(3, vol)], oriented=False)]
+        nodes, tri = _mesh_surfaces(gmsh, surfaces, h)
+    return from_p2(nodes, tri, closed=True)
+
+
+def eighth_sphere(radius: float = 1.0, h: float = 0.1) -> SurfaceMesh:
+    """The octant x, y, z >= 0 of a sphere, closed by the symmetry planes x = 0, y = 0, z = 0."""
+    _check_size(h, radius)
+    if radius <= 0:
+        raise ParameterError(f"radius must be positive, got {radius}")
+    with _gmsh_session() as gmsh:
+        vol = gmsh.model.occ.addSphere(0, 0, 0, radius, -1, 0.0, math.pi / 2, math.pi / 2)
+        gmsh.model.occ.synchronize()
+        curved = []
+        for _, s in gmsh.model.getBoundary([(3, vol)], oriented=False):
+            com = np.array(gmsh.model.occ.getCenterOfMass(2, s))
+            if np.all(np.abs(com) > 1e-6 * radius):
+                curved.append(s)
+        nodes, tri = _mesh_surfaces(gmsh, curved, h)
+    nodes = np.where(np.abs(nodes) < 1e-10 * radius, 0.0, nodes)  # exactly on the planes
+    planes = (SymmetryPlane(0), SymmetryPlane(1), SymmetryPlane(2))
+    return from_p2(nodes, tri, symmetry_planes=planes, closed=True)

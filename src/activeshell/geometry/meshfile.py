@@ -1,0 +1,41 @@
+"""Import of any triangulated surface that meshio reads (STL, OBJ, PLY, VTK/VTU, Gmsh, ...)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from activeshell.errors import MeshError
+from activeshell.geometry.mesh import SurfaceMesh, from_linear, from_p2
+from activeshell.geometry.symmetry import SymmetryPlane
+
+_MESHIO_TRI6_TO_OURS = [0, 1, 2, 4, 5, 3]  # meshio/VTK quadratic triangle: edges 01, 12, 20
+
+
+def load_mesh(path: str | Path, symmetry_planes: tuple[SymmetryPlane, ...] = (),
+              closed: bool = True) -> SurfaceMesh:
+    """Read a triangulated surface and validate it (manifold, consistently oriented, closed).
+
+    Linear triangles get flat P2 edge nodes; 6-node triangles are used as they are. The
+    orientation is made outward for closed surfaces.
+    """
+    import meshio
+
+    path = Path(path)
+    if not path.exists():
+        raise MeshError(f"mesh file not found: {path}")
+    try:
+        data = meshio.read(path)
+    except Exception as exc:  # meshio raises many types for unreadable files
+        raise MeshError(f"meshio could not read {path}: {exc}") from exc
+    blocks = {c.type: c.data for c in data.cells}
+    points = np.asarray(data.points, dtype=float)
+    if points.shape[1] == 2:
+        points = np.column_stack([points, np.zeros(len(points))])
+    if "triangle6" in blocks:
+        tri = np.asarray(blocks["triangle6"])[:, _MESHIO_TRI6_TO_OURS]
+        return from_p2(points, tri, symmetry_planes, closed)
+    if "triangle" in blocks:
+        return from_linear(points, np.asarray(blocks["triangle"]), symmetry_planes, closed)
+    raise MeshError(f"{path} holds no triangles (cell blocks: {sorted(blocks) or 'none'})")

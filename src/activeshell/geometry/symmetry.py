@@ -1,0 +1,53 @@
+"""Mirror-symmetry planes ``x_axis = offset`` that close a reduced domain (1/2, 1/4, 1/8 cell)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+AXES = {"x": 0, "y": 1, "z": 2}
+
+
+@dataclass(frozen=True)
+class SymmetryPlane:
+    """The plane ``x[axis] == offset``; the flow is mirror-symmetric about it."""
+
+    axis: int
+    offset: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.axis not in (0, 1, 2):
+            raise ValueError(f"symmetry plane axis must be 0, 1 or 2 (x, y, z), got {self.axis!r}")
+
+    @property
+    def normal(self) -> np.ndarray:
+        n = np.zeros(3)
+        n[self.axis] = 1.0
+        return n
+
+    def contains(self, points: np.ndarray, tol: float) -> np.ndarray:
+        """Boolean mask of the points lying on the plane (within ``tol``)."""
+        return np.abs(np.asarray(points)[..., self.axis] - self.offset) <= tol
+
+    def reflect(self, points: np.ndarray) -> np.ndarray:
+        out = np.array(points, dtype=float, copy=True)
+        out[..., self.axis] = 2.0 * self.offset - out[..., self.axis]
+        return out
+
+    @classmethod
+    def parse(cls, text: str) -> SymmetryPlane:
+        """``"x"``, ``"y=0.5"`` ... -> plane; a clear error for anything else."""
+        name, _, value = text.replace(" ", "").partition("=")
+        if name not in AXES:
+            raise ValueError(
+                f"unknown symmetry plane {text!r}: use 'x', 'y' or 'z' (optionally '=c')")
+        return cls(AXES[name], float(value) if value else 0.0)
+
+
+def reference_point(planes: tuple[SymmetryPlane, ...]) -> np.ndarray:
+    """A point lying on every symmetry plane (origin in the other coordinates)."""
+    p = np.zeros(3)
+    for plane in planes:
+        p[plane.axis] = plane.offset
+    return p

@@ -1,0 +1,102 @@
+"""Discrete strain rates of the shearable shell as linear maps of the element dofs.
+
+Generalised strain rate at a quadrature point, Mandel components in the local orthonormal frame::
+
+    E = [Δ11, Δ22, √2 Δ12, Ω11, Ω22, √2 Ω12, γ1, γ2]
+
+with (``d0`` the reference director, ``ω`` the director rate, commas derivatives along e_α)
+
+* ``Δ_αβ = ½ (x_{,α}·U_{,β} + x_{,β}·U_{,α})``                        eq:discr-Delta_ind
+* ``Ω_αβ = -½ (U_{,α}·d0_{,β} + U_{,β}·d0_{,α} + x_{,α}·ω_{,β} + x_{,β}·ω_{,α})``
+                                                                        eq:discr-Omega_ind
+* ``γ_α  = ω·x_{,α} + d0·U_{,α}``                                       eq:discr-gamma_ind
+
+``d0`` and ``ω`` are both Crouzeix–Raviart (linear) interpolants of their edge values, so a rigid
+rotation ``U = W×x, ω = W×d0`` gives exactly ``Δ = Ω = γ = 0``.
+
+Local dofs (24): ``U`` of the six P2 nodes (``3 i + c``), then ``θ`` of the three edges
+(``18 + 2 j + k``), where ``ω_j = θ_j1 t_j1 + θ_j2 t_j2``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from activeshell.fem.geometry import ElementGeometry
+
+N_LOCAL = 24
+SQRT2 = np.sqrt(2.0)
+#: Mandel index -> (α, β) and weight
+MANDEL = ((0, 0, 1.0), (1, 1, 1.0), (0, 1, SQRT2))
+
+
+@dataclass(frozen=True, eq=False)
+class Kinematics:
+    """Strain-rate operator ``B (ne, nq, 8, 24)`` plus the director and curvature at the points.
+
+    ``director (ne, nq, 3)`` is the CR interpolant of the edge normals, ``curvature (ne, nq, 2, 2)``
+    is ``b_αβ = -sym(x_{,α}·d0_{,β})`` in the local frame.
+    """
+
+    B: np.ndarray
+    director: np.ndarray
+    curvature: np.ndarray
+
+
+def build_kinematics(geo: ElementGeometry, mesh, edge_normals: np.ndarray,
+                     edge_frames: np.ndarray) -> Kinematics:
+    """Assemble the discrete strain-rate operator on every element (no loop over elements)."""
+    e = geo.frames                                           # (ne, nq, 3, 2)
+    dphi = geo.dp2                                           # (ne, nq, 6, 2)
+    psi = geo.cr                                             # (nq, 3)
+    dpsi = geo.dcr                                           # (ne, nq, 3, 2)
+    d_edges = edge_normals[mesh.element_edges]               # (ne, 3, 3)
+    t_edges = edge_frames[mesh.element_edges]                # (ne, 3, 3, 2)
+
+    director = np.einsum("qj,eji->eqi", psi, d_edges)
+    grad_d = np.einsum("eqjb,eji->eqib", dpsi, d_edges)      # d0_{,β}: (ne, nq, 3, 2)
+    curvature = -0.5 * (np.einsum("eqia,eqib->eqab", e, grad_d)
+                        + np.einsum("eqib,eqia->eqab", e, grad_d))
+
+    ne, nq = dphi.shape[:2]
+    # full (α, β) tensors of the U and θ coefficients
+    xu = np.einsum("eqca,eqnb->eqabnc", e, dphi)             # x_{,α}·U_{,β}: (ne,nq,2,2,6,3)
+    ud = np.einsum("eqna,eqcb->eqabnc", dphi, grad_d)        # U_{,α}·d0_{,β}
+    et = np.einsum("eqia,ejik->eqajk", e, t_edges)            # e_α·t_jk: (ne,nq,α,j,k)
+    xw = np.einsum("eqjb,eqajk->eqabjk", dpsi, et)           # x_{,α}·ω_{,β}: (ne,nq,2,2,3,2)
+
+    delta_u = 0.5 * (xu + xu.transpose(0, 1, 3, 2, 4, 5))
+    omega_u = -0.5 * (ud + ud.transpose(0, 1, 3, 2, 4, 5))
+    omega_t = -0.5 * (xw + xw.transpose(0, 1, 3, 2, 4, 5))
+
+    B = np.zeros((ne, nq, 8, N_LOCAL))
+    for row, (a, b, w) in enumerate(MANDEL):
+        B[:, :, row, :18] = w * delta_u[:, :, a, b].reshape(ne, nq, 18)
+        B[:, :, 3 + row, :18] = w * omega_u[:, :, a, b].reshape(ne, nq, 18)
+        B[:, :, 3 + row, 18:] = w * omega_t[:, :, a, b].reshape(ne, nq, 6)
+    # γ_α = ω·e_α + d0·U_{,α}
+    B[:, :, 6:8, :18] = np.einsum("eqc,eqna->eqanc", director, dphi).reshape(ne, nq, 2, 18)
+    B[:, :, 6:8, 18:] = np.einsum("qj,eqajk->eqajk", psi, et).reshape(ne, nq, 2, 6)
+    return Kinematics(B, director, curvature)
+
+
+def sym_to_mandel(t: np.ndarray) -> np.ndarray:
+    """Symmetric ``(..., 2, 2)`` -> Mandel ``(..., 3)``."""
+    return np.stack([t[..., 0, 0], t[..., 1, 1], SQRT2 * t[..., 0, 1]], axis=-1)
+
+
+def mandel_to_sym(v: np.ndarray) -> np.ndarray:
+    """Mandel ``(..., 3)`` -> symmetric ``(..., 2, 2)``."""
+    off = v[..., 2] / SQRT2
+    return np.stack([np.stack([v[..., 0], off], -1), np.stack([off, v[..., 1]], -1)], -2)
+
+
+def tensor4_to_mandel(c: np.ndarray) -> np.ndarray:
+    """Fourth-order ``(..., 2, 2, 2, 2)`` with minor symmetries -> Mandel ``(..., 3, 3)``."""
+    out = np.empty(c.shape[:-4] + (3, 3))
+    for i, (a, b, wi) in enumerate(MANDEL):
+        for j, (m, d, wj) in enumerate(MANDEL):
+            out[..., i, j] = wi * wj * c[..., a, b, m, d]
+    return out

@@ -1,0 +1,106 @@
+"""Generalised moduli and active resultants at quadrature points, and element matrices.
+
+Weak form (eq:weak_form) with the shear penalty of eq:phi and the cell pressure P::
+
+    ∫ (N:δΔ + M:δΩ + S·δγ) dA = P ∫ n·δU dA        for all (δU, δθ)
+
+``N, M`` are the composite laws eq:N_composite, eq:M_composite and ``S = k_pen μ T γ``. Writing
+``σ = [N, M, S] = D E + σ_act`` in Mandel components, the element matrix is ``∫ Bᵀ D B`` and the
+element load ``∫ Bᵀ σ_act``: the passive stresses enter once, the active ones once — the
+discrete equations are the virtual-power statement itself, not the stationarity of ``∫ N:Δ`` (which
+would double the passive part).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from activeshell.model import constitutive as law
+from activeshell.model.kinematics import sym_to_mandel, tensor4_to_mandel
+from activeshell.model.parameters import Material, Terms
+
+#: active terms: name -> (resultant it enters, human description)
+ACTIVE_TERMS = {
+    "turnover_tension": ("N", "2 μ T (k_d - v_p/T) a"),
+    "contractility": ("N", "T ζ 𝒬"),
+    "turnover_curvature_tension": ("N", "μ T³/12 B (k_d - v_p/T)"),
+    "active_curvature_tension": ("N", "T³/12 ζ D_s:Q"),
+    "turnover_moment": ("M", "μ T³/12 (6H a + 4b)(k_d - v_p/T)"),
+    "active_moment": ("M", "T³/12 ζ D_b:Q"),
+}
+
+
+@dataclass(frozen=True, eq=False)
+class PointModel:
+    """Everything constitutive at the quadrature points.
+
+    ``D (ne, nq, 8, 8)`` full passive modulus; ``D_sym`` the part factorised by the solver
+    (equal to ``D`` unless the paper's non-symmetric coupling is on, in which case the cross
+    block is kept apart in ``D_cross (ne, nq, 3, 3)``); ``active (name -> (ne, nq, 8))``.
+    """
+
+    D: np.ndarray
+    D_cross: np.ndarray | None
+    active: dict[str, np.ndarray]
+
+    @property
+    def sigma_active(self) -> np.ndarray:
+        total = None
+        for value in self.active.values():
+            total = value if total is None else total + value
+        return total
+
+
+def point_model(T: np.ndarray, zeta: np.ndarray, curvature: np.ndarray, material: Material,
+                terms: Terms) -> PointModel:
+    """Moduli and active resultants from thickness, activity and curvature at the points."""
+    mu, kd, vp = material.viscosity, material.depolymerization, material.polymerization
+    b = curvature
+    H, G = law.invariants(b)
+    shape = T.shape
+    D = np.zeros(shape + (8, 8))
+    if terms.stretching:
+        D[..., 0:3, 0:3] = tensor4_to_mandel(law.stretching_modulus(mu, T))
+    if terms.bending:
+        D[..., 3:6, 3:6] = tensor4_to_mandel(law.bending_modulus(mu, T))
+    D_cross = None
+    if terms.cross:
+        D_cross = tensor4_to_mandel(law.cross_modulus(mu, T, b, H))
+        D[..., 0:3, 3:6] = D_cross
+        if terms.coupling == "symmetric":
+            D[..., 3:6, 0:3] = np.swapaxes(D_cross, -1, -2)
+    if terms.shear_penalty:
+        D[..., 6, 6] = D[..., 7, 7] = material.shear_penalty * mu * T
+
+    resultants = {
+        "turnover_tension": lambda: law.turnover_tension(mu, T, kd, vp),
+        "contractility": lambda: law.contractile_tension(T, zeta),
+        "turnover_curvature_tension": lambda: law.turnover_curvature_tension(mu, T, kd, vp,
+                                                                             b, H, G),
+        "active_curvature_tension": lambda: law.active_curvature_tension(T, zeta, b, H, G),
+        "turnover_moment": lambda: law.turnover_moment(mu, T, kd, vp, b, H),
+        "active_moment": lambda: law.active_moment(T, zeta, b, H),
+    }
+    active = {}
+    for name, (where, _) in ACTIVE_TERMS.items():
+        if not getattr(terms, name):
+            continue
+        sigma = np.zeros(shape + (8,))
+        block = slice(0, 3) if where == "N" else slice(3, 6)
+        sigma[..., block] = sym_to_mandel(resultants[name]())
+        active[name] = sigma
+    return PointModel(D, D_cross if terms.coupling == "paper" else None, active)
+
+
+def element_matrices(B: np.ndarray, weights: np.ndarray, D: np.ndarray) -> np.ndarray:
+    """``K_e = Σ_q w_q B_qᵀ D_q B_q``, shape ``(ne, 24, 24)``."""
+    ne, nq, nk, nl = B.shape
+    DB = np.matmul(D * weights[..., None, None], B)           # (ne, nq, 8, 24)
+    return np.matmul(B.reshape(ne, nq * nk, nl).transpose(0, 2, 1), DB.reshape(ne, nq * nk, nl))
+
+
+def element_loads(B: np.ndarray, weights: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+    """``f_e = Σ_q w_q B_qᵀ σ_q``, shape ``(ne, 24)``."""
+    return np.einsum("eq,eqki,eqk->ei", weights, B, sigma)

@@ -1,0 +1,86 @@
+"""Physical parameters and the switches of every constitutive term."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+from activeshell.errors import ParameterError
+
+
+@dataclass(frozen=True)
+class Material:
+    """Cortex parameters, non-dimensional as in the paper's Table (appendix "Numerical values").
+
+    ``viscosity`` μ, ``depolymerization`` k_d, ``polymerization`` v_p (speed), and the shear
+    penalty constant k_pen of ``eq:phi``.
+    """
+
+    viscosity: float = 1.0
+    depolymerization: float = 4.0
+    polymerization: float = 0.08
+    shear_penalty: float = 1.0e3
+
+    def __post_init__(self) -> None:
+        for name, low, strict in (("viscosity", 0.0, True), ("depolymerization", 0.0, False),
+                                  ("polymerization", 0.0, False), ("shear_penalty", 0.0, True)):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ParameterError(f"{name} must be a finite number, got {value!r}")
+            if value < low or (strict and value == low):
+                rel = ">" if strict else ">="
+                raise ParameterError(f"{name} must be {rel} {low}, got {value}")
+
+    def steady_thickness(self, radius: float) -> float:
+        """Steady thickness on a sphere with no flow, ``T0 = R v_p / (k_d R - v_p)`` (eq:ode_T)."""
+        denom = self.depolymerization * radius - self.polymerization
+        if denom <= 0:
+            raise ParameterError(
+                f"no steady thickness: k_d R = {self.depolymerization * radius} <= v_p")
+        return radius * self.polymerization / denom
+
+
+COUPLINGS = ("paper", "symmetric")
+
+
+@dataclass(frozen=True)
+class Terms:
+    """Which terms of the composite laws (eq:N_composite, eq:M_composite) are included.
+
+    ``coupling`` selects how the T³ cross term ``μT³/12 C:Ω`` enters: ``"paper"`` keeps the
+    composite laws exactly (it appears in N only; the operator is then non-symmetric);
+    ``"symmetric"`` adds the transposed term ``μT³/12 Cᵀ:Δ`` to M so that the passive operator is
+    the Hessian of a dissipation functional (symmetric). See docs/model.md.
+    """
+
+    stretching: bool = True            # 4 μ T A:Δ                     in N
+    bending: bool = True               # μ T³/3 A:Ω                    in M
+    cross: bool = True                 # μ T³/12 C:Ω                   in N
+    shear_penalty: bool = True         # k_pen μ T a^{αβ} γ_α γ_β        eq:phi
+    turnover_tension: bool = True      # 2 μ T (k_d - v_p/T) a         in N
+    contractility: bool = True         # T ζ 𝒬                         in N
+    turnover_curvature_tension: bool = True  # μ T³/12 B (k_d - v_p/T) in N
+    active_curvature_tension: bool = True    # T³/12 ζ D_s:Q           in N
+    turnover_moment: bool = True       # μ T³/12 (6H a + 4b)(k_d - v_p/T) in M
+    active_moment: bool = True         # T³/12 ζ D_b:Q                 in M
+    coupling: str = "paper"
+
+    def __post_init__(self) -> None:
+        if self.coupling not in COUPLINGS:
+            raise ParameterError(
+                f"unknown coupling {self.coupling!r}; choose one of {', '.join(COUPLINGS)}")
+
+    @classmethod
+    def only(cls, *names: str, **kwargs) -> Terms:
+        """All terms off except ``names`` (handy for isolating one term in a diagnostic)."""
+        switches = {f.name: False for f in fields(cls) if f.name != "coupling"}
+        for name in names:
+            if name not in switches:
+                raise ParameterError(f"unknown term {name!r}; terms are {', '.join(switches)}")
+            switches[name] = True
+        return cls(**switches, **kwargs)
+
+    @property
+    def symmetric(self) -> bool:
+        """True when the passive operator is symmetric."""
+        return self.coupling == "symmetric" or not self.cross

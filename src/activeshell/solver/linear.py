@@ -1,0 +1,129 @@
+"""Sparse direct solvers behind one small interface, chosen automatically.
+
+* ``pardiso``: Intel MKL PARDISO through pypardiso — SPD (Cholesky-like, upper triangle) or
+  general LU; the symbolic analysis (ordering) is kept while the sparsity pattern is unchanged
+  and only the numerical factorisation is redone.
+* ``scipy``: SuperLU from scipy, portable fallback where MKL is not available (slower).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import scipy.sparse as sp
+
+from activeshell.errors import SolverError
+
+
+class LinearSolver:
+    """Interface: ``factor(A, symmetric)`` then ``solve(rhs)``; timings in ``timings``.
+
+    For ``symmetric=True`` the matrix holds the upper triangle only (``row <= col``).
+    """
+
+    name = "abstract"
+    wants_upper = False
+
+    def __init__(self) -> None:
+        self.timings: dict[str, float] = {}
+
+    def factor(self, A: sp.csr_matrix, symmetric: bool) -> None:
+        raise NotImplementedError
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+
+class PardisoSolver(LinearSolver):
+    """MKL PARDISO; mtype 2 (real SPD) or 11 (real non-symmetric)."""
+
+    name = "pardiso"
+    wants_upper = True
+
+    def __init__(self) -> None:
+        super().__init__()
+        import pypardiso
+
+        self._pardiso = pypardiso.PyPardisoSolver()
+        self._pattern_key: tuple | None = None
+        self._A: sp.csr_matrix | None = None
+
+    def factor(self, A: sp.csr_matrix, symmetric: bool) -> None:
+        A = A if A.dtype == np.float64 else A.astype(np.float64)
+        key = (symmetric, A.shape, id(A.indptr), id(A.indices), A.nnz)
+        p = self._pardiso
+        t0 = time.perf_counter()
+        if key != self._pattern_key:
+            if self._pattern_key is not None:
+                p.free_memory(everything=True)
+            p.set_matrix_type(2 if symmetric else 11)
+            p.set_phase(11)
+            p._check_A(A)
+            p._call_pardiso(A, np.zeros((A.shape[0], 1)))
+            self._pattern_key = key
+            self.timings["analyse"] = time.perf_counter() - t0
+            t0 = time.perf_counter()
+        p.set_phase(22)
+        try:
+            p._call_pardiso(A, np.zeros((A.shape[0], 1)))
+        except Exception as exc:
+            self._pattern_key = None
+            raise SolverError(f"PARDISO factorisation failed ({exc}); the system is singular "
+                              "or, in SPD mode, not positive definite") from exc
+        self._A = A
+        self.timings["factor"] = time.perf_counter() - t0
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        t0 = time.perf_counter()
+        p = self._pardiso
+        p.set_phase(33)
+        b = np.asfortranarray(rhs, dtype=np.float64)
+        x = p._call_pardiso(self._A, b)
+        self.timings["solve"] = time.perf_counter() - t0
+        return x
+
+
+class ScipySolver(LinearSolver):
+    """SuperLU (scipy) on the full matrix; portable, for small and medium problems."""
+
+    name = "scipy"
+    wants_upper = False
+
+    def factor(self, A: sp.csr_matrix, symmetric: bool) -> None:
+        from scipy.sparse.linalg import splu
+
+        t0 = time.perf_counter()
+        try:
+            self._lu = splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A")
+        except RuntimeError as exc:
+            raise SolverError(f"SuperLU factorisation failed: {exc}") from exc
+        self.timings["factor"] = time.perf_counter() - t0
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        t0 = time.perf_counter()
+        x = self._lu.solve(np.asarray(rhs, dtype=np.float64))
+        self.timings["solve"] = time.perf_counter() - t0
+        return x
+
+
+SOLVERS = {"pardiso": PardisoSolver, "scipy": ScipySolver}
+
+
+def pardiso_available() -> bool:
+    try:
+        import pypardiso  # noqa: F401
+
+        pypardiso.PyPardisoSolver()
+    except Exception:
+        return False
+    return True
+
+
+def make_solver(name: str = "auto") -> LinearSolver:
+    """``"auto"`` picks PARDISO when MKL loads, SuperLU otherwise."""
+    if name == "auto":
+        name = "pardiso" if pardiso_available() else "scipy"
+    if name not in SOLVERS:
+        raise SolverError(f"unknown linear solver {name!r}; choose auto, {', '.join(SOLVERS)}")
+    return SOLVERS[name]()

@@ -1,0 +1,224 @@
+"""One time step's velocity, director rate and pressure on the current surface.
+
+Saddle point of eq:discr-Lagrangian / eq:Lagrangian-volume-change: the discrete virtual-power
+statement (see :mod:`activeshell.model.operator`) plus one scalar constraint ``∫ U·n dA = V̇``
+with the pressure ``P`` as multiplier (``P > 0``: the inside pushes outward)::
+
+    K x - P g = -f,    gᵀ x = V̇
+
+solved with one factorisation of ``K`` and two right-hand sides (Schur complement on ``P``).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from activeshell.activity import Activity
+from activeshell.errors import ParameterError, SolverError
+from activeshell.fem.assembly import MatrixPattern, assemble_vector
+from activeshell.fem.geometry import element_geometry
+from activeshell.geometry.normals import edge_frames, nodal_normals
+from activeshell.model.diagnostics import dissipation_and_power
+from activeshell.model.kinematics import build_kinematics
+from activeshell.model.operator import element_loads, element_matrices, point_model
+from activeshell.model.parameters import Material, Terms
+from activeshell.solver.constraints import (
+    DofLayout,
+    admissible_rigid_modes,
+    pin_dofs,
+    rigid_modes,
+    rigid_projector,
+    symmetry_dofs,
+)
+from activeshell.solver.linear import LinearSolver, make_solver
+
+
+@dataclass(eq=False)
+class StepResult:
+    """Solution of one step and its diagnostics.
+
+    ``velocity (n_nodes, 3)``, ``director_rate (n_edges, 3)`` (ω at the edge nodes),
+    ``theta (n_edges, 2)`` (ω in the edge frames), ``pressure``, ``volume_rate`` (whole cell),
+    ``strain_rates (ne, nq, 8)`` (Mandel Δ, Ω, γ), ``totals`` (integrals over the simulated
+    surface: dissipations ``D_*``, powers ``P_*``), ``densities`` (per-element means),
+    ``residual`` (relative residual of the weak form), ``solver``, ``timings``, ``n_dofs``.
+    """
+
+    velocity: np.ndarray
+    director_rate: np.ndarray
+    theta: np.ndarray
+    pressure: float
+    volume_rate: float
+    strain_rates: np.ndarray
+    totals: dict[str, float]
+    densities: dict[str, np.ndarray]
+    residual: float
+    solver: str
+    n_dofs: int
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+class _Topology:
+    """What depends only on the mesh connectivity and the solver: dof maps and CSR pattern."""
+
+    def __init__(self, mesh, symmetric: bool, solver: LinearSolver) -> None:
+        self.layout = DofLayout(mesh.n_nodes, mesh.n_edges)
+        self.l2g = self.layout.element_map(mesh)
+        self.upper = symmetric and solver.wants_upper
+        self.pattern = MatrixPattern(self.l2g, self.layout.n_dofs, upper=self.upper)
+
+
+class ShellSolver:
+    """Reusable step solver: caches the CSR pattern and the solver's symbolic analysis while the
+    mesh connectivity is unchanged (meshes made by ``mesh.with_nodes`` share it)."""
+
+    def __init__(self, material: Material | None = None, terms: Terms | None = None,
+                 solver: str | LinearSolver = "auto", quadrature_degree: int = 4) -> None:
+        self.material = material or Material()
+        self.terms = terms or Terms()
+        self.linear = make_solver(solver) if isinstance(solver, str) else solver
+        if quadrature_degree < 4:
+            raise ParameterError("quadrature degree must be >= 4 (P2 products with curvature)")
+        self.quadrature_degree = quadrature_degree
+        self._topology: tuple[int, _Topology] | None = None
+
+    def _topology_for(self, mesh) -> _Topology:
+        key = id(mesh.triangles)
+        if self._topology is None or self._topology[0] != key:
+            self._topology = (key, _Topology(mesh, self.terms.symmetric, self.linear))
+        return self._topology[1]
+
+    def solve(self, mesh, thickness, activity, volume_rate: float | None = 0.0) -> StepResult:
+        """Solve ``(U, ω, P)`` on ``mesh`` for nodal ``thickness`` and ``activity``.
+
+        ``volume_rate`` is the imposed dV/dt of the whole cell (0: conserved volume; None: no
+        volume constraint, P = 0).
+        """
+        timings: dict[str, float] = {}
+        t0 = time.perf_counter()
+        T_nodes = _nodal_field("thickness", thickness, mesh)
+        zeta_nodes = _activity_field(activity, mesh)
+        if np.any(T_nodes <= 0):
+            raise ParameterError(f"thickness must be positive; min is {T_nodes.min():g}")
+        if volume_rate is not None and not np.isfinite(volume_rate):
+            raise ParameterError(f"volume_rate must be finite, got {volume_rate!r}")
+
+        geo = element_geometry(mesh, self.quadrature_degree)
+        normals = nodal_normals(mesh)
+        d_edges = normals[mesh.n_vertices:]
+        frames = edge_frames(mesh, d_edges)
+        kin = build_kinematics(geo, mesh, d_edges, frames)
+        T = np.einsum("qa,ea->eq", geo.p2, T_nodes[mesh.triangles])
+        zeta = np.einsum("qa,ea->eq", geo.p2, zeta_nodes[mesh.triangles])
+        _check_thin(T, kin.curvature)
+        timings["geometry"] = time.perf_counter() - t0
+
+        t0 = time.perf_counter()
+        topo = self._topology_for(mesh)
+        layout, l2g = topo.layout, topo.l2g
+        pm = point_model(T, zeta, kin.curvature, self.material, self.terms)
+        K_e = element_matrices(kin.B, geo.weights, pm.D)
+        f_e = element_loads(kin.B, geo.weights, pm.sigma_active) if pm.active else None
+        g_e = np.zeros((mesh.n_elements, 24))
+        g_e[:, :18] = np.einsum("eq,qa,eqc->eac", geo.weights, geo.p2,
+                                geo.normals).reshape(-1, 18)
+        n = layout.n_dofs
+        f = assemble_vector(l2g, f_e, n) if f_e is not None else np.zeros(n)
+        g = assemble_vector(l2g, g_e, n)
+        K = topo.pattern.assemble(K_e)
+        timings["assemble"] = time.perf_counter() - t0
+
+        # constraints: mirror planes, then pins for the remaining rigid modes
+        t0 = time.perf_counter()
+        fixed_sym = symmetry_dofs(mesh, layout)
+        modes = admissible_rigid_modes(rigid_modes(mesh, layout, d_edges, frames), fixed_sym)
+        pins = pin_dofs(modes, fixed_sym)
+        fixed = np.union1d(fixed_sym, pins)
+        diag_scale = float(np.abs(K.data[topo.pattern.diagonal]).mean())
+        K.data[topo.pattern.entries_touching(fixed)] = 0.0
+        K.data[topo.pattern.diagonal[fixed]] = diag_scale
+        rhs = np.stack([-f, g], axis=1)
+        rhs[fixed] = 0.0
+        timings["constraints"] = time.perf_counter() - t0
+
+        self.linear.factor(K, symmetric=self.terms.symmetric)
+        sol = self.linear.solve(rhs)
+        timings.update({k: v for k, v in self.linear.timings.items()})
+        if not np.all(np.isfinite(sol)):
+            raise SolverError("the linear solve returned non-finite values")
+        x_f, x_g = sol[:, 0], sol[:, 1]
+        multiplicity = mesh.multiplicity
+        if volume_rate is None:
+            pressure = 0.0
+            x = x_f
+        else:
+            stiffness = float(g @ x_g)
+            if stiffness <= 0:
+                raise SolverError("volume constraint is degenerate (g·K⁻¹g <= 0)")
+            pressure = (volume_rate / multiplicity - float(g @ x_f)) / stiffness
+            x = x_f + pressure * x_g
+        x = rigid_projector(geo, mesh, layout, modes)(x)
+
+        t0 = time.perf_counter()
+        x_loc = x[l2g]
+        r_e = np.einsum("eij,ej->ei", K_e, x_loc) - pressure * g_e
+        if f_e is not None:
+            r_e += f_e
+        residual_vec = assemble_vector(l2g, r_e, n)
+        residual_vec[fixed_sym] = 0.0
+        scale = max(np.linalg.norm(f), abs(pressure) * np.linalg.norm(g), 1e-300)
+        residual = float(np.linalg.norm(residual_vec) / scale)
+
+        E = np.einsum("eqki,ei->eqk", kin.B, x_loc)
+        totals, densities = dissipation_and_power(E, pm, geo.weights)
+        vdot_domain = float(g @ x)
+        totals["P_pressure"] = pressure * vdot_domain
+        timings["diagnostics"] = time.perf_counter() - t0
+
+        U, theta = layout.split(x)
+        omega = np.einsum("ek,eik->ei", theta, frames)
+        return StepResult(U.copy(), omega, theta.copy(), float(pressure),
+                          vdot_domain * multiplicity, E, totals, densities, residual,
+                          self.linear.name, n, timings)
+
+
+def solve_step(mesh, thickness, activity, material: Material | None = None,
+               terms: Terms | None = None, volume_rate: float | None = 0.0,
+               solver: str = "auto", quadrature_degree: int = 4) -> StepResult:
+    """Solve one step's ``(U, ω, P)`` on the current geometry (see :class:`ShellSolver`)."""
+    return ShellSolver(material, terms, solver, quadrature_degree).solve(
+        mesh, thickness, activity, volume_rate)
+
+
+def _nodal_field(name: str, value, mesh) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(mesh.n_nodes, float(arr))
+    if arr.shape != (mesh.n_nodes,):
+        raise ParameterError(f"{name} must be a number or an array of {mesh.n_nodes} nodal "
+                             f"values, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(f"{name} contains NaN or infinite values")
+    return arr
+
+
+def _activity_field(activity, mesh) -> np.ndarray:
+    if isinstance(activity, Activity):
+        return _nodal_field("activity", activity(mesh.nodes), mesh)
+    return _nodal_field("activity", activity, mesh)
+
+
+def _check_thin(T: np.ndarray, b: np.ndarray) -> None:
+    """Reject a thickness not smaller than the local radius of curvature (T κ_max >= 1)."""
+    H = 0.5 * (b[..., 0, 0] + b[..., 1, 1])
+    G = b[..., 0, 0] * b[..., 1, 1] - b[..., 0, 1] ** 2
+    kappa = np.abs(H) + np.sqrt(np.maximum(H**2 - G, 0.0))
+    ratio = T * kappa
+    worst = np.unravel_index(np.argmax(ratio), ratio.shape)
+    if ratio[worst] >= 1.0:
+        raise ParameterError(
+            f"thickness T = {T[worst]:.4g} is not smaller than the local radius of curvature "
+            f"1/κ = {1.0 / kappa[worst]:.4g} (element {worst[0]}); the thin-shell laws need T < R")

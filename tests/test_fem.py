@@ -1,0 +1,47 @@
+"""The finite-element kernel: Laplace–Beltrami spectrum of the unit sphere, l(l+1)."""
+
+import numpy as np
+import pytest
+import scipy.sparse.linalg as spla
+from conftest import sphere_mesh
+
+from activeshell.fem.forms import stiffness_and_mass
+from activeshell.fem.geometry import element_geometry
+from activeshell.fem.quadrature import triangle_rule
+
+EXACT = np.array([0.0] + [2.0] * 3 + [6.0] * 5)
+
+
+def _lowest(mesh, space):
+    K, M = stiffness_and_mass(mesh, element_geometry(mesh), space)
+    vals = spla.eigsh(K.tocsc(), k=9, M=M.tocsc(), sigma=-0.5, which="LM",
+                      return_eigenvectors=False)
+    return np.sort(vals)
+
+
+@pytest.mark.parametrize("degree", [2, 4, 5])
+def test_quadrature_exactness(degree):
+    rule = triangle_rule(degree)
+    assert rule.weights.sum() == pytest.approx(1.0, abs=1e-14)
+    # ∫ λ0^a λ1^b over the reference triangle (area 1/2) = a! b! / (a+b+2)!
+    from math import factorial
+    for a in range(degree + 1):
+        b = degree - a
+        exact = factorial(a) * factorial(b) / factorial(a + b + 2)
+        got = 0.5 * (rule.weights * rule.barycentric[:, 0] ** a
+                     * rule.barycentric[:, 1] ** b).sum()
+        assert got == pytest.approx(exact, rel=1e-12)
+
+
+@pytest.mark.parametrize("space,rate_min", [("P2", 3.5), ("CR", 1.8)])
+def test_laplace_beltrami_eigenvalues_of_the_sphere(space, rate_min):
+    # P2 on a P2 surface: eigenvalue error O(h^4); CR (P1 nonconforming): O(h^2)
+    hs = (0.4, 0.2)
+    errors = []
+    for h in hs:
+        vals = _lowest(sphere_mesh(h), space)
+        errors.append(np.abs(vals - EXACT).max())
+    assert errors[1] < errors[0]
+    rate = np.log(errors[0] / errors[1]) / np.log(hs[0] / hs[1])
+    assert rate > rate_min, f"{space}: observed rate {rate:.2f}, errors {errors}"
+    assert errors[1] < (2e-3 if space == "P2" else 0.05)

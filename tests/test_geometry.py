@@ -1,0 +1,108 @@
+"""Meshes: exact measures of the P2 sphere, curvature conventions, and rejection of bad input."""
+
+import numpy as np
+import pytest
+from conftest import eighth_mesh, sphere_mesh
+
+import activeshell as ash
+from activeshell.errors import MeshError
+from activeshell.fem.geometry import element_geometry
+from activeshell.geometry.measures import enclosed_volume, surface_area
+from activeshell.geometry.mesh import from_linear
+from activeshell.geometry.normals import edge_frames, nodal_normals
+from activeshell.model.constitutive import invariants
+from activeshell.model.kinematics import build_kinematics
+
+
+def test_sphere_volume_and_area_converge_at_p2_geometric_rate():
+    # P2 interpolation of the sphere: volume and area errors O(h^4)
+    hs = (0.2, 0.1)
+    errs = np.array([[abs(enclosed_volume(sphere_mesh(h)) / (4 * np.pi / 3) - 1),
+                      abs(surface_area(sphere_mesh(h)) / (4 * np.pi) - 1)] for h in hs])
+    rates = np.log(errs[0] / errs[1]) / np.log(2.0)
+    assert np.all(rates > 3.5), f"observed rates {rates}, errors {errs}"
+    assert errs[1].max() < 3e-6
+
+
+def test_eighth_sphere_closes_by_three_mirror_planes():
+    m = eighth_mesh(0.1)
+    assert m.multiplicity == 8 and not m.is_closed
+    assert enclosed_volume(m) == pytest.approx(4 * np.pi / 3, rel=1e-5)
+    assert surface_area(m) * 8 == pytest.approx(4 * np.pi, rel=1e-5)
+    assert np.all(m.nodes >= -1e-14)
+
+
+def test_ellipsoid_volume():
+    m = ash.ellipsoid((1.2, 1.0, 0.8), h=0.1)
+    assert enclosed_volume(m) == pytest.approx(4 * np.pi / 3 * 1.2 * 0.8, rel=1e-4)
+
+
+@pytest.mark.parametrize("h", [0.2, 0.1])
+def test_sphere_curvature_convention(h):
+    # b = -a/R, H = -1/R, G = 1/R^2 (DESIGN.md conventions); error O(h^2) from the CR normal
+    m = sphere_mesh(h)
+    geo = element_geometry(m)
+    normals = nodal_normals(m)
+    assert np.allclose(np.linalg.norm(normals, axis=1), 1.0)
+    assert np.einsum("ni,ni->n", normals, m.nodes).min() > 0.999  # outward
+    kin = build_kinematics(geo, m, normals[m.n_vertices:], edge_frames(m, normals[m.n_vertices:]))
+    H, G = invariants(kin.curvature)
+    assert np.abs(H + 1).max() < 0.5 * h**2
+    assert np.abs(G - 1).max() < 1.0 * h**2
+
+
+def _tetrahedron():
+    v = np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]], dtype=float)
+    t = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]])
+    return v, t
+
+
+def test_inward_mesh_is_flipped_outward():
+    v, t = _tetrahedron()
+    m = from_linear(v, t[:, [0, 2, 1]], closed=True)
+    assert enclosed_volume(m) > 0
+
+
+def test_inconsistent_orientation_is_rejected():
+    v, t = _tetrahedron()
+    t = t.copy()
+    t[0] = t[0, [0, 2, 1]]
+    with pytest.raises(MeshError, match="inconsistently oriented"):
+        from_linear(v, t, closed=True)
+
+
+def test_non_manifold_edge_is_rejected():
+    v, t = _tetrahedron()
+    v = np.vstack([v, [3.0, 0.0, 0.0]])
+    t = np.vstack([t, [0, 1, 4]])  # a fin on edge (0, 1): three triangles share it
+    with pytest.raises(MeshError, match="non-manifold"):
+        from_linear(v, t, closed=True)
+
+
+def test_open_surface_is_rejected_where_closed_expected():
+    v, t = _tetrahedron()
+    with pytest.raises(MeshError, match="open surface"):
+        from_linear(v, t[:3], closed=True)
+
+
+def test_meshio_roundtrip(tmp_path):
+    import meshio
+
+    m = sphere_mesh(0.2)
+    tri = m.triangles[:, :3]
+    path = tmp_path / "cell.stl"
+    meshio.write(path, meshio.Mesh(m.nodes[: m.n_vertices], [("triangle", tri)]))
+    back = ash.load_mesh(path)
+    assert back.n_elements == m.n_elements
+    # flat P2 edge nodes: volume of the inscribed polyhedron, O(h^2) below the sphere's
+    assert enclosed_volume(back) == pytest.approx(4 * np.pi / 3, rel=0.02)
+    with pytest.raises(MeshError, match="not found"):
+        ash.load_mesh(tmp_path / "missing.stl")
+
+
+def test_mirror_of_eighth_sphere_is_the_whole_sphere():
+    m = eighth_mesh(0.1)
+    whole, source, signs = ash.mirror(m)
+    assert whole.is_closed and whole.n_elements == 8 * m.n_elements
+    assert np.allclose(whole.nodes, signs * m.nodes[source])
+    assert enclosed_volume(whole) == pytest.approx(enclosed_volume(m), rel=1e-12)
