@@ -46,8 +46,12 @@ class Kinematics:
 
 
 def build_kinematics(geo: ElementGeometry, mesh, edge_normals: np.ndarray,
-                     edge_frames: np.ndarray) -> Kinematics:
-    """Assemble the discrete strain-rate operator on every element (no loop over elements)."""
+                     edge_frames: np.ndarray, out: np.ndarray | None = None) -> Kinematics:
+    """Assemble the discrete strain-rate operator on every element (no loop over elements).
+
+    ``out`` may be a reusable ``(ne, nq, 8, 24)`` buffer (it is overwritten), which saves the
+    first-touch cost of a large fresh array at every time step.
+    """
     e = geo.frames                                           # (ne, nq, 3, 2)
     dphi = geo.dp2                                           # (ne, nq, 6, 2)
     psi = geo.cr                                             # (nq, 3)
@@ -61,24 +65,33 @@ def build_kinematics(geo: ElementGeometry, mesh, edge_normals: np.ndarray,
                         + np.einsum("eqib,eqia->eqab", e, grad_d))
 
     ne, nq = dphi.shape[:2]
-    # full (α, β) tensors of the U and θ coefficients
-    xu = np.einsum("eqca,eqnb->eqabnc", e, dphi)             # x_{,α}·U_{,β}: (ne,nq,2,2,6,3)
-    ud = np.einsum("eqna,eqcb->eqabnc", dphi, grad_d)        # U_{,α}·d0_{,β}
-    et = np.einsum("eqia,ejik->eqajk", e, t_edges)            # e_α·t_jk: (ne,nq,α,j,k)
-    xw = np.einsum("eqjb,eqajk->eqabjk", dpsi, et)           # x_{,α}·ω_{,β}: (ne,nq,2,2,3,2)
+    r2 = 1.0 / SQRT2
+    G = dphi[..., :, None, :]                                # (ne, nq, 6, 1, 2): node n
+    Ex = e[..., None, :, :]                                  # (ne, nq, 1, 3, 2): component c
+    Dd = grad_d[..., None, :, :]                             # (ne, nq, 1, 3, 2)
+    et = np.einsum("eqia,ejik->eqajk", e, t_edges)           # e_α·t_jk: (ne, nq, 2, 3, 2)
+    P = dpsi[..., None]                                      # (ne, nq, 3, 2, 1): edge j, β
 
-    delta_u = 0.5 * (xu + xu.transpose(0, 1, 3, 2, 4, 5))
-    omega_u = -0.5 * (ud + ud.transpose(0, 1, 3, 2, 4, 5))
-    omega_t = -0.5 * (xw + xw.transpose(0, 1, 3, 2, 4, 5))
-
-    B = np.zeros((ne, nq, 8, N_LOCAL))
-    for row, (a, b, w) in enumerate(MANDEL):
-        B[:, :, row, :18] = w * delta_u[:, :, a, b].reshape(ne, nq, 18)
-        B[:, :, 3 + row, :18] = w * omega_u[:, :, a, b].reshape(ne, nq, 18)
-        B[:, :, 3 + row, 18:] = w * omega_t[:, :, a, b].reshape(ne, nq, 6)
+    shape = (ne, nq, 8, N_LOCAL)
+    B = out if out is not None and out.shape == shape else np.empty(shape)
+    # Δ (U only): x_{,α}·U_{,β} -> coefficient e_α[c] ∂_β φ_n
+    B[:, :, 0, :18] = (Ex[..., 0] * G[..., 0]).reshape(ne, nq, 18)
+    B[:, :, 1, :18] = (Ex[..., 1] * G[..., 1]).reshape(ne, nq, 18)
+    B[:, :, 2, :18] = (r2 * (Ex[..., 0] * G[..., 1] + Ex[..., 1] * G[..., 0])).reshape(ne, nq, 18)
+    B[:, :, 0:3, 18:] = 0.0
+    # Ω, U part: U_{,α}·d0_{,β} -> ∂_α φ_n d0_{,β}[c]
+    B[:, :, 3, :18] = -(G[..., 0] * Dd[..., 0]).reshape(ne, nq, 18)
+    B[:, :, 4, :18] = -(G[..., 1] * Dd[..., 1]).reshape(ne, nq, 18)
+    B[:, :, 5, :18] = -(r2 * (G[..., 0] * Dd[..., 1] + G[..., 1] * Dd[..., 0])).reshape(ne, nq, 18)
+    # Ω, θ part: x_{,α}·ω_{,β} -> ∂_β ψ_j (e_α·t_jk)
+    B[:, :, 3, 18:] = -(P[..., 0, :] * et[:, :, 0]).reshape(ne, nq, 6)
+    B[:, :, 4, 18:] = -(P[..., 1, :] * et[:, :, 1]).reshape(ne, nq, 6)
+    B[:, :, 5, 18:] = -(r2 * (P[..., 1, :] * et[:, :, 0]
+                              + P[..., 0, :] * et[:, :, 1])).reshape(ne, nq, 6)
     # γ_α = ω·e_α + d0·U_{,α}
-    B[:, :, 6:8, :18] = np.einsum("eqc,eqna->eqanc", director, dphi).reshape(ne, nq, 2, 18)
-    B[:, :, 6:8, 18:] = np.einsum("qj,eqajk->eqajk", psi, et).reshape(ne, nq, 2, 6)
+    B[:, :, 6:8, :18] = (director[:, :, None, None, :] * dphi.transpose(0, 1, 3, 2)[..., None]
+                         ).reshape(ne, nq, 2, 18)
+    B[:, :, 6:8, 18:] = (psi[None, :, None, :, None] * et).reshape(ne, nq, 2, 6)
     return Kinematics(B, director, curvature)
 
 

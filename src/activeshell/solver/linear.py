@@ -46,22 +46,22 @@ class PardisoSolver(LinearSolver):
         import pypardiso
 
         self._pardiso = pypardiso.PyPardisoSolver()
-        self._pattern_key: tuple | None = None
+        self._pattern_key: tuple | None = None  # (symmetric, indptr, indices) analysed
         self._A: sp.csr_matrix | None = None
 
     def factor(self, A: sp.csr_matrix, symmetric: bool) -> None:
         A = A if A.dtype == np.float64 else A.astype(np.float64)
-        key = (symmetric, A.shape, id(A.indptr), id(A.indices), A.nnz)
         p = self._pardiso
+        self.timings = {}
         t0 = time.perf_counter()
-        if key != self._pattern_key:
+        if not self._same_pattern(A, symmetric):
             if self._pattern_key is not None:
                 p.free_memory(everything=True)
             p.set_matrix_type(2 if symmetric else 11)
             p.set_phase(11)
             p._check_A(A)
             p._call_pardiso(A, np.zeros((A.shape[0], 1)))
-            self._pattern_key = key
+            self._pattern_key = (symmetric, A.indptr.copy(), A.indices.copy())
             self.timings["analyse"] = time.perf_counter() - t0
             t0 = time.perf_counter()
         p.set_phase(22)
@@ -73,6 +73,13 @@ class PardisoSolver(LinearSolver):
                               "or, in SPD mode, not positive definite") from exc
         self._A = A
         self.timings["factor"] = time.perf_counter() - t0
+
+    def _same_pattern(self, A: sp.csr_matrix, symmetric: bool) -> bool:
+        if self._pattern_key is None:
+            return False
+        sym, indptr, indices = self._pattern_key
+        return (sym == symmetric and np.array_equal(indptr, A.indptr)
+                and np.array_equal(indices, A.indices))
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         t0 = time.perf_counter()

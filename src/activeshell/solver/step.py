@@ -69,6 +69,7 @@ class _Topology:
         self.l2g = self.layout.element_map(mesh)
         self.upper = symmetric and solver.wants_upper
         self.pattern = MatrixPattern(self.l2g, self.layout.n_dofs, upper=self.upper)
+        self.B_buffer: np.ndarray | None = None
 
 
 class ShellSolver:
@@ -110,14 +111,15 @@ class ShellSolver:
         normals = nodal_normals(mesh)
         d_edges = normals[mesh.n_vertices:]
         frames = edge_frames(mesh, d_edges)
-        kin = build_kinematics(geo, mesh, d_edges, frames)
+        topo = self._topology_for(mesh)
+        kin = build_kinematics(geo, mesh, d_edges, frames, out=topo.B_buffer)
+        topo.B_buffer = kin.B
         T = np.einsum("qa,ea->eq", geo.p2, T_nodes[mesh.triangles])
         zeta = np.einsum("qa,ea->eq", geo.p2, zeta_nodes[mesh.triangles])
         _check_thin(T, kin.curvature)
         timings["geometry"] = time.perf_counter() - t0
 
         t0 = time.perf_counter()
-        topo = self._topology_for(mesh)
         layout, l2g = topo.layout, topo.l2g
         pm = point_model(T, zeta, kin.curvature, self.material, self.terms)
         K_e = element_matrices(kin.B, geo.weights, pm.D)
@@ -146,7 +148,7 @@ class ShellSolver:
 
         self.linear.factor(K, symmetric=self.terms.symmetric)
         sol = self.linear.solve(rhs)
-        timings.update({k: v for k, v in self.linear.timings.items()})
+        timings.update(self.linear.timings)
         if not np.all(np.isfinite(sol)):
             raise SolverError("the linear solve returned non-finite values")
         x_f, x_g = sol[:, 0], sol[:, 1]
