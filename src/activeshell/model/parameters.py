@@ -19,7 +19,7 @@ class Material:
     viscosity: float = 1.0
     depolymerization: float = 4.0
     polymerization: float = 0.08
-    shear_penalty: float = 1.0e3
+    shear_penalty: float = 1.0e2  # from the k_pen study in docs/validation.md
 
     def __post_init__(self) -> None:
         for name, low, strict in (("viscosity", 0.0, True), ("depolymerization", 0.0, False),
