@@ -67,3 +67,21 @@ def test_closed_sphere_has_exactly_six_zero_modes():
     ev = np.linalg.eigvalsh(K)
     assert np.all(np.abs(ev[:6]) < 1e-10 * ev[-1])
     assert ev[6] > 1e-8 * ev[-1], f"seventh eigenvalue {ev[6]:.3e} vs largest {ev[-1]:.3e}"
+
+
+def test_closed_sphere_solution_has_no_rigid_component():
+    # an off-centre, tilted band: the pinned solve carries an arbitrary rigid part that must be
+    # removed exactly: ∫U dA = 0 and ∫x×U dA = 0 (the L2 projection onto the six modes)
+    mesh = sphere_mesh(0.2)
+    band = ash.make_activity("gaussian_band", basal=1.0, overactivity=10.0, width=0.2,
+                             axis=(1.0, 1.0, 0.3), center=(0.3, -0.1, 0.2))
+    res = ash.solve_step(mesh, 0.02, band, material=PAPER)
+    geo = element_geometry(mesh)
+    u = np.einsum("qa,eai->eqi", geo.p2, res.velocity[mesh.triangles])
+    w = geo.weights[..., None]
+    momentum = (u * w).sum(axis=(0, 1))
+    angular = (np.cross(geo.points, u) * w).sum(axis=(0, 1))
+    size = (np.linalg.norm(u, axis=-1) * geo.weights).sum()
+    assert np.abs(momentum).max() < 1e-10 * size
+    assert np.abs(angular).max() < 1e-10 * size
+    assert res.residual < 1e-9  # the pinned equations hold too: exact solution of K x = b

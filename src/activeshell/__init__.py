@@ -16,7 +16,7 @@ from activeshell.geometry import (
     sphere,
 )
 from activeshell.model.parameters import Material, Terms
-from activeshell.solver.step import StepResult, solve_step
+from activeshell.solver.step import ShellSolver, StepResult, solve_step
 
 __version__ = "0.1.0"
 
@@ -25,6 +25,7 @@ __all__ = [
     "Material",
     "MeshError",
     "ParameterError",
+    "ShellSolver",
     "SolverError",
     "StepResult",
     "SurfaceMesh",
