@@ -106,3 +106,12 @@ def test_mirror_of_eighth_sphere_is_the_whole_sphere():
     assert whole.is_closed and whole.n_elements == 8 * m.n_elements
     assert np.allclose(whole.nodes, signs * m.nodes[source])
     assert enclosed_volume(whole) == pytest.approx(enclosed_volume(m), rel=1e-12)
+
+
+def test_symmetry_plane_parsing():
+    from activeshell.geometry.symmetry import SymmetryPlane
+
+    assert SymmetryPlane.parse("y") == SymmetryPlane(1, 0.0)
+    assert SymmetryPlane.parse("z = 0.5") == SymmetryPlane(2, 0.5)
+    with pytest.raises(ValueError, match="unknown symmetry plane 'w'"):
+        SymmetryPlane.parse("w")

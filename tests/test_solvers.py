@@ -43,3 +43,14 @@ def test_gaussian_band_profile():
     expected = 1.0 + 19.0 * np.exp(-0.5 * (pts[:, 2] / 0.15) ** 2)
     assert np.allclose(act(pts), expected, rtol=1e-14)
     assert act(pts)[0] == pytest.approx(20.0)
+
+
+def test_solver_reuse_across_different_meshes():
+    # a reused ShellSolver must notice a new connectivity (no stale pattern or analysis)
+    solver = ash.solver.step.ShellSolver(PAPER)
+    for h in (0.2, 0.15):
+        mesh = ash.eighth_sphere(1.0, h)
+        reused = solver.solve(mesh, 0.02, BAND)
+        fresh = ash.solve_step(mesh, 0.02, BAND, material=PAPER)
+        assert np.abs(reused.velocity - fresh.velocity).max() < 1e-10 * np.abs(
+            fresh.velocity).max()

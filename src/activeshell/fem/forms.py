@@ -1,6 +1,6 @@
 """Scalar reference forms (Laplace–Beltrami stiffness and mass) for P2 and CR spaces.
 
-They validate the kernel (sphere eigenvalues l(l+1)) and supply L2 projections.
+They validate the kernel (sphere eigenvalues l(l+1)).
 """
 
 from __future__ import annotations
@@ -30,17 +30,3 @@ def stiffness_and_mass(mesh, geo: ElementGeometry, space: str
     m_loc = np.einsum("eq,qa,qb->eab", geo.weights, values, values)
     pattern = MatrixPattern(l2g, n)
     return pattern.assemble(k_loc), pattern.assemble(m_loc)
-
-
-def p2_projection(mesh, geo: ElementGeometry, qp_values: np.ndarray) -> np.ndarray:
-    """Project a quadrature-point field ``(ne, nq)`` onto P2 nodes (consistent mass, exact).
-
-    Solves ``M u = ∫ f φ_i``; used for nodal curvature and surface divergence.
-    """
-    _, mass = stiffness_and_mass(mesh, geo, "P2")
-    rhs = np.bincount(mesh.triangles.ravel(),
-                      weights=np.einsum("eq,qa,eq->ea", geo.weights, geo.p2, qp_values).ravel(),
-                      minlength=mesh.n_nodes)
-    from scipy.sparse.linalg import spsolve
-
-    return spsolve(mass.tocsc(), rhs)

@@ -84,12 +84,15 @@ class ShellSolver:
         if quadrature_degree < 4:
             raise ParameterError("quadrature degree must be >= 4 (P2 products with curvature)")
         self.quadrature_degree = quadrature_degree
-        self._topology: tuple[int, _Topology] | None = None
+        self._topology: tuple[np.ndarray, _Topology] | None = None
 
     def _topology_for(self, mesh) -> _Topology:
-        key = id(mesh.triangles)
-        if self._topology is None or self._topology[0] != key:
-            self._topology = (key, _Topology(mesh, self.terms.symmetric, self.linear))
+        cached = self._topology
+        tri = mesh.triangles
+        if cached is None or not (cached[0] is tri or (cached[0].shape == tri.shape
+                                                       and np.array_equal(cached[0], tri))):
+            # the cache holds the connectivity array itself, so its identity cannot be reused
+            self._topology = (tri, _Topology(mesh, self.terms.symmetric, self.linear))
         return self._topology[1]
 
     def solve(self, mesh, thickness, activity, volume_rate: float | None = 0.0) -> StepResult:
