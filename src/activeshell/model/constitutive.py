@@ -29,44 +29,50 @@ def tensor_A() -> np.ndarray:
             + 0.5 * np.einsum("ab,md->abmd", d, d))
 
 
+def _outer(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a^{αβ} b^{μδ}`` as a (…,2,2,2,2) array."""
+    return a[..., :, :, None, None] * b[..., None, None, :, :]
+
+
 def _sym4(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``a^{αμ}b^{βδ} + a^{αδ}b^{βμ} + a^{βμ}b^{αδ} + a^{βδ}b^{αμ}`` for (…,2,2) tensors."""
-    return (np.einsum("...am,...bd->...abmd", a, b) + np.einsum("...ad,...bm->...abmd", a, b)
-            + np.einsum("...bm,...ad->...abmd", a, b) + np.einsum("...bd,...am->...abmd", a, b))
+    t = a[..., :, None, :, None] * b[..., None, :, None, :]   # a^{αμ} b^{βδ} at [α, β, μ, δ]
+    t = t + np.swapaxes(t, -1, -2)                             # + a^{αδ} b^{βμ}
+    return t + np.swapaxes(t, -3, -4)                          # + the same with α <-> β
 
 
 def tensor_C(b: np.ndarray, H: np.ndarray) -> np.ndarray:
     """``C = 8H𝒜 - a⊗b - 5 b⊗a - 3/2 (a b + a b + a b + a b)`` ("Inextensional limit")."""
     a = np.broadcast_to(I2, b.shape)
     return (8.0 * H[..., None, None, None, None] * tensor_A()
-            - np.einsum("...ab,...md->...abmd", a, b)
-            - 5.0 * np.einsum("...ab,...md->...abmd", b, a)
-            - 1.5 * _sym4(a, b))
+            - _outer(a, b) - 5.0 * _outer(b, a) - 1.5 * _sym4(a, b))
 
 
 def tensor_B(b: np.ndarray, H: np.ndarray, G: np.ndarray) -> np.ndarray:
     """``B^{αβ} = 2(G - H²) a^{αβ} + 6H b^{αβ} + 10 b^α_μ b^{βμ}``."""
-    bb = np.einsum("...am,...bm->...ab", b, b)
+    bb = np.matmul(b, np.swapaxes(b, -1, -2))
     return 2.0 * (G - H**2)[..., None, None] * I2 + 6.0 * H[..., None, None] * b + 10.0 * bb
 
 
 def Ds_contract_Q(b: np.ndarray, H: np.ndarray, G: np.ndarray) -> np.ndarray:
-    """``D_s^{αβμδ} Q_{μδ}`` with ``D_s = G a a - 4H b a - b b - 3 a (b b)``."""
+    """``D_s^{αβμδ} Q_{μδ}`` with ``D_s = G a^{αμ}a^{βδ} - 4H b^{αμ}a^{βδ} - b^{αμ}b^{βδ}
+    - 3 a^{αμ} b^{δγ} b^β_γ``, i.e. ``G Q - 4H bQ - b Q bᵀ - 3 Q b bᵀ``."""
     q = Q_TANGENT
-    return (G[..., None, None] * q
-            - 4.0 * H[..., None, None] * np.einsum("...am,mb->...ab", b, q)
-            - np.einsum("...am,...bd,md->...ab", b, b, q)
-            - 3.0 * np.einsum("ad,...dg,...bg->...ab", q, b, b))
+    bt = np.swapaxes(b, -1, -2)
+    return (G[..., None, None] * q - 4.0 * H[..., None, None] * np.matmul(b, q)
+            - np.matmul(np.matmul(b, q), bt) - 3.0 * np.matmul(q, np.matmul(b, bt)))
 
 
 def Db_contract_Q(b: np.ndarray, H: np.ndarray) -> np.ndarray:
-    """``D_b^{αβμδ} Q_{μδ}`` with ``D_b = H(a a + a a) + a⊗b - 3/4 (a b + a b + a b + a b)``."""
+    """``D_b^{αβμδ} Q_{μδ}`` with ``D_b = H(a^{αμ}a^{βδ} + a^{βμ}a^{αδ}) + a^{αβ}b^{μδ}
+    - ¾(a^{αμ}b^{βδ} + a^{αδ}b^{βμ} + a^{βμ}b^{αδ} + a^{βδ}b^{αμ})``, i.e.
+    ``H(Q + Qᵀ) + (b:Q) a - ¾(Q bᵀ + Qᵀ bᵀ + b Qᵀ + b Q)``."""
     q = Q_TANGENT
-    a = np.broadcast_to(I2, b.shape)
-    Db = (H[..., None, None, None, None] * (np.einsum("am,bd->abmd", I2, I2)
-                                            + np.einsum("bm,ad->abmd", I2, I2))
-          + np.einsum("...ab,...md->...abmd", a, b) - 0.75 * _sym4(a, b))
-    return np.einsum("...abmd,md->...ab", Db, q)
+    bt = np.swapaxes(b, -1, -2)
+    bq = np.einsum("...md,md->...", b, q)
+    return (H[..., None, None] * (q + q.T) + bq[..., None, None] * I2
+            - 0.75 * (np.matmul(q, bt) + np.matmul(q.T, bt) + np.matmul(b, q.T)
+                      + np.matmul(b, q)))
 
 
 def nematic_Q() -> np.ndarray:

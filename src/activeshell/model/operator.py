@@ -94,11 +94,21 @@ def point_model(T: np.ndarray, zeta: np.ndarray, curvature: np.ndarray, material
     return PointModel(D, D_cross if terms.coupling == "paper" else None, active)
 
 
-def element_matrices(B: np.ndarray, weights: np.ndarray, D: np.ndarray) -> np.ndarray:
-    """``K_e = Σ_q w_q B_qᵀ D_q B_q``, shape ``(ne, 24, 24)``."""
+def element_matrices(B: np.ndarray, weights: np.ndarray, D: np.ndarray,
+                     work: dict | None = None) -> np.ndarray:
+    """``K_e = Σ_q w_q B_qᵀ D_q B_q``, shape ``(ne, 24, 24)``.
+
+    ``work`` (a dict kept between calls on one topology) holds reusable output buffers: fresh
+    arrays of this size cost more in page faults than the arithmetic itself.
+    """
     ne, nq, nk, nl = B.shape
-    DB = np.matmul(D * weights[..., None, None], B)           # (ne, nq, 8, 24)
-    return np.matmul(B.reshape(ne, nq * nk, nl).transpose(0, 2, 1), DB.reshape(ne, nq * nk, nl))
+    work = {} if work is None else work
+    if work.get("DB") is None or work["DB"].shape != B.shape:
+        work["DB"] = np.empty(B.shape)
+        work["K"] = np.empty((ne, nl, nl))
+    DB = np.matmul(D * weights[..., None, None], B, out=work["DB"])
+    return np.matmul(B.reshape(ne, nq * nk, nl).transpose(0, 2, 1),
+                     DB.reshape(ne, nq * nk, nl), out=work["K"])
 
 
 def element_loads(B: np.ndarray, weights: np.ndarray, sigma: np.ndarray) -> np.ndarray:

@@ -70,6 +70,21 @@ class _Topology:
         self.upper = symmetric and solver.wants_upper
         self.pattern = MatrixPattern(self.l2g, self.layout.n_dofs, upper=self.upper)
         self.B_buffer: np.ndarray | None = None
+        self.work: dict = {}  # reusable element-matrix buffers
+        self.fixed_sym = symmetry_dofs(mesh, self.layout)
+        self.pins: np.ndarray | None = None
+        self.fixed: np.ndarray | None = None
+        self.fixed_entries: np.ndarray | None = None
+
+    def constrained(self, modes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Fixed dofs (mirror planes + pins) and their CSR entries; the pins are kept while
+        the pinned block of the rigid modes stays well conditioned."""
+        if self.pins is None or (modes.shape[1] and
+                                 np.linalg.cond(modes[self.pins]) > 1e6):
+            self.pins = pin_dofs(modes, self.fixed_sym)
+            self.fixed = np.union1d(self.fixed_sym, self.pins)
+            self.fixed_entries = self.pattern.entries_touching(self.fixed)
+        return self.fixed, self.fixed_entries
 
 
 class ShellSolver:
@@ -125,7 +140,7 @@ class ShellSolver:
         t0 = time.perf_counter()
         layout, l2g = topo.layout, topo.l2g
         pm = point_model(T, zeta, kin.curvature, self.material, self.terms)
-        K_e = element_matrices(kin.B, geo.weights, pm.D)
+        K_e = element_matrices(kin.B, geo.weights, pm.D, topo.work)
         f_e = element_loads(kin.B, geo.weights, pm.sigma_active) if pm.active else None
         g_e = np.zeros((mesh.n_elements, 24))
         g_e[:, :18] = np.einsum("eq,qa,eqc->eac", geo.weights, geo.p2,
@@ -138,12 +153,11 @@ class ShellSolver:
 
         # constraints: mirror planes, then pins for the remaining rigid modes
         t0 = time.perf_counter()
-        fixed_sym = symmetry_dofs(mesh, layout)
+        fixed_sym = topo.fixed_sym
         modes = admissible_rigid_modes(rigid_modes(mesh, layout, d_edges, frames), fixed_sym)
-        pins = pin_dofs(modes, fixed_sym)
-        fixed = np.union1d(fixed_sym, pins)
+        fixed, fixed_entries = topo.constrained(modes)
         diag_scale = float(np.abs(K.data[topo.pattern.diagonal]).mean())
-        K.data[topo.pattern.entries_touching(fixed)] = 0.0
+        K.data[fixed_entries] = 0.0
         K.data[topo.pattern.diagonal[fixed]] = diag_scale
         rhs = np.stack([-f, g], axis=1)
         rhs[fixed] = 0.0
