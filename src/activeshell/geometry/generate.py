@@ -110,3 +110,29 @@ def eighth_sphere(radius: float = 1.0, h: float = 0.1) -> SurfaceMesh:
     nodes = np.where(np.abs(nodes) < 1e-10 * radius, 0.0, nodes)  # exactly on the planes
     planes = (SymmetryPlane(0), SymmetryPlane(1), SymmetryPlane(2))
     return from_p2(nodes, tri, symmetry_planes=planes, closed=True)
+
+
+def flat_patch(size=(1.0, 1.0), h: float = 0.1) -> SurfaceMesh:
+    """Flat rectangle ``[0, Lx] × [0, Ly]`` in the plane z = 0, normal +z, with mirror planes on
+    its four edges (a periodic cell of a flat sheet). Structured triangles with alternating
+    diagonals, about ``h`` on a side."""
+    lx, ly = (float(v) for v in size)
+    if min(lx, ly) <= 0:
+        raise ParameterError(f"flat patch size must be positive, got {size}")
+    _check_size(h, min(lx, ly))
+    nx, ny = max(1, round(lx / h)), max(1, round(ly / h))
+    xs, ys = np.linspace(0.0, lx, nx + 1), np.linspace(0.0, ly, ny + 1)
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    vertices = np.column_stack([X.ravel(), Y.ravel(), np.zeros(X.size)])
+    idx = np.arange(X.size).reshape(nx + 1, ny + 1)
+    i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+    a, b, c, d = idx[i, j], idx[i + 1, j], idx[i + 1, j + 1], idx[i, j + 1]
+    even = ((i + j) % 2 == 0)
+    t1 = np.where(even[..., None], np.stack([a, b, c], -1), np.stack([a, b, d], -1))
+    t2 = np.where(even[..., None], np.stack([a, c, d], -1), np.stack([b, c, d], -1))
+    tri = np.concatenate([t1.reshape(-1, 3), t2.reshape(-1, 3)])
+    planes = (SymmetryPlane(0, 0.0), SymmetryPlane(0, lx), SymmetryPlane(1, 0.0),
+              SymmetryPlane(1, ly))
+    from activeshell.geometry.mesh import from_linear
+
+    return from_linear(vertices, tri, symmetry_planes=planes, closed=True)

@@ -1,32 +1,40 @@
-"""Integral measures of a P2 surface: area, enclosed volume, centroid (exact quadrature)."""
+"""Integral measures of a P2 surface: area, enclosed volume (exact with degree-4 quadrature)."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from activeshell.fem.elements import p2_gradients, p2_values
+from activeshell.fem.quadrature import triangle_rule
 from activeshell.geometry.symmetry import reference_point
 
-
-def _qp_geometry(mesh):
-    from activeshell.fem.geometry import element_geometry
-
-    return element_geometry(mesh)
+_RULE = triangle_rule(4)
+_PHI = p2_values(_RULE.barycentric)
+_DPHI = p2_gradients(_RULE.barycentric)
 
 
-def surface_area(mesh) -> float:
+def _area_vectors(mesh, nodes: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Points ``(ne, nq, 3)`` and weighted area vectors ``n dA`` ``(ne, nq, 3)``."""
+    x = (mesh.nodes if nodes is None else nodes)[mesh.triangles]
+    points = np.einsum("qa,eai->eqi", _PHI, x)
+    jac = np.einsum("qak,eai->eqik", _DPHI, x)
+    return points, 0.5 * _RULE.weights[None, :, None] * np.cross(jac[..., 0], jac[..., 1])
+
+
+def surface_area(mesh, nodes: np.ndarray | None = None) -> float:
     """Area of the simulated surface (the reduced domain itself, not the whole cell)."""
-    geo = _qp_geometry(mesh)
-    return float(geo.weights.sum())
+    _, nda = _area_vectors(mesh, nodes)
+    return float(np.linalg.norm(nda, axis=-1).sum())
 
 
-def enclosed_volume(mesh) -> float:
+def enclosed_volume(mesh, nodes: np.ndarray | None = None) -> float:
     """Volume enclosed by the surface, ``(1/3) ∫ (x - p)·n dA`` (whole cell for reduced domains).
 
     ``p`` lies on every symmetry plane so the mirror faces contribute nothing; the result is
-    multiplied by the number of mirror copies. Exact for P2 surfaces with degree-4 quadrature.
-    Negative when the normals point inward.
+    multiplied by the number of mirror copies. Exact for P2 surfaces (the integrand is a
+    polynomial of degree 4). Negative when the normals point inward. ``nodes`` evaluates the
+    same connectivity at other node positions.
     """
-    geo = _qp_geometry(mesh)
+    points, nda = _area_vectors(mesh, nodes)
     p = reference_point(mesh.symmetry_planes)
-    integrand = np.einsum("eqi,eqi->eq", geo.points - p, geo.normals)
-    return float(mesh.multiplicity * (integrand * geo.weights).sum() / 3.0)
+    return float(mesh.multiplicity * np.einsum("eqi,eqi->", points - p, nda) / 3.0)

@@ -72,9 +72,16 @@ class SurfaceMesh:
         return self.boundary_edges.size == 0
 
     @property
+    def encloses_volume(self) -> bool:
+        """False for a periodic cell (two mirror planes on one axis, e.g. a flat patch)."""
+        axes = [p.axis for p in self.symmetry_planes]
+        return len(axes) == len(set(axes))
+
+    @property
     def multiplicity(self) -> int:
-        """How many copies of this domain make the whole cell (2 per symmetry plane)."""
-        return 2 ** len(self.symmetry_planes)
+        """How many copies of this domain make the whole cell (2 per symmetry plane; 1 for a
+        periodic cell, whose totals are per cell)."""
+        return 2 ** len(self.symmetry_planes) if self.encloses_volume else 1
 
     def with_nodes(self, nodes: np.ndarray) -> SurfaceMesh:
         """Same connectivity at new node positions (e.g. after ``x <- x + dt U``)."""
@@ -228,6 +235,6 @@ def orient_outward(mesh: SurfaceMesh) -> SurfaceMesh:
     """Flip a consistently oriented surface whose normals point into the cell."""
     from activeshell.geometry.measures import enclosed_volume
 
-    if not mesh.is_closed and not mesh.symmetry_planes:
-        return mesh  # an open patch has no inside; keep the given orientation
+    if (not mesh.is_closed and not mesh.symmetry_planes) or not mesh.encloses_volume:
+        return mesh  # an open or periodic patch has no inside; keep the given orientation
     return flip(mesh) if enclosed_volume(mesh) < 0 else mesh

@@ -59,12 +59,13 @@ class StepResult:
     solver: str
     n_dofs: int
     timings: dict[str, float] = field(default_factory=dict)
+    mean_curvature: np.ndarray | None = None  # H at the quadrature points, (ne, nq)
 
 
 class _Topology:
     """What depends only on the mesh connectivity and the solver: dof maps and CSR pattern."""
 
-    def __init__(self, mesh, symmetric: bool, solver: LinearSolver) -> None:
+    def __init__(self, mesh, symmetric: bool, solver: LinearSolver, planar: bool) -> None:
         self.layout = DofLayout(mesh.n_nodes, mesh.n_edges)
         self.l2g = self.layout.element_map(mesh)
         self.upper = symmetric and solver.wants_upper
@@ -72,6 +73,10 @@ class _Topology:
         self.B_buffer: np.ndarray | None = None
         self.work: dict = {}  # reusable element-matrix buffers
         self.fixed_sym = symmetry_dofs(mesh, self.layout)
+        if planar:  # in-plane flow of a flat sheet in z = 0: U_z = 0, director fixed
+            extra = np.concatenate([3 * np.arange(mesh.n_nodes) + 2,
+                                    np.arange(self.layout.n_u, self.layout.n_dofs)])
+            self.fixed_sym = np.union1d(self.fixed_sym, extra)
         self.pins: np.ndarray | None = None
         self.fixed: np.ndarray | None = None
         self.fixed_entries: np.ndarray | None = None
@@ -89,16 +94,23 @@ class _Topology:
 
 class ShellSolver:
     """Reusable step solver: caches the CSR pattern and the solver's symbolic analysis while the
-    mesh connectivity is unchanged (meshes made by ``mesh.with_nodes`` share it)."""
+    mesh connectivity is unchanged (meshes made by ``mesh.with_nodes`` share it).
+
+    ``planar=True`` restricts a flat sheet in z = 0 to in-plane flow (U_z = 0, ω = 0). A free
+    flat sheet under tension relaxes bumps at a rate ~ N/(μ T³ q²), far too stiff for the explicit
+    geometry update, and at linear order its in-plane flow is decoupled from the bending anyway.
+    """
 
     def __init__(self, material: Material | None = None, terms: Terms | None = None,
-                 solver: str | LinearSolver = "auto", quadrature_degree: int = 4) -> None:
+                 solver: str | LinearSolver = "auto", quadrature_degree: int = 4,
+                 planar: bool = False) -> None:
         self.material = material or Material()
         self.terms = terms or Terms()
         self.linear = make_solver(solver) if isinstance(solver, str) else solver
         if quadrature_degree < 4:
             raise ParameterError("quadrature degree must be >= 4 (P2 products with curvature)")
         self.quadrature_degree = quadrature_degree
+        self.planar = planar
         self._topology: tuple[np.ndarray, _Topology] | None = None
 
     def _topology_for(self, mesh) -> _Topology:
@@ -107,14 +119,18 @@ class ShellSolver:
         if cached is None or not (cached[0] is tri or (cached[0].shape == tri.shape
                                                        and np.array_equal(cached[0], tri))):
             # the cache holds the connectivity array itself, so its identity cannot be reused
-            self._topology = (tri, _Topology(mesh, self.terms.symmetric, self.linear))
+            self._topology = (tri, _Topology(mesh, self.terms.symmetric, self.linear,
+                                                 self.planar))
         return self._topology[1]
 
-    def solve(self, mesh, thickness, activity, volume_rate: float | None = 0.0) -> StepResult:
+    def solve(self, mesh, thickness, activity, volume_rate: float | None = 0.0,
+              volume_target: tuple[float, float] | None = None) -> StepResult:
         """Solve ``(U, ω, P)`` on ``mesh`` for nodal ``thickness`` and ``activity``.
 
         ``volume_rate`` is the imposed dV/dt of the whole cell (0: conserved volume; None: no
-        volume constraint, P = 0).
+        volume constraint, P = 0). ``volume_target = (V, dt)`` instead chooses P so that the
+        moved surface ``x + dt U`` encloses exactly the whole-cell volume V (used by the time
+        stepper so that a volume program is followed without drift).
         """
         timings: dict[str, float] = {}
         t0 = time.perf_counter()
@@ -168,9 +184,13 @@ class ShellSolver:
         timings.update(self.linear.timings)
         if not np.all(np.isfinite(sol)):
             raise SolverError("the linear solve returned non-finite values")
-        x_f, x_g = sol[:, 0], sol[:, 1]
+        project = rigid_projector(geo, mesh, layout, modes)
+        x_f, x_g = project(sol[:, 0]), project(sol[:, 1])
         multiplicity = mesh.multiplicity
-        if volume_rate is None:
+        if volume_target is not None:
+            pressure = _pressure_for_volume(mesh, layout, x_f, x_g, g, *volume_target)
+            x = x_f + pressure * x_g
+        elif volume_rate is None:
             pressure = 0.0
             x = x_f
         else:
@@ -179,7 +199,6 @@ class ShellSolver:
                 raise SolverError("volume constraint is degenerate (g·K⁻¹g <= 0)")
             pressure = (volume_rate / multiplicity - float(g @ x_f)) / stiffness
             x = x_f + pressure * x_g
-        x = rigid_projector(geo, mesh, layout, modes)(x)
 
         t0 = time.perf_counter()
         x_loc = x[l2g]
@@ -199,9 +218,10 @@ class ShellSolver:
 
         U, theta = layout.split(x)
         omega = np.einsum("ek,eik->ei", theta, frames)
+        H = 0.5 * (kin.curvature[..., 0, 0] + kin.curvature[..., 1, 1])
         return StepResult(U.copy(), omega, theta.copy(), float(pressure),
                           vdot_domain * multiplicity, E, totals, densities, residual,
-                          self.linear.name, n, timings)
+                          self.linear.name, n, timings, mean_curvature=H)
 
 
 def solve_step(mesh, thickness, activity, material: Material | None = None,
@@ -210,6 +230,36 @@ def solve_step(mesh, thickness, activity, material: Material | None = None,
     """Solve one step's ``(U, ω, P)`` on the current geometry (see :class:`ShellSolver`)."""
     return ShellSolver(material, terms, solver, quadrature_degree).solve(
         mesh, thickness, activity, volume_rate)
+
+
+def _pressure_for_volume(mesh, layout: DofLayout, x_f: np.ndarray, x_g: np.ndarray,
+                         g: np.ndarray, target: float, dt: float) -> float:
+    """P such that ``x + dt (U_f + P U_g)`` encloses the whole-cell volume ``target``.
+
+    The enclosed volume of the moved P2 surface is a cubic polynomial in P: we sample it at four
+    pressures, fit it exactly, and take the real root nearest to the linearised estimate.
+    """
+    from activeshell.geometry.measures import enclosed_volume
+
+    if not (dt > 0 and np.isfinite(target) and target > 0):
+        raise ParameterError(f"volume target needs dt > 0 and a positive volume, got "
+                             f"({target}, {dt})")
+    u_f = x_f[: layout.n_u].reshape(-1, 3)
+    u_g = x_g[: layout.n_u].reshape(-1, 3)
+    v0 = enclosed_volume(mesh)
+    k = float(g @ x_g) * mesh.multiplicity
+    if k <= 0:
+        raise SolverError("volume constraint is degenerate (g·K⁻¹g <= 0)")
+    p_lin = ((target - v0) / dt - float(g @ x_f) * mesh.multiplicity) / k
+    spread = max(abs(p_lin), 1e-3 * (abs(target - v0) / dt + 1.0) / k, 1e-12)
+    ps = p_lin + spread * np.array([-1.0, -1.0 / 3.0, 1.0 / 3.0, 1.0])
+    vs = [enclosed_volume(mesh, mesh.nodes + dt * (u_f + p * u_g)) - target for p in ps]
+    coef = np.polyfit((ps - p_lin) / spread, vs, 3)
+    roots = np.roots(coef)
+    real = roots[np.abs(roots.imag) < 1e-9 * max(1.0, np.abs(roots).max())].real
+    if real.size == 0:
+        raise SolverError("no pressure makes the moved surface enclose the target volume")
+    return float(p_lin + spread * real[np.argmin(np.abs(real))])
 
 
 def _nodal_field(name: str, value, mesh) -> np.ndarray:

@@ -1,0 +1,110 @@
+"""Command line: ``activeshell run | resume | examples``.
+
+    activeshell run CONFIG [--set key=value ...] [--out DIR]
+    activeshell resume RUN_DIR
+    activeshell examples [NAME ...] [--to DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+from importlib import resources
+from pathlib import Path
+
+from activeshell.errors import ActiveShellError
+
+
+def _examples_dir() -> Path:
+    return Path(str(resources.files("activeshell") / "examples"))
+
+
+def list_examples() -> dict[str, str]:
+    """Bundled example configs: name -> first comment line."""
+    out = {}
+    for path in sorted(_examples_dir().glob("*.toml")):
+        first = path.read_text().splitlines()[0].lstrip("# ").strip()
+        out[path.stem] = first
+    return out
+
+
+def cmd_run(args) -> int:
+    from activeshell.simulation import Simulation
+
+    sim = Simulation.from_file(args.config, args.set)
+    out = Path(args.out) if args.out else Path("runs") / Path(args.config).stem
+    summary = sim.run(out, progress=False if args.quiet else None)
+    print(f"run finished: {summary.steps} steps to t = {summary.time:g} in "
+          f"{summary.wall_time:.1f} s -> {summary.directory}")
+    return 0
+
+
+def cmd_resume(args) -> int:
+    from activeshell.simulation import resume
+
+    summary = resume(args.run_dir, progress=False if args.quiet else None)
+    print(f"run finished: {summary.steps} steps to t = {summary.time:g} -> {summary.directory}")
+    return 0
+
+
+def cmd_examples(args) -> int:
+    available = list_examples()
+    if not args.names:
+        width = max(map(len, available), default=0)
+        for name, desc in available.items():
+            print(f"{name:{width}s}  {desc}")
+        if args.to:
+            args.names = list(available)
+        else:
+            return 0
+    target = Path(args.to or ".")
+    target.mkdir(parents=True, exist_ok=True)
+    for name in args.names:
+        stem = name.removesuffix(".toml")
+        if stem not in available:
+            raise ActiveShellError(f"unknown example {name!r}; available: "
+                                   f"{', '.join(available)}")
+        shutil.copy(_examples_dir() / f"{stem}.toml", target / f"{stem}.toml")
+        print(f"copied {stem}.toml -> {target / (stem + '.toml')}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="activeshell",
+                                     description="Thin viscous active shell simulations.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run a simulation from a TOML config")
+    run.add_argument("config")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     help="override a setting, e.g. --set time.t_end=0.5 (repeatable)")
+    run.add_argument("--out", help="run directory (default runs/<config name>)")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.set_defaults(func=cmd_run)
+    res = sub.add_parser("resume", help="continue an interrupted run from its checkpoint")
+    res.add_argument("run_dir")
+    res.add_argument("--quiet", action="store_true")
+    res.set_defaults(func=cmd_resume)
+    ex = sub.add_parser("examples", help="list the bundled configs, or copy some")
+    ex.add_argument("names", nargs="*")
+    ex.add_argument("--to", help="directory to copy into (default: current)")
+    ex.set_defaults(func=cmd_examples)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ActiveShellError as exc:
+        print(f"activeshell: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("activeshell: interrupted; the run can be continued with 'activeshell resume'",
+              file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

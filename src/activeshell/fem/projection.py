@@ -1,0 +1,41 @@
+"""L2 projection of quadrature-point fields onto the P2 nodes (consistent mass matrix).
+
+The thickness update needs the surface divergence a:Δ and the mean curvature H at the nodes.
+A lumped P2 mass has zero or negative corner entries, so we solve with the consistent mass by
+Jacobi-preconditioned conjugate gradients (the P2 mass matrix is well conditioned).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import cg
+
+from activeshell.errors import SolverError
+from activeshell.fem.assembly import MatrixPattern
+from activeshell.fem.geometry import ElementGeometry
+
+
+class P2Projector:
+    """Projector for one mesh topology (the mass pattern is built once)."""
+
+    def __init__(self, mesh) -> None:
+        self.triangles = mesh.triangles
+        self.n_nodes = mesh.n_nodes
+        self.pattern = MatrixPattern(mesh.triangles, mesh.n_nodes)
+
+    def __call__(self, geo: ElementGeometry, values: np.ndarray) -> np.ndarray:
+        """Nodal values ``(n_nodes, k)`` of the projections of ``values (ne, nq, k)``."""
+        m_loc = np.einsum("eq,qa,qb->eab", geo.weights, geo.p2, geo.p2)
+        mass = self.pattern.assemble(m_loc)
+        rhs_loc = np.einsum("eq,qa,eqk->eak", geo.weights, geo.p2, values)
+        out = np.empty((self.n_nodes, values.shape[-1]))
+        precond = sp.diags(1.0 / mass.diagonal())
+        for k in range(values.shape[-1]):
+            rhs = np.bincount(self.triangles.ravel(), weights=rhs_loc[..., k].ravel(),
+                              minlength=self.n_nodes)
+            sol, info = cg(mass, rhs, rtol=1e-12, atol=0.0, maxiter=1000, M=precond)
+            if info != 0:
+                raise SolverError(f"L2 projection did not converge (cg info {info})")
+            out[:, k] = sol
+        return out

@@ -1,0 +1,1 @@
+"""Configuration, formulas, run directories, field output and checkpoints."""

@@ -1,0 +1,274 @@
+"""TOML run configuration validated into typed settings, with messages that name the key.
+
+Sections: ``[geometry] [material] [activity] [volume] [time] [output] [numerics]``. Every setting
+has a default (documented in docs/configuration.md); unknown keys, wrong types, out-of-range
+values and unparsable formulas are rejected with :class:`ConfigError`, one line per problem::
+
+    time.dt: must be > 0 (got -0.1)
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from activeshell.activity import ACTIVITY_KINDS
+from activeshell.errors import ActiveShellError, ParameterError
+from activeshell.io.formula import Formula
+from activeshell.model.parameters import Terms
+
+
+class ConfigError(ActiveShellError, ValueError):
+    """The configuration is invalid; the message lists every problem by key."""
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+PositiveFloat = float
+
+
+class GeometryConfig(_Section):
+    shape: Literal["sphere", "eighth_sphere", "ellipsoid", "flat_patch", "file"] = "sphere"
+    radius: float = Field(1.0, gt=0, description="sphere radius")
+    h: float = Field(0.05, gt=0, description="mesh size")
+    semi_axes: tuple[float, float, float] = (1.2, 1.0, 0.8)
+    size: tuple[float, float] = Field((1.0, 1.0), description="flat patch side lengths")
+    path: str | None = Field(None, description="mesh file for shape = 'file'")
+    symmetry: list[Literal["x", "y", "z"]] = Field(
+        default_factory=list, description="mirror planes through 0 for shape = 'file'")
+
+    @model_validator(mode="after")
+    def _check(self):
+        if self.shape == "file" and not self.path:
+            raise ValueError("shape = 'file' needs geometry.path")
+        if self.shape != "file" and self.path:
+            raise ValueError(f"geometry.path is only used with shape = 'file' (shape is "
+                             f"{self.shape!r})")
+        if min(self.semi_axes) <= 0 or min(self.size) <= 0:
+            raise ValueError("semi_axes and size must be positive")
+        return self
+
+
+class MaterialConfig(_Section):
+    viscosity: float = Field(1.0, gt=0)
+    depolymerization: float = Field(4.0, ge=0)
+    polymerization: float = Field(0.08, ge=0)
+    initial_thickness: float | str | None = Field(
+        None, description="number, formula in x, y, z, or None for the steady thickness")
+
+    @field_validator("initial_thickness")
+    @classmethod
+    def _thickness(cls, v):
+        if isinstance(v, str):
+            try:
+                Formula(v, ("x", "y", "z"))
+            except ParameterError as exc:
+                raise ValueError(str(exc)) from None
+        elif v is not None and not v > 0:
+            raise ValueError(f"must be > 0 (got {v})")
+        return v
+
+
+class ActivityConfig(_Section):
+    kind: str = "uniform"
+    basal: float = 1.0
+    overactivity: float = 20.0
+    width: float = Field(0.15, gt=0)
+    axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    center: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    @field_validator("kind")
+    @classmethod
+    def _kind(cls, v):
+        if v not in ACTIVITY_KINDS:
+            import difflib
+
+            close = difflib.get_close_matches(v, ACTIVITY_KINDS, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ValueError(f"unknown activity kind {v!r} (known: {', '.join(ACTIVITY_KINDS)})"
+                             f"{hint}")
+        return v
+
+    @field_validator("axis")
+    @classmethod
+    def _axis(cls, v):
+        if math.hypot(*v) == 0:
+            raise ValueError("must be a non-zero vector")
+        return v
+
+    def settings(self) -> dict:
+        if self.kind == "uniform":
+            return {"basal": self.basal}
+        return {"basal": self.basal, "overactivity": self.overactivity, "width": self.width,
+                "axis": self.axis, "center": self.center}
+
+
+class VolumeConfig(_Section):
+    mode: Literal["conserved", "rate", "normal_velocity", "target", "none"] = "conserved"
+    formula: str | None = Field(None, description="function of t for rate/normal_velocity/target")
+
+    @model_validator(mode="after")
+    def _check(self):
+        if self.mode in ("rate", "normal_velocity", "target"):
+            if self.formula is None:
+                raise ValueError(f"mode {self.mode!r} needs volume.formula (a function of t)")
+            try:
+                Formula(self.formula, ("t",))
+            except ParameterError as exc:
+                raise ValueError(str(exc)) from None
+        elif self.formula is not None:
+            raise ValueError(f"mode {self.mode!r} takes no formula")
+        return self
+
+
+class TimeConfig(_Section):
+    dt: float = Field(0.02, gt=0, description="time step (maximum step if adaptive)")
+    t_end: float = Field(1.0, gt=0)
+    adaptive: bool = False
+    cfl: float = Field(0.25, gt=0, le=1.0, description="max |U| dt / h (adaptive)")
+    max_thickness_change: float = Field(0.05, gt=0, lt=1.0,
+                                        description="max relative thickness change per step")
+    dt_min: float = Field(1e-6, gt=0)
+    thickness_scheme: Literal["semi_implicit", "exponential"] = "semi_implicit"
+
+    @model_validator(mode="after")
+    def _check(self):
+        if self.dt > self.t_end:
+            raise ValueError(f"dt = {self.dt} is larger than t_end = {self.t_end}")
+        return self
+
+
+class OutputConfig(_Section):
+    fields_every: int = Field(10, ge=0, description="write fields every N steps (0: never)")
+    checkpoint_every: int = Field(10, ge=0, description="checkpoint every M steps (0: never)")
+    progress: bool = True
+
+
+class NumericsConfig(_Section):
+    shear_penalty: float = Field(100.0, gt=0)
+    coupling: Literal["paper", "symmetric"] = "paper"
+    solver: Literal["auto", "pardiso", "scipy"] = "auto"
+    quadrature_degree: Literal[4, 5] = 4
+    terms_off: list[str] = Field(default_factory=list, description="constitutive terms to drop")
+
+    @field_validator("terms_off")
+    @classmethod
+    def _terms(cls, v):
+        names = {f for f in Terms.__dataclass_fields__ if f != "coupling"}
+        bad = [t for t in v if t not in names]
+        if bad:
+            raise ValueError(f"unknown term(s) {bad}; terms are {sorted(names)}")
+        return v
+
+
+class Config(_Section):
+    geometry: GeometryConfig = Field(default_factory=GeometryConfig)
+    material: MaterialConfig = Field(default_factory=MaterialConfig)
+    activity: ActivityConfig = Field(default_factory=ActivityConfig)
+    volume: VolumeConfig = Field(default_factory=VolumeConfig)
+    time: TimeConfig = Field(default_factory=TimeConfig)
+    output: OutputConfig = Field(default_factory=OutputConfig)
+    numerics: NumericsConfig = Field(default_factory=NumericsConfig)
+
+    @model_validator(mode="after")
+    def _cross_checks(self):
+        T0 = self.material.initial_thickness
+        g = self.geometry
+        if isinstance(T0, float) and g.shape in ("sphere", "eighth_sphere") and T0 >= g.radius:
+            raise ValueError(f"material.initial_thickness = {T0} must be smaller than the "
+                             f"radius {g.radius} (thin shell)")
+        kd = self.material.depolymerization
+        if kd > 0 and self.time.dt * kd > 1.0:
+            raise ValueError(f"time.dt = {self.time.dt} is too large: it exceeds the turnover "
+                             f"time 1/k_d = {1 / kd:g}")
+        if g.shape == "flat_patch" and self.volume.mode != "none":
+            raise ValueError("a flat patch encloses no volume: set volume.mode = 'none'")
+        return self
+
+    def to_toml(self) -> str:
+        """The resolved configuration (every default filled in) as TOML text."""
+        return _dump_toml(self.model_dump(mode="json"))
+
+
+def _format_errors(exc: ValidationError) -> str:
+    lines = []
+    for err in exc.errors():
+        loc = ".".join(str(p) for p in err["loc"] if not str(p).startswith("function-after"))
+        msg = err["msg"].removeprefix("Value error, ")
+        if err["type"] == "extra_forbidden":
+            msg = "unknown key"
+        elif err["type"] in ("greater_than", "greater_than_equal", "less_than",
+                             "less_than_equal"):
+            msg = msg.replace("Input should be", "must be")
+        if "input" in err and err["type"] not in ("extra_forbidden",) and not isinstance(
+                err["input"], dict):
+            msg += f" (got {err['input']!r})"
+        lines.append(f"{loc or 'config'}: {msg}")
+    return "\n".join(lines)
+
+
+def parse_config(data: dict, source: str = "config") -> Config:
+    """Validate a dict (from TOML) into :class:`Config`; raises ConfigError naming each key."""
+    try:
+        return Config.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(f"invalid configuration ({source}):\n{_format_errors(exc)}") from None
+
+
+def load_config(path: str | Path, overrides: list[str] | None = None) -> Config:
+    """Read a TOML file, apply ``key=value`` overrides (``time.t_end=0.5``), validate."""
+    path = Path(path)
+    if not path.exists():
+        raise ConfigError(f"configuration file not found: {path}")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path} is not valid TOML: {exc}") from None
+    for item in overrides or []:
+        apply_override(data, item)
+    return parse_config(data, str(path))
+
+
+def apply_override(data: dict, item: str) -> None:
+    """Set ``section.key=value`` in ``data``; the value is read as TOML (else as a string)."""
+    key, sep, raw = item.partition("=")
+    parts = key.strip().split(".")
+    if not sep or len(parts) != 2 or not all(parts):
+        raise ConfigError(f"override {item!r} must look like section.key=value")
+    try:
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()
+    section = data.setdefault(parts[0], {})
+    if not isinstance(section, dict):
+        raise ConfigError(f"override {item!r}: {parts[0]!r} is not a section")
+    section[parts[1]] = value
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {v!r} to TOML")
+
+
+def _dump_toml(data: dict) -> str:
+    out = []
+    for section, values in data.items():
+        out.append(f"[{section}]")
+        for key, value in values.items():
+            if value is not None:
+                out.append(f"{key} = {_toml_value(value)}")
+        out.append("")
+    return "\n".join(out)

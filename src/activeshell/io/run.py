@@ -1,0 +1,148 @@
+"""A run directory: resolved config, manifest, time series, fields, checkpoints.
+
+Layout::
+
+    RUN_DIR/config.toml        the resolved configuration (every default filled in)
+    RUN_DIR/manifest.json      versions, solver, status, wall time per phase
+    RUN_DIR/timeseries.csv     one row per step (rewritten atomically every step)
+    RUN_DIR/fields.xdmf        ParaView index of RUN_DIR/fields_*.h5
+    RUN_DIR/checkpoints/       step_XXXXXX.npz (the two newest are kept)
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import platform
+import time
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+
+from activeshell.geometry.mesh import SurfaceMesh
+from activeshell.geometry.symmetry import SymmetryPlane
+from activeshell.io.atomic import atomic_write, atomic_write_text
+from activeshell.io.fields import FieldWriter
+
+PACKAGES = ("activeshell", "numpy", "scipy", "gmsh", "meshio", "h5py", "pydantic", "pypardiso",
+            "mkl", "tqdm")
+
+
+def package_versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for name in PACKAGES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+class RunDirectory:
+    """Everything a run writes; every file is replaced atomically."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self.checkpoints = self.path / "checkpoints"
+        self.fields = FieldWriter(self.path)
+        self.rows: list[dict] = []
+        self.columns: list[str] | None = None
+        self.manifest: dict = {}
+
+    # -- creation and resume ------------------------------------------------------------------
+    def create(self, config_toml: str) -> None:
+        if (self.path / "manifest.json").exists():
+            from activeshell.io.config import ConfigError
+
+            raise ConfigError(f"{self.path} already holds a run; use 'activeshell resume "
+                              f"{self.path}' or choose another --out")
+        self.path.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(self.path / "config.toml", config_toml)
+        self.manifest = {"status": "running", "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
+                         "versions": package_versions(), "platform": platform.platform(),
+                         "timings": {}, "steps": 0}
+        self.write_manifest()
+
+    def reopen(self, step: int) -> None:
+        """Load the existing files and drop everything recorded at or after ``step``."""
+        self.manifest = json.loads((self.path / "manifest.json").read_text())
+        self.manifest["status"] = "running"
+        self.manifest.setdefault("resumed", []).append(
+            {"at_step": step, "when": time.strftime("%Y-%m-%dT%H:%M:%S")})
+        ts = self.path / "timeseries.csv"
+        if ts.exists():
+            with ts.open() as f:
+                reader = csv.DictReader(f)
+                self.columns = reader.fieldnames
+                self.rows = [{k: float(v) for k, v in r.items()} for r in reader
+                             if int(float(r["step"])) < step]
+        self.fields.load_index()
+        self.fields.truncate(step)
+        self._write_rows()
+        self.write_manifest()
+
+    # -- per-step output ----------------------------------------------------------------------
+    def append_row(self, row: dict) -> None:
+        if self.columns is None:
+            self.columns = list(row)
+        self.rows.append(row)
+        self._write_rows()
+
+    def _write_rows(self) -> None:
+        if self.columns is None:
+            return
+        buf = io.StringIO()
+        writer = csv.DictWriter(buf, fieldnames=self.columns, extrasaction="ignore")
+        writer.writeheader()
+        for row in self.rows:
+            writer.writerow({k: (str(int(row[k])) if k == "step" else repr(float(row[k])))
+                             for k in self.columns})
+        atomic_write_text(self.path / "timeseries.csv", buf.getvalue())
+
+    def write_manifest(self) -> None:
+        atomic_write_text(self.path / "manifest.json", json.dumps(self.manifest, indent=2))
+
+    def add_timings(self, timings: dict[str, float]) -> None:
+        acc = self.manifest.setdefault("timings", {})
+        for key, value in timings.items():
+            acc[key] = acc.get(key, 0.0) + float(value)
+
+    # -- checkpoints --------------------------------------------------------------------------
+    def save_checkpoint(self, state) -> Path:
+        mesh: SurfaceMesh = state.mesh
+        path = self.checkpoints / f"step_{state.step:06d}.npz"
+        arrays = {
+            "step": np.array(state.step), "time": np.array(state.time),
+            "dt": np.array(state.dt), "thickness": state.thickness,
+            "nodes": mesh.nodes, "triangles": mesh.triangles,
+            "n_vertices": np.array(mesh.n_vertices), "edges": mesh.edges,
+            "element_edges": mesh.element_edges, "edge_elements": mesh.edge_elements,
+            "planes": np.array([[p.axis, p.offset] for p in mesh.symmetry_planes]).reshape(-1, 2),
+        }
+
+        def write(tmp: Path) -> None:
+            with tmp.open("wb") as f:
+                np.savez(f, **arrays)
+
+        atomic_write(path, write)
+        for old in sorted(self.checkpoints.glob("step_*.npz"))[:-2]:
+            old.unlink(missing_ok=True)
+        return path
+
+    def latest_checkpoint(self) -> Path | None:
+        found = sorted(self.checkpoints.glob("step_*.npz"))
+        return found[-1] if found else None
+
+
+def load_checkpoint(path: Path):
+    """Rebuild the :class:`~activeshell.solver.evolution.State` saved in ``path``."""
+    from activeshell.solver.evolution import State
+
+    with np.load(path) as d:
+        planes = tuple(SymmetryPlane(int(a), float(o)) for a, o in d["planes"])
+        mesh = SurfaceMesh(d["nodes"], d["triangles"], int(d["n_vertices"]), d["edges"],
+                           d["element_edges"], d["edge_elements"], planes)
+        return State(int(d["step"]), float(d["time"]), mesh, d["thickness"].copy(),
+                     float(d["dt"]))

@@ -1,0 +1,256 @@
+"""A simulation built from a configuration: initial state, stepping, a run directory.
+
+    sim = Simulation.from_file("examples/hypo_osmotic.toml", ["time.t_end=1"])
+    summary = sim.run("runs/hypo")
+
+The step itself is :class:`activeshell.solver.evolution.Evolution`; this module wires the
+configuration to it and records every step.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from activeshell.activity import make_activity
+from activeshell.errors import ParameterError
+from activeshell.fem.geometry import element_geometry
+from activeshell.geometry import eighth_sphere, ellipsoid, load_mesh, sphere
+from activeshell.geometry.generate import flat_patch
+from activeshell.geometry.normals import nodal_normals
+from activeshell.geometry.symmetry import SymmetryPlane, reference_point
+from activeshell.io.config import Config, load_config
+from activeshell.io.formula import Formula
+from activeshell.io.run import RunDirectory, load_checkpoint
+from activeshell.model.parameters import Material, Terms
+from activeshell.solver.evolution import Evolution, State, StepRecord, TimeControl
+from activeshell.solver.step import ShellSolver
+from activeshell.solver.volume import make_volume_program
+
+Callback = Callable[[StepRecord, dict], None]
+
+
+@dataclass
+class RunSummary:
+    directory: Path | None
+    steps: int
+    time: float
+    wall_time: float
+    rows: list[dict]
+
+
+def build_mesh(config: Config):
+    g = config.geometry
+    if g.shape == "sphere":
+        return sphere(g.radius, g.h)
+    if g.shape == "eighth_sphere":
+        return eighth_sphere(g.radius, g.h)
+    if g.shape == "ellipsoid":
+        return ellipsoid(g.semi_axes, g.h)
+    if g.shape == "flat_patch":
+        return flat_patch(g.size, g.h)
+    planes = tuple(SymmetryPlane.parse(p) for p in g.symmetry)
+    return load_mesh(g.path, symmetry_planes=planes)
+
+
+class Simulation:
+    """Configuration -> mesh, solver, volume program and the time loop."""
+
+    def __init__(self, config: Config) -> None:
+        self.config = config
+        m, n = config.material, config.numerics
+        self.material = Material(m.viscosity, m.depolymerization, m.polymerization,
+                                 n.shear_penalty)
+        switches = {name: False for name in n.terms_off}
+        self.terms = Terms(coupling=n.coupling, **switches)
+        self.activity = make_activity(config.activity.kind, **config.activity.settings())
+        t = config.time
+        self.control = TimeControl(t.dt, t.t_end, t.adaptive, t.cfl, t.max_thickness_change,
+                                   t.dt_min, t.thickness_scheme)
+        self.solver = ShellSolver(self.material, self.terms, n.solver, n.quadrature_degree,
+                                  planar=config.geometry.shape == "flat_patch")
+        self.evolution = Evolution(self.solver, self.activity,
+                                   make_volume_program(config.volume.mode, config.volume.formula),
+                                   self.control)
+
+    @classmethod
+    def from_file(cls, path: str | Path, overrides: list[str] | None = None) -> Simulation:
+        return cls(load_config(path, overrides))
+
+    def initial_state(self) -> State:
+        mesh = build_mesh(self.config)
+        T0 = self.config.material.initial_thickness
+        if T0 is None:
+            if self.config.geometry.shape in ("sphere", "eighth_sphere"):
+                T0 = self.material.steady_thickness(self.config.geometry.radius)
+            elif self.material.depolymerization > 0:
+                T0 = self.material.polymerization / self.material.depolymerization
+            else:
+                raise ParameterError("material.initial_thickness is required when k_d = 0")
+        if isinstance(T0, str):
+            x = mesh.nodes
+            thickness = np.broadcast_to(Formula(T0, ("x", "y", "z"))(x=x[:, 0], y=x[:, 1],
+                                                                     z=x[:, 2]),
+                                        (mesh.n_nodes,)).astype(float)
+        else:
+            thickness = np.full(mesh.n_nodes, float(T0))
+        if not np.all(np.isfinite(thickness)) or thickness.min() <= 0:
+            raise ParameterError("material.initial_thickness must be positive everywhere")
+        return State(0, 0.0, mesh, thickness, self.control.dt)
+
+    # -- one step and its record --------------------------------------------------------------
+    def record_row(self, rec: StepRecord, wall: float) -> dict:
+        state, res, mesh = rec.state, rec.result, rec.state.mesh
+        geo = element_geometry(mesh, self.solver.quadrature_degree)
+        Tq = np.einsum("qa,ea->eq", geo.p2, state.thickness[mesh.triangles])
+        area_sim = float(geo.weights.sum())
+        t = res.totals
+        d_total = t["D_stretch"] + t["D_bend"]
+        active_in = sum(t[k] for k in t if k.startswith("P_") and k not in (
+            "P_pressure", "P_turnover", "P_contractile", "P_active_bending"))
+        corners = mesh.nodes[: mesh.n_vertices]
+        centre = (geo.points * geo.weights[..., None]).sum(axis=(0, 1)) / area_sim
+        for plane in mesh.symmetry_planes:
+            centre[plane.axis] = reference_point((plane,))[plane.axis]
+        radii = np.linalg.norm(corners - centre, axis=1)
+        row = {
+            "time": state.time, "step": state.step, "dt": rec.dt,
+            "volume": rec.volume, "area": rec.area, "pressure": res.pressure,
+            "volume_rate": res.volume_rate,
+            "thickness_mean": float((Tq * geo.weights).sum() / area_sim),
+            "thickness_min": float(state.thickness.min()),
+            "thickness_max": float(state.thickness.max()),
+            "cortex_volume": float((Tq * geo.weights).sum()) * mesh.multiplicity,
+            "D_stretch": t["D_stretch"], "D_bend": t["D_bend"], "D_cross": t["D_cross"],
+            "D_shear": t["D_shear"],
+            "P_turnover": t["P_turnover"], "P_contractile": t["P_contractile"],
+            "P_active_bending": t["P_active_bending"],
+            "P_turnover_tension": t.get("P_turnover_tension", 0.0),
+            "P_turnover_curvature_tension": t.get("P_turnover_curvature_tension", 0.0),
+            "P_turnover_moment": t.get("P_turnover_moment", 0.0),
+            "P_active_curvature_tension": t.get("P_active_curvature_tension", 0.0),
+            "P_active_moment": t.get("P_active_moment", 0.0),
+            "P_pressure": t["P_pressure"],
+            "bending_dissipation_share": t["D_bend"] / d_total if d_total > 0 else 0.0,
+            "active_bending_share": (t["P_active_bending"] / active_in
+                                     if active_in != 0 else 0.0),
+            "max_speed": float(np.linalg.norm(res.velocity, axis=1).max()),
+            "radius_mean": float(radii.mean()),
+            "radius_spread": float((radii.max() - radii.min()) / radii.mean()),
+            "residual": res.residual, "wall_time": wall,
+        }
+        return row
+
+    def write_fields(self, run: RunDirectory, rec: StepRecord) -> None:
+        mesh, res = rec.state.mesh, rec.result
+        node = {"velocity": res.velocity, "director": nodal_normals(mesh),
+                "thickness": rec.state.thickness, "activity": self.activity(mesh.nodes),
+                "mean_curvature": rec.mean_curvature, "divergence": rec.divergence}
+        run.fields.write(rec.state.step, rec.state.time, mesh.nodes, mesh.triangles, node,
+                         dict(res.densities))
+
+    # -- the loop -----------------------------------------------------------------------------
+    def run(self, out: str | Path | None = None, callbacks: tuple[Callback, ...] = (),
+            state: State | None = None, run_dir: RunDirectory | None = None,
+            progress: bool | None = None) -> RunSummary:
+        """Run to ``t_end``; with ``out`` everything is written to a run directory."""
+        if run_dir is None and out is not None:
+            run_dir = RunDirectory(out)
+            run_dir.create(self.config.to_toml())
+        state = state or self.initial_state()
+        out_cfg = self.config.output
+        show = out_cfg.progress if progress is None else progress
+        bar = _progress(self.control.t_end, state.time, show)
+        rows: list[dict] = []
+        start = time.perf_counter()
+        if run_dir is not None:
+            run_dir.manifest["n_dofs"] = 3 * state.mesh.n_nodes + 2 * state.mesh.n_edges
+            run_dir.manifest["solver"] = self.solver.linear.name
+        try:
+            while True:
+                dt = self.evolution.step_size(state)
+                last = dt <= 1e-12 * self.control.dt
+                t0 = time.perf_counter()
+                rec = self.evolution.snapshot(state, 0.0 if last else dt)
+                row = self.record_row(rec, time.perf_counter() - t0)
+                rows.append(row)
+                if run_dir is not None:
+                    run_dir.append_row(row)
+                    run_dir.add_timings(rec.result.timings)
+                    every = out_cfg.fields_every
+                    if every and (state.step % every == 0 or last):
+                        self.write_fields(run_dir, rec)
+                for cb in callbacks:
+                    cb(rec, row)
+                if last:
+                    break
+                state = self.evolution.update(rec)
+                bar.update(dt, row)
+                if run_dir is not None and out_cfg.checkpoint_every and (
+                        state.step % out_cfg.checkpoint_every == 0):
+                    run_dir.save_checkpoint(state)
+                    run_dir.manifest["steps"] = state.step
+                    run_dir.write_manifest()
+        except KeyboardInterrupt:
+            if run_dir is not None:
+                run_dir.save_checkpoint(state)
+                run_dir.manifest["status"] = "interrupted"
+                run_dir.write_manifest()
+            raise
+        except Exception as exc:
+            if run_dir is not None:
+                run_dir.manifest["status"] = "failed"
+                run_dir.manifest["error"] = f"{type(exc).__name__}: {exc}"
+                run_dir.write_manifest()
+            raise
+        finally:
+            bar.close()
+        wall = time.perf_counter() - start
+        if run_dir is not None:
+            run_dir.save_checkpoint(state)
+            run_dir.manifest.update({"status": "completed", "steps": state.step,
+                                     "final_time": state.time})
+            run_dir.manifest["wall_time"] = run_dir.manifest.get("wall_time", 0.0) + wall
+            run_dir.write_manifest()
+        return RunSummary(run_dir.path if run_dir else None, state.step, state.time, wall, rows)
+
+
+def resume(path: str | Path, progress: bool | None = None) -> RunSummary:
+    """Continue a run from its newest checkpoint (the time series is cut back to it)."""
+    run_dir = RunDirectory(path)
+    config = load_config(run_dir.path / "config.toml")
+    ckpt = run_dir.latest_checkpoint()
+    sim = Simulation(config)
+    if ckpt is None:
+        state = sim.initial_state()
+    else:
+        state = load_checkpoint(ckpt)
+    run_dir.reopen(state.step)
+    return sim.run(state=state, run_dir=run_dir, progress=progress)
+
+
+class _progress:
+    """A tqdm bar over simulated time showing Δt, volume and pressure (no-op if disabled)."""
+
+    def __init__(self, t_end: float, t0: float, enabled: bool) -> None:
+        self.bar = None
+        if enabled:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=t_end, initial=t0, unit="t", unit_scale=False,
+                            bar_format="{l_bar}{bar}| t={n:.3f}/{total:.3f} [{elapsed}<"
+                                       "{remaining}] {postfix}")
+
+    def update(self, dt: float, row: dict) -> None:
+        if self.bar is not None:
+            self.bar.set_postfix_str(f"dt={row['dt']:.3g} V={row['volume']:.4f} "
+                                     f"P={row['pressure']:.4g}", refresh=False)
+            self.bar.update(dt)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()

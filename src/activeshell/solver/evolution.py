@@ -1,0 +1,182 @@
+"""Time evolution: solve, update the thickness, move the surface (section "System evolution").
+
+One step from ``t_n`` to ``t_{n+1} = t_n + Δt``:
+
+1. solve ``(U, ω, P)`` on ``x_n`` with ``T_n`` (the pressure is chosen so that the moved
+   surface encloses the volume the program prescribes at ``t_{n+1}``);
+2. thickness, semi-implicit ``eq:thickness_discrete``:
+   ``(T_{n+1} - T_n)/Δt = -T_{n+1} a:Δ_{n+1} - T_{n+1} k_d + v_p (1 - H_n T_{n+1})``,
+   with a:Δ and H projected onto the P2 nodes (the nodes move with the material, so this is
+   the material derivative);
+3. geometry ``x_{n+1} = x_n + Δt U`` (``eq:geometry-update``); the director is reset to the new
+   normal, which the next solve recomputes from the geometry.
+
+With ``adaptive`` time stepping the next Δt is the largest one with
+``max|U| Δt <= cfl · h_min`` and ``max|Ṫ/T| Δt <= max_thickness_change``, at most ``dt_max``
+and growing by at most 1.5× per step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from activeshell.activity import Activity
+from activeshell.errors import ParameterError
+from activeshell.fem.geometry import element_geometry
+from activeshell.fem.projection import P2Projector
+from activeshell.geometry.measures import enclosed_volume, surface_area
+from activeshell.geometry.mesh import SurfaceMesh
+from activeshell.model.parameters import Material
+from activeshell.solver.step import ShellSolver, StepResult
+from activeshell.solver.volume import VolumeProgram
+
+
+@dataclass(frozen=True)
+class TimeControl:
+    """Fixed or adaptive time step (``dt`` is the fixed / maximum step)."""
+
+    dt: float
+    t_end: float
+    adaptive: bool = False
+    cfl: float = 0.25
+    max_thickness_change: float = 0.05
+    dt_min: float = 1e-6
+    thickness_scheme: str = "semi_implicit"
+
+    def __post_init__(self) -> None:
+        if self.thickness_scheme not in THICKNESS_SCHEMES:
+            raise ParameterError(f"unknown thickness scheme {self.thickness_scheme!r}; choose "
+                                 f"one of {', '.join(THICKNESS_SCHEMES)}")
+
+
+THICKNESS_SCHEMES = ("semi_implicit", "exponential")
+
+
+@dataclass(frozen=True, eq=False)
+class State:
+    """Everything needed to continue a run: time, geometry, thickness, next step size."""
+
+    step: int
+    time: float
+    mesh: SurfaceMesh
+    thickness: np.ndarray
+    dt: float
+    extras: dict = field(default_factory=dict)
+
+
+@dataclass(eq=False)
+class StepRecord:
+    """The snapshot at ``state.time`` (before the update) and the step size taken from it."""
+
+    state: State
+    result: StepResult
+    dt: float
+    volume: float
+    area: float
+    divergence: np.ndarray      # a:Δ at the nodes
+    mean_curvature: np.ndarray  # H at the nodes
+
+
+class Evolution:
+    """Advances a :class:`State` by one step; the step is a function ``state -> state``."""
+
+    def __init__(self, solver: ShellSolver, activity: Activity, volume: VolumeProgram,
+                 control: TimeControl) -> None:
+        self.solver = solver
+        self.activity = activity
+        self.volume = volume
+        self.control = control
+        self._projector: tuple[np.ndarray, P2Projector] | None = None
+
+    @property
+    def material(self) -> Material:
+        return self.solver.material
+
+    def _project(self, mesh, geo, values):
+        if self._projector is None or self._projector[0] is not mesh.triangles:
+            self._projector = (mesh.triangles, P2Projector(mesh))
+        return self._projector[1](geo, values)
+
+    def snapshot(self, state: State, dt: float) -> StepRecord:
+        """Solve at ``state`` for a step of size ``dt`` (``dt = 0``: rate constraint only)."""
+        mesh = state.mesh
+        volume = enclosed_volume(mesh)
+        area = surface_area(mesh) * mesh.multiplicity
+        t1 = state.time + dt
+        if dt > 0:
+            target = self.volume(state.time, t1, volume, area)
+            res = self.solver.solve(mesh, state.thickness, self.activity,
+                                    volume_rate=None if target is None else 0.0,
+                                    volume_target=None if target is None else (target, dt))
+        else:
+            # final snapshot: the instantaneous rate the program prescribes
+            eps = 1e-6 * max(self.control.dt, 1e-12)
+            target = self.volume(state.time, state.time + eps, volume, area)
+            rate = None if target is None else (target - volume) / eps
+            res = self.solver.solve(mesh, state.thickness, self.activity, volume_rate=rate)
+        geo = element_geometry(mesh, self.solver.quadrature_degree)
+        div_q = res.strain_rates[..., 0] + res.strain_rates[..., 1]
+        nodal = self._project(mesh, geo, np.stack([div_q, res.mean_curvature], axis=-1))
+        return StepRecord(state, res, dt, volume, area, nodal[:, 0], nodal[:, 1])
+
+    def thickness_rate(self, record: StepRecord) -> np.ndarray:
+        """``Ṫ = -T a:Δ - T k_d + v_p (1 - H T)`` at the nodes (eq:thickness)."""
+        T = record.state.thickness
+        m = self.material
+        return (-T * record.divergence - T * m.depolymerization
+                + m.polymerization * (1.0 - record.mean_curvature * T))
+
+    def update(self, record: StepRecord) -> State:
+        """Apply the thickness and geometry updates of the snapshot's step."""
+        state, dt = record.state, record.dt
+        thickness = self.new_thickness(record)
+        mesh = state.mesh.with_nodes(state.mesh.nodes + dt * record.result.velocity)
+        return replace(state, step=state.step + 1, time=state.time + dt, mesh=mesh,
+                       thickness=thickness, dt=self.next_dt(record, dt))
+
+    def new_thickness(self, record: StepRecord) -> np.ndarray:
+        """``T_{n+1}`` from ``Ṫ = -λ T + v_p``, ``λ = a:Δ_{n+1} + k_d + v_p H_n``.
+
+        ``semi_implicit`` is eq:thickness_discrete, ``T_{n+1} = (T_n + Δt v_p)/(1 + Δt λ)``;
+        ``exponential`` integrates the same linear equation exactly over the step,
+        ``T_{n+1} = T_n e^{-λΔt} + v_p Δt φ(-λΔt)`` with ``φ(z) = (e^z - 1)/z`` — same data,
+        a smaller first-order error, and positive for any Δt.
+        """
+        state, dt, m = record.state, record.dt, self.material
+        lam = record.divergence + m.depolymerization + m.polymerization * record.mean_curvature
+        if self.control.thickness_scheme == "exponential":
+            z = -lam * dt
+            small = np.abs(z) < 1e-8
+            phi = np.where(small, 1.0 + 0.5 * z, np.expm1(z) / np.where(small, 1.0, z))
+            return state.thickness * np.exp(z) + dt * m.polymerization * phi
+        denom = 1.0 + dt * lam
+        if np.any(denom <= 0):
+            raise ParameterError(
+                f"time step {dt:g} too large at t = {state.time:g}: the semi-implicit thickness "
+                "update loses positivity (strong compression); reduce time.dt, use adaptive "
+                "steps or time.thickness_scheme = 'exponential'")
+        return (state.thickness + dt * m.polymerization) / denom
+
+    def next_dt(self, record: StepRecord, dt: float) -> float:
+        c = self.control
+        if not c.adaptive:
+            return c.dt
+        h = record.state.mesh.mean_edge_length() * 0.5
+        speed = float(np.abs(record.result.velocity).max())
+        rate = float(np.abs(self.thickness_rate(record) / record.state.thickness).max())
+        limits = [c.dt, 1.5 * max(dt, c.dt_min)]
+        if speed > 0:
+            limits.append(c.cfl * h / speed)
+        if rate > 0:
+            limits.append(c.max_thickness_change / rate)
+        return max(min(limits), c.dt_min)
+
+    def step_size(self, state: State) -> float:
+        """The step to take from ``state`` (clipped so that ``t_end`` is hit exactly)."""
+        remaining = self.control.t_end - state.time
+        dt = min(state.dt, remaining)
+        if remaining - dt < 1e-9 * self.control.dt:
+            dt = remaining
+        return dt
