@@ -164,7 +164,7 @@ class Simulation:
         state = state or self.initial_state()
         out_cfg = self.config.output
         show = out_cfg.progress if progress is None else progress
-        bar = _progress(self.control.t_end, state.time, show)
+        bar = _Progress(self.control.t_end, state.time, show)
         rows: list[dict] = []
         start = time.perf_counter()
         if run_dir is not None:
@@ -233,7 +233,7 @@ def resume(path: str | Path, progress: bool | None = None) -> RunSummary:
     return sim.run(state=state, run_dir=run_dir, progress=progress)
 
 
-class _progress:
+class _Progress:
     """A tqdm bar over simulated time showing Δt, volume and pressure (no-op if disabled)."""
 
     def __init__(self, t_end: float, t0: float, enabled: bool) -> None:

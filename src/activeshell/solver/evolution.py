@@ -106,15 +106,13 @@ class Evolution:
         area = surface_area(mesh) * mesh.multiplicity
         t1 = state.time + dt
         if dt > 0:
-            target = self.volume(state.time, t1, volume, area)
+            target = self.volume.target(state.time, t1, volume, area)
             res = self.solver.solve(mesh, state.thickness, self.activity,
                                     volume_rate=None if target is None else 0.0,
                                     volume_target=None if target is None else (target, dt))
         else:
             # final snapshot: the instantaneous rate the program prescribes
-            eps = 1e-6 * max(self.control.dt, 1e-12)
-            target = self.volume(state.time, state.time + eps, volume, area)
-            rate = None if target is None else (target - volume) / eps
+            rate = self.volume.rate(state.time, volume, area)
             res = self.solver.solve(mesh, state.thickness, self.activity, volume_rate=rate)
         geo = element_geometry(mesh, self.solver.quadrature_degree)
         div_q = res.strain_rates[..., 0] + res.strain_rates[..., 1]

@@ -10,14 +10,24 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 
 from scipy.integrate import quad
 
 from activeshell.errors import ParameterError
 from activeshell.io.formula import Formula
 
-VolumeProgram = Callable[[float, float, float, float], "float | None"]
 VOLUME_MODES = ("conserved", "rate", "normal_velocity", "target", "none")
+
+
+@dataclass(frozen=True)
+class VolumeProgram:
+    """``target(t0, t1, V0, A0)``: whole-cell volume at the end of a step (None: free);
+    ``rate(t, V, A)``: the instantaneous dV/dt the program prescribes (None: free)."""
+
+    mode: str
+    target: Callable[[float, float, float, float], float | None]
+    rate: Callable[[float, float, float], float | None]
 
 
 def make_volume_program(mode: str, formula: str | None = None) -> VolumeProgram:
@@ -32,14 +42,18 @@ def make_volume_program(mode: str, formula: str | None = None) -> VolumeProgram:
         raise ParameterError(f"volume mode {mode!r} takes no formula (got {formula!r})")
     f = Formula(formula, ("t",)) if formula is not None else None
 
+    def value(t: float) -> float:
+        return float(f(t=t))
+
     def integral(t0: float, t1: float) -> float:
-        return quad(lambda t: float(f(t=t)), t0, t1, epsabs=1e-14, epsrel=1e-12)[0]
+        return quad(value, t0, t1, epsabs=1e-14, epsrel=1e-12)[0]
 
     if mode == "conserved":
-        return lambda t0, t1, V0, A0: V0
+        return VolumeProgram(mode, lambda t0, t1, V0, A0: V0, lambda t, V, A: 0.0)
     if mode == "rate":
         # dV/dt = f(t)
-        return lambda t0, t1, V0, A0: V0 + integral(t0, t1)
+        return VolumeProgram(mode, lambda t0, t1, V0, A0: V0 + integral(t0, t1),
+                             lambda t, V, A: value(t))
     if mode == "normal_velocity":
         # dV/dt = u_n(t) A(t) with A ∝ V^(2/3) over the step (exact for a sphere: R' = u_n)
         def normal_velocity(t0, t1, V0, A0):
@@ -48,12 +62,16 @@ def make_volume_program(mode: str, formula: str | None = None) -> VolumeProgram:
             if root <= 0:
                 raise ParameterError(f"the normal-velocity program collapses the cell at t = {t1}")
             return root**3
-        return normal_velocity
+        return VolumeProgram(mode, normal_velocity, lambda t, V, A: value(t) * A)
     if mode == "target":
         def target(t0, t1, V0, A0):
-            value = float(f(t=t1))
-            if not math.isfinite(value) or value <= 0:
-                raise ParameterError(f"target volume {value} at t = {t1} is not positive")
-            return value
-        return target
-    return lambda t0, t1, V0, A0: None
+            v = value(t1)
+            if not math.isfinite(v) or v <= 0:
+                raise ParameterError(f"target volume {v} at t = {t1} is not positive")
+            return v
+
+        def derivative(t, V, A):
+            h = 1e-5 * max(1.0, abs(t))
+            return (value(t + h) - value(t - h)) / (2 * h)
+        return VolumeProgram(mode, target, derivative)
+    return VolumeProgram(mode, lambda t0, t1, V0, A0: None, lambda t, V, A: None)

@@ -1,0 +1,98 @@
+"""Configuration: defaults, overrides, and a clear message for each kind of mistake."""
+
+import tomllib
+
+import pytest
+
+from activeshell.io.config import ConfigError, Config, apply_override, load_config, parse_config
+from activeshell.io.formula import Formula
+from activeshell.errors import ParameterError
+
+
+def test_defaults_are_complete_and_roundtrip():
+    cfg = parse_config({})
+    again = parse_config(tomllib.loads(cfg.to_toml()))
+    assert again == cfg
+    assert cfg.numerics.shear_penalty == 100.0 and cfg.volume.mode == "conserved"
+
+
+def test_override_parses_toml_values():
+    data = {}
+    apply_override(data, "time.t_end=0.5")
+    apply_override(data, 'activity.kind="gaussian_band"')
+    apply_override(data, "activity.axis=[0, 1, 0]")
+    apply_override(data, "time.adaptive=true")
+    cfg = parse_config(data)
+    assert cfg.time.t_end == 0.5 and cfg.time.adaptive is True
+    assert cfg.activity.axis == (0.0, 1.0, 0.0)
+
+
+MISTAKES = [
+    ({"time": {"dt": -0.1}}, r"time\.dt: must be greater than 0 \(got -0.1\)"),
+    ({"tiem": {"dt": 0.1}}, r"tiem: unknown key"),
+    ({"time": {"dtt": 0.1}}, r"time\.dtt: unknown key"),
+    ({"time": {"dt": "fast"}}, r"time\.dt: .*valid number"),
+    ({"material": {"viscosity": 0.0}}, r"material\.viscosity: must be greater than 0"),
+    ({"material": {"viscosity": -1.0}}, r"material\.viscosity: must be greater than 0"),
+    ({"material": {"initial_thickness": 1.5}}, r"initial_thickness = 1.5 must be smaller than "
+                                               r"the radius"),
+    ({"material": {"initial_thickness": -0.02}}, r"material\.initial_thickness: must be > 0"),
+    ({"time": {"dt": 0.5, "t_end": 1.0}}, r"time\.dt = 0.5 is too large.*turnover time"),
+    ({"time": {"dt": 2.0, "t_end": 1.0}}, r"dt = 2.0 is larger than t_end = 1.0"),
+    ({"activity": {"kind": "gausian_band"}}, r"unknown activity kind 'gausian_band'.*did you "
+                                             r"mean 'gaussian_band'"),
+    ({"volume": {"mode": "rate"}}, r"mode 'rate' needs volume\.formula"),
+    ({"volume": {"mode": "rate", "formula": "2*t +"}}, r"does not parse"),
+    ({"volume": {"mode": "rate", "formula": "open('x')"}}, r"function 'open' is not allowed"),
+    ({"volume": {"mode": "target", "formula": "V0*t"}}, r"name 'V0' is not allowed"),
+    ({"volume": {"mode": "conserved", "formula": "t"}}, r"mode 'conserved' takes no formula"),
+    ({"volume": {"mode": "squeeze"}}, r"volume\.mode: Input should be 'conserved'"),
+    ({"geometry": {"shape": "cube"}}, r"geometry\.shape: Input should be 'sphere'"),
+    ({"geometry": {"shape": "file"}}, r"needs geometry\.path"),
+    ({"geometry": {"h": 0}}, r"geometry\.h: must be greater than 0"),
+    ({"numerics": {"terms_off": ["bendng"]}}, r"unknown term\(s\) \['bendng'\]"),
+    ({"output": {"fields_every": -1}}, r"output\.fields_every: must be greater than or equal"),
+    ({"geometry": {"shape": "flat_patch"}}, r"flat patch encloses no volume"),
+    ({"activity": {"axis": [0, 0, 0]}}, r"activity\.axis: must be a non-zero vector"),
+]
+
+
+@pytest.mark.parametrize("data,message", MISTAKES, ids=[m[1][:40] for m in MISTAKES])
+def test_each_mistake_is_named(data, message):
+    with pytest.raises(ConfigError, match=message):
+        parse_config(data)
+
+
+def test_several_mistakes_are_all_reported():
+    with pytest.raises(ConfigError) as info:
+        parse_config({"time": {"dt": -1, "t_end": -2}, "bogus": {}})
+    text = str(info.value)
+    assert "time.dt" in text and "time.t_end" in text and "bogus: unknown key" in text
+
+
+def test_file_errors(tmp_path):
+    with pytest.raises(ConfigError, match="not found"):
+        load_config(tmp_path / "none.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[time\ndt = 1")
+    with pytest.raises(ConfigError, match="not valid TOML"):
+        load_config(bad)
+    good = tmp_path / "good.toml"
+    good.write_text("[time]\ndt = 0.01\n")
+    with pytest.raises(ConfigError, match="section.key=value"):
+        load_config(good, ["t_end=3"])
+    assert load_config(good, ["time.t_end=3"]).time.t_end == 3.0
+
+
+def test_formula_is_safe_and_vectorised():
+    import numpy as np
+
+    f = Formula("0.442*5*exp(-5*(t-2))/(1+exp(-5*(t-2)))**2")
+    assert f(t=2.0) == pytest.approx(0.442 * 5 / 4)
+    assert np.allclose(f(t=np.array([2.0, 2.0])), 0.5525)
+    for bad, token in [("__import__('os')", "__import__"), ("t.real", "t.real"),
+                       ("[t]", "[t]"), ("t if t else 1", "t if t else 1")]:
+        with pytest.raises(ParameterError, match=f"'{token}'".replace("[", r"\[")
+                           .replace("]", r"\]").replace("(", r"\(").replace(")", r"\)")):
+            Formula(bad)
+    assert isinstance(Config(), Config)

@@ -1,0 +1,99 @@
+"""Time evolution: the hypo-osmotic shock against eq:ode_T, volume programs, flat-sheet growth."""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from activeshell.fem.geometry import element_geometry
+from activeshell.io.config import load_config, parse_config
+from activeshell.simulation import Simulation
+
+KD, VP = 4.0, 0.08
+
+
+def _sigmoid(s):
+    return 1.0 / (1.0 + np.exp(-s))
+
+
+def _u_n(t):
+    return 0.442 * 5 * np.exp(-5 * (t - 2)) / (1 + np.exp(-5 * (t - 2))) ** 2
+
+
+def _hypo(overrides):
+    sim = Simulation(load_config("examples/hypo_osmotic.toml",
+                                 ['geometry.shape="eighth_sphere"', "geometry.h=0.1",
+                                  "output.progress=false", *overrides]))
+    rows = sim.run(None, progress=False).rows
+    t = np.array([r["time"] for r in rows])
+    V = np.array([r["volume"] for r in rows])
+    T = np.array([r["thickness_mean"] for r in rows])
+    R0 = (3 * V[0] / (4 * np.pi)) ** (1 / 3)
+    # for a sphere the mean normal velocity is dR/dt, so R(t) is known in closed form
+    R = lambda s: R0 + 0.442 * (_sigmoid(5 * (s - 2)) - _sigmoid(-10))  # noqa: E731
+    ode = solve_ivp(lambda s, y: [-y[0] * (2 * _u_n(s) / R(s) + KD - VP / y[0] - VP / R(s))],
+                    (0, 5), [0.0204], rtol=1e-11, atol=1e-14, dense_output=True)
+    return rows, t, V, T, R, ode
+
+
+@pytest.mark.parametrize("dt,scheme", [(0.02, "semi_implicit"), (0.05, "exponential")])
+def test_hypo_osmotic_shock_follows_the_thickness_ode(dt, scheme):
+    # The error is the time discretisation of the thickness update: the same scheme applied to
+    # the scalar ODE predicts 0.22 % (semi-implicit, dt = 0.02) and 0.16 % (exponential,
+    # dt = 0.05); with the paper's semi-implicit scheme at the example's dt = 0.05 it is 0.55 %.
+    rows, t, V, T, R, ode = _hypo([f"time.dt={dt}", f'time.thickness_scheme="{scheme}"'])
+    err_T = np.abs(T / ode.sol(t)[0] - 1).max()
+    err_V = np.abs(V / (4 / 3 * np.pi * R(t) ** 3) - 1).max()
+    spread = max(r["radius_spread"] for r in rows)
+    assert t[-1] == pytest.approx(5.0)
+    assert err_T < 5e-3, f"thickness error {err_T:.2e}"
+    assert err_V < 1e-3, f"volume error {err_V:.2e}"
+    assert spread < 1e-3, f"radius spread {spread:.2e}"
+    assert V[-1] / V[0] == pytest.approx((1.442) ** 3, rel=2e-3)  # the cell swells 3×
+
+
+@pytest.mark.parametrize("mode,formula,expected", [
+    ("conserved", None, lambda t, V0: V0),
+    ("rate", "0.3*cos(t)", lambda t, V0: V0 + 0.3 * np.sin(t)),
+    ("target", "4.18879*(1 + 0.1*t)", lambda t, V0: 4.18879 * (1 + 0.1 * t)),
+])
+def test_volume_programs_are_followed_exactly(mode, formula, expected):
+    data = {"geometry": {"shape": "eighth_sphere", "h": 0.2},
+            "activity": {"kind": "gaussian_band", "axis": [0, 0, 1], "overactivity": 5.0},
+            "volume": {"mode": mode} | ({"formula": formula} if formula else {}),
+            "time": {"dt": 0.05, "t_end": 0.5}, "output": {"progress": False}}
+    rows = Simulation(parse_config(data)).run(None, progress=False).rows
+    V0 = rows[0]["volume"]
+    for r in rows[1:]:
+        # exact: the pressure is chosen so that the moved P2 surface encloses the target
+        assert r["volume"] == pytest.approx(expected(r["time"], V0), rel=1e-9)
+
+
+def _growth_rate(zeta: float) -> float:
+    cfg = parse_config({
+        "geometry": {"shape": "flat_patch", "size": [1.0, 0.5], "h": 0.1},
+        "material": {"initial_thickness": "0.02*(1 + 1e-3*cos(pi*x))"},
+        "activity": {"kind": "uniform", "basal": zeta}, "volume": {"mode": "none"},
+        "time": {"dt": 0.004, "t_end": 0.4}, "output": {"progress": False}})
+    times, amps = [], []
+
+    def amplitude(rec, row):
+        mesh = rec.state.mesh
+        geo = element_geometry(mesh)
+        Tq = np.einsum("qa,ea->eq", geo.p2, rec.state.thickness[mesh.triangles])
+        c = np.cos(np.pi * geo.points[..., 0])
+        amps.append((Tq * c * geo.weights).sum() / (c * c * geo.weights).sum())
+        times.append(rec.state.time)
+
+    Simulation(cfg).run(None, callbacks=(amplitude,), progress=False)
+    return np.polyfit(times, np.log(np.abs(amps)), 1)[0]
+
+
+def test_flat_sheet_thickness_instability_threshold():
+    # σ = ζ/(8μ) - k_d/2 (docs/model.md §6): threshold ζ = 4 μ k_d = 16. Measured errors are
+    # 1.4-1.8 % at dt = 0.004 (first order in dt: 3.4-4.3 % at dt = 0.01)
+    zetas = (8.0, 12.0, 20.0, 24.0)
+    rates = [_growth_rate(z) for z in zetas]
+    for z, s in zip(zetas, rates, strict=True):
+        exact = z / 8 - KD / 2
+        assert s == pytest.approx(exact, rel=0.05), f"ζ = {z}: σ = {s:.4f}, theory {exact}"
+    assert rates[1] < 0 < rates[2]

@@ -1,0 +1,118 @@
+"""Run directories: files written, atomic writes, resume after a kill, the CLI."""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from activeshell.cli import main
+from activeshell.io.atomic import atomic_write_text
+
+SMALL = ['geometry.shape="eighth_sphere"', "geometry.h=0.2", "time.t_end=1.0", "time.dt=0.05",
+         "output.fields_every=5", "output.checkpoint_every=3"]
+
+
+def _rows(path: Path) -> list[dict]:
+    with (path / "timeseries.csv").open() as f:
+        return [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
+
+
+def _run_cli(out: Path, extra=()) -> int:
+    args = ["run", "examples/hypo_osmotic.toml", "--out", str(out), "--quiet"]
+    for s in (*SMALL, *extra):
+        args += ["--set", s]
+    return main(args)
+
+
+def test_run_directory_contents(tmp_path):
+    out = tmp_path / "run"
+    assert _run_cli(out) == 0
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "completed" and manifest["steps"] == 20
+    assert manifest["versions"]["numpy"] and manifest["solver"] in ("pardiso", "scipy")
+    assert manifest["timings"]["factor"] > 0
+    rows = _rows(out)
+    required = ("time, dt, volume, area, pressure, thickness_mean, thickness_min, thickness_max, "
+                "D_stretch, D_bend, D_shear, P_turnover, P_contractile, P_active_bending, "
+                "max_speed").split(", ")
+    assert all(c in rows[0] for c in required)
+    assert [r["step"] for r in rows] == list(range(21))
+    assert rows[-1]["time"] == pytest.approx(1.0)
+    text = (out / "config.toml").read_text()
+    assert 'shape = "eighth_sphere"' in text and "shear_penalty = 100.0" in text
+    xdmf = (out / "fields.xdmf").read_text()
+    assert xdmf.count("<Grid Name=\"step") == 5  # steps 0, 5, 10, 15, 20
+    import h5py
+
+    with h5py.File(out / "fields_000010.h5") as f:
+        n = f["geometry"].shape[0]
+        assert f["node/velocity"].shape == (n, 3) and f["node/thickness"].shape == (n,)
+        assert f["topology"].shape[1] == 6 and "cell/D_bend" in f
+    # a second run into the same directory is refused rather than overwriting it
+    assert _run_cli(out) == 2
+
+
+def test_atomic_write_leaves_old_file_on_failure(tmp_path):
+    target = tmp_path / "f.txt"
+    atomic_write_text(target, "old")
+
+    def failing(tmp):
+        tmp.write_text("half")
+        raise RuntimeError("killed")
+
+    from activeshell.io.atomic import atomic_write
+
+    with pytest.raises(RuntimeError):
+        atomic_write(target, failing)
+    assert target.read_text() == "old"
+    assert list(tmp_path.iterdir()) == [target]  # no temporary left behind
+
+
+def test_resume_after_kill_matches_uninterrupted_run(tmp_path):
+    ref = tmp_path / "ref"
+    assert _run_cli(ref) == 0
+    killed = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "activeshell.cli", "run", "examples/hypo_osmotic.toml",
+           "--out", str(killed), "--quiet"]
+    for s in SMALL:
+        cmd += ["--set", s]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        ck = sorted((killed / "checkpoints").glob("step_*.npz")) if killed.exists() else []
+        if ck and int(ck[-1].stem.split("_")[1]) >= 9:
+            break
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    partial = _rows(killed)
+    assert 9 <= len(partial) < 21, "the run should have been killed mid-way"
+    assert main(["resume", str(killed), "--quiet"]) == 0
+    a, b = _rows(ref), _rows(killed)
+    assert len(a) == len(b) == 21
+    for key in ("time", "volume", "pressure", "thickness_mean", "D_stretch", "max_speed"):
+        x, y = np.array([r[key] for r in a]), np.array([r[key] for r in b])
+        assert np.allclose(x, y, rtol=1e-8, atol=1e-14), key
+    manifest = json.loads((killed / "manifest.json").read_text())
+    assert manifest["status"] == "completed" and manifest["resumed"]
+
+
+def test_cli_examples_and_errors(tmp_path, capsys):
+    assert main(["examples"]) == 0
+    listed = capsys.readouterr().out
+    assert "hypo_osmotic" in listed and "hyper_osmotic_eighth" in listed
+    assert main(["examples", "hyper_osmotic", "--to", str(tmp_path)]) == 0
+    assert (tmp_path / "hyper_osmotic.toml").exists()
+    assert main(["examples", "nope", "--to", str(tmp_path)]) == 2
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[time]\ndt = -1\n")
+    assert main(["run", str(bad), "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert "time.dt: must be greater than 0" in err
