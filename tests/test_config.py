@@ -4,9 +4,9 @@ import tomllib
 
 import pytest
 
-from activeshell.io.config import ConfigError, Config, apply_override, load_config, parse_config
-from activeshell.io.formula import Formula
 from activeshell.errors import ParameterError
+from activeshell.io.config import Config, ConfigError, apply_override, load_config, parse_config
+from activeshell.io.formula import Formula
 
 
 def test_defaults_are_complete_and_roundtrip():

@@ -116,3 +116,14 @@ def test_cli_examples_and_errors(tmp_path, capsys):
     assert main(["run", str(bad), "--out", str(tmp_path / "r")]) == 2
     err = capsys.readouterr().err
     assert "time.dt: must be greater than 0" in err
+
+
+def test_plot_and_render(tmp_path):
+    out = tmp_path / "run"
+    assert _run_cli(out, ["time.t_end=0.2", "output.fields_every=2"]) == 0
+    assert main(["plot", str(out)]) == 0
+    assert main(["render", str(out), "--frames", "2"]) == 0
+    for name in ("timeseries.png", "render_thickness.png"):
+        data = (out / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000
+    assert main(["render", str(out), "--field", "nope"]) == 2

@@ -1,7 +1,9 @@
-"""Command line: ``activeshell run | resume | examples``.
+"""Command line: ``activeshell run | resume | plot | render | examples``.
 
     activeshell run CONFIG [--set key=value ...] [--out DIR]
     activeshell resume RUN_DIR
+    activeshell plot RUN_DIR [--out FILE]
+    activeshell render RUN_DIR [--field thickness] [--frames 4] [--out FILE]
     activeshell examples [NAME ...] [--to DIR]
 """
 
@@ -70,6 +72,24 @@ def cmd_examples(args) -> int:
     return 0
 
 
+def cmd_plot(args) -> int:
+    from activeshell.analysis.plots import plot_run
+
+    print(f"wrote {plot_run(args.run_dir, args.out)}")
+    return 0
+
+
+def cmd_render(args) -> int:
+    from activeshell.analysis.render import render_run
+
+    try:
+        out = render_run(args.run_dir, args.field, args.frames, args.out)
+    except (FileNotFoundError, KeyError) as exc:
+        raise ActiveShellError(str(exc).strip("'\"")) from None
+    print(f"wrote {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="activeshell",
                                      description="Thin viscous active shell simulations.")
@@ -85,6 +105,16 @@ def build_parser() -> argparse.ArgumentParser:
     res.add_argument("run_dir")
     res.add_argument("--quiet", action="store_true")
     res.set_defaults(func=cmd_resume)
+    plot = sub.add_parser("plot", help="plot a run's time series to PNG")
+    plot.add_argument("run_dir")
+    plot.add_argument("--out", help="PNG file (default RUN_DIR/timeseries.png)")
+    plot.set_defaults(func=cmd_plot)
+    ren = sub.add_parser("render", help="off-screen render of field frames to PNG")
+    ren.add_argument("run_dir")
+    ren.add_argument("--field", default="thickness", help="node field to colour by")
+    ren.add_argument("--frames", type=int, default=4, help="number of frames side by side")
+    ren.add_argument("--out", help="PNG file (default RUN_DIR/render_<field>.png)")
+    ren.set_defaults(func=cmd_render)
     ex = sub.add_parser("examples", help="list the bundled configs, or copy some")
     ex.add_argument("names", nargs="*")
     ex.add_argument("--to", help="directory to copy into (default: current)")

@@ -44,17 +44,32 @@ class RunSummary:
 
 
 def build_mesh(config: Config):
+    """The initial surface of ``config.geometry`` (with its optional random noise)."""
     g = config.geometry
     if g.shape == "sphere":
-        return sphere(g.radius, g.h)
-    if g.shape == "eighth_sphere":
-        return eighth_sphere(g.radius, g.h)
-    if g.shape == "ellipsoid":
-        return ellipsoid(g.semi_axes, g.h)
-    if g.shape == "flat_patch":
-        return flat_patch(g.size, g.h)
-    planes = tuple(SymmetryPlane.parse(p) for p in g.symmetry)
-    return load_mesh(g.path, symmetry_planes=planes)
+        mesh = sphere(g.radius, g.h)
+    elif g.shape == "eighth_sphere":
+        mesh = eighth_sphere(g.radius, g.h)
+    elif g.shape == "ellipsoid":
+        mesh = ellipsoid(g.semi_axes, g.h)
+    elif g.shape == "flat_patch":
+        mesh = flat_patch(g.size, g.h)
+    else:
+        planes = tuple(SymmetryPlane.parse(p) for p in g.symmetry)
+        mesh = load_mesh(g.path, symmetry_planes=planes)
+    return perturb(mesh, g.noise, g.seed) if g.noise > 0 else mesh
+
+
+def perturb(mesh, amplitude: float, seed: int = 0):
+    """Move the corners along their normals by ``amplitude × size × N(0, 1)``; edge nodes follow
+    the mean of their corners. Nodes on mirror planes stay on them (their normal is in-plane)."""
+    rng = np.random.default_rng(seed)
+    size = float(np.ptp(mesh.nodes, axis=0).max())
+    n = nodal_normals(mesh)
+    s = np.empty(mesh.n_nodes)
+    s[: mesh.n_vertices] = amplitude * size * rng.standard_normal(mesh.n_vertices)
+    s[mesh.n_vertices:] = s[mesh.edges].mean(axis=1)
+    return mesh.with_nodes(mesh.nodes + s[:, None] * n)
 
 
 class Simulation:

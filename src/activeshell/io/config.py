@@ -42,6 +42,9 @@ class GeometryConfig(_Section):
     path: str | None = Field(None, description="mesh file for shape = 'file'")
     symmetry: list[Literal["x", "y", "z"]] = Field(
         default_factory=list, description="mirror planes through 0 for shape = 'file'")
+    noise: float = Field(0.0, ge=0, lt=0.1, description="random normal displacement of the "
+                         "initial nodes, relative to the cell size (seeds buckling)")
+    seed: int = Field(0, description="random seed of the noise")
 
     @model_validator(mode="after")
     def _check(self):
@@ -56,9 +59,9 @@ class GeometryConfig(_Section):
 
 
 class MaterialConfig(_Section):
-    viscosity: float = Field(1.0, gt=0)
-    depolymerization: float = Field(4.0, ge=0)
-    polymerization: float = Field(0.08, ge=0)
+    viscosity: float = Field(1.0, gt=0, description="μ, cortex shear viscosity")
+    depolymerization: float = Field(4.0, ge=0, description="k_d, bulk depolymerisation rate")
+    polymerization: float = Field(0.08, ge=0, description="v_p, polymerisation speed")
     initial_thickness: float | str | None = Field(
         None, description="number, formula in x, y, z, or None for the steady thickness")
 
@@ -76,12 +79,13 @@ class MaterialConfig(_Section):
 
 
 class ActivityConfig(_Section):
-    kind: str = "uniform"
-    basal: float = 1.0
-    overactivity: float = 20.0
-    width: float = Field(0.15, gt=0)
-    axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
-    center: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    kind: str = Field("uniform", description="uniform or gaussian_band")
+    basal: float = Field(1.0, description="ζ0, basal active tension")
+    overactivity: float = Field(20.0, description="δζ, peak of the band")
+    width: float = Field(0.15, gt=0, description="w, band width")
+    axis: tuple[float, float, float] = Field((0.0, 0.0, 1.0), description="band-plane normal")
+    center: tuple[float, float, float] = Field((0.0, 0.0, 0.0),
+                                               description="point of the band plane")
 
     @field_validator("kind")
     @classmethod
@@ -130,12 +134,13 @@ class VolumeConfig(_Section):
 class TimeConfig(_Section):
     dt: float = Field(0.02, gt=0, description="time step (maximum step if adaptive)")
     t_end: float = Field(1.0, gt=0)
-    adaptive: bool = False
+    adaptive: bool = Field(False, description="limit dt by cfl and max_thickness_change")
     cfl: float = Field(0.25, gt=0, le=1.0, description="max |U| dt / h (adaptive)")
     max_thickness_change: float = Field(0.05, gt=0, lt=1.0,
                                         description="max relative thickness change per step")
     dt_min: float = Field(1e-6, gt=0)
-    thickness_scheme: Literal["semi_implicit", "exponential"] = "semi_implicit"
+    thickness_scheme: Literal["semi_implicit", "exponential"] = Field(
+        "semi_implicit", description="eq:thickness_discrete, or its exact exponential form")
 
     @model_validator(mode="after")
     def _check(self):
@@ -147,13 +152,14 @@ class TimeConfig(_Section):
 class OutputConfig(_Section):
     fields_every: int = Field(10, ge=0, description="write fields every N steps (0: never)")
     checkpoint_every: int = Field(10, ge=0, description="checkpoint every M steps (0: never)")
-    progress: bool = True
+    progress: bool = Field(True, description="progress bar")
 
 
 class NumericsConfig(_Section):
-    shear_penalty: float = Field(100.0, gt=0)
-    coupling: Literal["paper", "symmetric"] = "paper"
-    solver: Literal["auto", "pardiso", "scipy"] = "auto"
+    shear_penalty: float = Field(100.0, gt=0, description="k_pen of eq:phi")
+    coupling: Literal["paper", "symmetric"] = Field(
+        "paper", description="T³ cross term: the paper's laws, or symmetrised")
+    solver: Literal["auto", "pardiso", "scipy"] = Field("auto", description="linear solver")
     quadrature_degree: Literal[4, 5] = 4
     terms_off: list[str] = Field(default_factory=list, description="constitutive terms to drop")
 

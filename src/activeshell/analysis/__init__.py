@@ -1,0 +1,1 @@
+"""Post-processing: time-series plots and off-screen renders of a run directory."""

@@ -1,0 +1,94 @@
+"""Off-screen renders of field frames with PyVista (``activeshell render RUN_DIR``).
+
+P2 triangles are split into four flat ones for display; reduced domains are mirrored across
+their symmetry planes so the whole cell is shown.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+_FROM_VTK = [0, 1, 2, 4, 5, 3]  # stored (VTK order) -> ours (v0 v1 v2 m12 m20 m01)
+
+
+def load_frame(path: str | Path) -> dict:
+    """Geometry, P2 connectivity (our order) and fields of one ``fields_*.h5`` frame."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        frame = {"nodes": f["geometry"][...], "triangles": f["topology"][...][:, _FROM_VTK],
+                 "time": float(f.attrs["time"]), "step": int(f.attrs["step"])}
+        frame["node"] = {k: f[f"node/{k}"][...] for k in f.get("node", {})}
+        frame["cell"] = {k: f[f"cell/{k}"][...] for k in f.get("cell", {})}
+    return frame
+
+
+def _flat_triangles(tri6: np.ndarray) -> np.ndarray:
+    v0, v1, v2, m12, m20, m01 = tri6.T
+    return np.concatenate([np.stack(t, 1) for t in ((v0, m01, m20), (m01, v1, m12),
+                                                    (m20, m12, v2), (m01, m12, m20))])
+
+
+def _mirror_for_display(nodes, tri, values, planes):
+    for axis in planes:
+        refl = nodes.copy()
+        refl[:, axis] *= -1
+        nodes = np.concatenate([nodes, refl])
+        tri = np.concatenate([tri, tri[:, ::-1] + len(refl)])
+        values = np.concatenate([values, values])
+    return nodes, tri, values
+
+
+def frame_planes(nodes: np.ndarray) -> list[int]:
+    """Axes of the mirror planes through 0 of a reduced domain (all nodes on one side)."""
+    span = np.ptp(nodes, axis=0).max()
+    return [a for a in range(3) if nodes[:, a].min() > -1e-9 * span
+            and np.count_nonzero(np.abs(nodes[:, a]) < 1e-9 * span) > 2]
+
+
+def render_frames(frames: list[dict], field: str, out: str | Path,
+                  window: tuple[int, int] = (1600, 500), clim=None) -> Path:
+    """Render several frames side by side, coloured by a node field, into a PNG."""
+    import pyvista as pv
+
+    pv.OFF_SCREEN = True
+    n = len(frames)
+    plotter = pv.Plotter(off_screen=True, shape=(1, n), window_size=(window[0], window[1]),
+                         border=False)
+    values_all = [np.asarray(fr["node"][field]) for fr in frames]
+    if clim is None:
+        clim = (min(v.min() for v in values_all), max(v.max() for v in values_all))
+    for i, (fr, values) in enumerate(zip(frames, values_all, strict=True)):
+        nodes, tri = fr["nodes"], _flat_triangles(fr["triangles"])
+        nodes, tri, values = _mirror_for_display(nodes, tri, values, frame_planes(fr["nodes"]))
+        faces = np.column_stack([np.full(len(tri), 3), tri]).ravel()
+        mesh = pv.PolyData(nodes, faces)
+        mesh.point_data[field] = values
+        plotter.subplot(0, i)
+        plotter.add_mesh(mesh, scalars=field, clim=clim, cmap="viridis", smooth_shading=True,
+                         show_scalar_bar=(i == n - 1),
+                         scalar_bar_args={"title": field, "vertical": True, "fmt": "%.4g"})
+        plotter.add_text(f"t = {fr['time']:.3g}", font_size=12)
+        plotter.view_isometric()
+        plotter.camera.zoom(1.2)
+    plotter.link_views()
+    out = Path(out)
+    plotter.screenshot(str(out))
+    plotter.close()
+    return out
+
+
+def render_run(run_dir: str | Path, field: str = "thickness", count: int = 4,
+               out: str | Path | None = None) -> Path:
+    """Render ``count`` frames of a run spread over its duration."""
+    files = sorted(Path(run_dir).glob("fields_*.h5"))
+    if not files:
+        raise FileNotFoundError(f"{run_dir} has no field frames (fields_*.h5)")
+    pick = np.unique(np.linspace(0, len(files) - 1, min(count, len(files))).round().astype(int))
+    frames = [load_frame(files[i]) for i in pick]
+    if field not in frames[0]["node"]:
+        raise KeyError(f"no node field {field!r}; available: {sorted(frames[0]['node'])}")
+    out = Path(out) if out else Path(run_dir) / f"render_{field}.png"
+    return render_frames(frames, field, out)
