@@ -18,7 +18,6 @@ import numpy as np
 
 from activeshell.activity import make_activity
 from activeshell.errors import ParameterError
-from activeshell.fem.geometry import element_geometry
 from activeshell.geometry import eighth_sphere, ellipsoid, load_mesh, sphere
 from activeshell.geometry.generate import flat_patch
 from activeshell.geometry.normals import nodal_normals
@@ -60,16 +59,22 @@ def build_mesh(config: Config):
     return perturb(mesh, g.noise, g.seed) if g.noise > 0 else mesh
 
 
-def perturb(mesh, amplitude: float, seed: int = 0):
-    """Move the corners along their normals by ``amplitude × size × N(0, 1)``; edge nodes follow
-    the mean of their corners. Nodes on mirror planes stay on them (their normal is in-plane)."""
+def perturb(mesh, amplitude: float, seed: int = 0, modes: int = 24, k_max: float = 6.0):
+    """Move the nodes along their normals by a smooth random field of RMS ``amplitude × size``.
+
+    The field is a sum of ``modes`` products ``cos(k_x x) cos(k_y y) cos(k_z z)`` with random
+    wavenumbers up to ``k_max / size`` — smooth (mesh independent) and even in every coordinate,
+    so it is the same on a full cell and on its mirror-reduced domains.
+    """
     rng = np.random.default_rng(seed)
-    size = float(np.ptp(mesh.nodes, axis=0).max())
-    n = nodal_normals(mesh)
-    s = np.empty(mesh.n_nodes)
-    s[: mesh.n_vertices] = amplitude * size * rng.standard_normal(mesh.n_vertices)
-    s[mesh.n_vertices:] = s[mesh.edges].mean(axis=1)
-    return mesh.with_nodes(mesh.nodes + s[:, None] * n)
+    size = 0.5 * float(np.ptp(mesh.nodes, axis=0).max())
+    k = rng.uniform(0.0, k_max / size, size=(modes, 3))
+    a = rng.standard_normal(modes)
+    x = mesh.nodes
+    field = (a[None, :] * np.prod(np.cos(x[:, None, :] * k[None, :, :]), axis=2)).sum(axis=1)
+    field -= field.mean()
+    field *= amplitude * size / np.sqrt(np.mean(field**2))
+    return mesh.with_nodes(x + field[:, None] * nodal_normals(mesh))
 
 
 class Simulation:
@@ -120,7 +125,7 @@ class Simulation:
     # -- one step and its record --------------------------------------------------------------
     def record_row(self, rec: StepRecord, wall: float) -> dict:
         state, res, mesh = rec.state, rec.result, rec.state.mesh
-        geo = element_geometry(mesh, self.solver.quadrature_degree)
+        geo = res.geometry
         Tq = np.einsum("qa,ea->eq", geo.p2, state.thickness[mesh.triangles])
         area_sim = float(geo.weights.sum())
         t = res.totals

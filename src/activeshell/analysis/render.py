@@ -69,7 +69,9 @@ def render_frames(frames: list[dict], field: str, out: str | Path,
         plotter.subplot(0, i)
         plotter.add_mesh(mesh, scalars=field, clim=clim, cmap="viridis", smooth_shading=True,
                          show_scalar_bar=(i == n - 1),
-                         scalar_bar_args={"title": field, "vertical": True, "fmt": "%.4g"})
+                         scalar_bar_args={"title": field, "vertical": False, "fmt": "%.3g",
+                                          "position_x": 0.1, "position_y": 0.02,
+                                          "width": 0.8, "height": 0.08})
         plotter.add_text(f"t = {fr['time']:.3g}", font_size=12)
         plotter.view_isometric()
         plotter.camera.zoom(1.2)

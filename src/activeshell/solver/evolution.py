@@ -24,7 +24,6 @@ import numpy as np
 
 from activeshell.activity import Activity
 from activeshell.errors import ParameterError
-from activeshell.fem.geometry import element_geometry
 from activeshell.fem.projection import P2Projector
 from activeshell.geometry.measures import enclosed_volume, surface_area
 from activeshell.geometry.mesh import SurfaceMesh
@@ -114,7 +113,7 @@ class Evolution:
             # final snapshot: the instantaneous rate the program prescribes
             rate = self.volume.rate(state.time, volume, area)
             res = self.solver.solve(mesh, state.thickness, self.activity, volume_rate=rate)
-        geo = element_geometry(mesh, self.solver.quadrature_degree)
+        geo = res.geometry
         div_q = res.strain_rates[..., 0] + res.strain_rates[..., 1]
         nodal = self._project(mesh, geo, np.stack([div_q, res.mean_curvature], axis=-1))
         return StepRecord(state, res, dt, volume, area, nodal[:, 0], nodal[:, 1])

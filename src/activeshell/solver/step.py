@@ -19,7 +19,7 @@ import numpy as np
 from activeshell.activity import Activity
 from activeshell.errors import ParameterError, SolverError
 from activeshell.fem.assembly import MatrixPattern, assemble_vector
-from activeshell.fem.geometry import element_geometry
+from activeshell.fem.geometry import ElementGeometry, element_geometry
 from activeshell.geometry.normals import edge_frames, nodal_normals
 from activeshell.model.diagnostics import dissipation_and_power
 from activeshell.model.kinematics import build_kinematics
@@ -60,6 +60,7 @@ class StepResult:
     n_dofs: int
     timings: dict[str, float] = field(default_factory=dict)
     mean_curvature: np.ndarray | None = None  # H at the quadrature points, (ne, nq)
+    geometry: ElementGeometry | None = None    # the quadrature-point geometry of the solve
 
 
 class _Topology:
@@ -221,7 +222,7 @@ class ShellSolver:
         H = 0.5 * (kin.curvature[..., 0, 0] + kin.curvature[..., 1, 1])
         return StepResult(U.copy(), omega, theta.copy(), float(pressure),
                           vdot_domain * multiplicity, E, totals, densities, residual,
-                          self.linear.name, n, timings, mean_curvature=H)
+                          self.linear.name, n, timings, mean_curvature=H, geometry=geo)
 
 
 def solve_step(mesh, thickness, activity, material: Material | None = None,
