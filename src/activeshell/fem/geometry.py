@@ -46,8 +46,8 @@ def element_geometry(mesh, degree: int = 4) -> ElementGeometry:
     phi = p2_values(bary)                      # (nq, 6)
     dphi_ref = p2_gradients(bary)              # (nq, 6, 2)
     x = mesh.nodes[mesh.triangles]             # (ne, 6, 3)
-    points = np.einsum("qa,eai->eqi", phi, x)
-    jac = np.einsum("qak,eai->eqik", dphi_ref, x)  # (ne, nq, 3, 2)
+    points = np.matmul(phi, x)                                              # (ne, nq, 3)
+    jac = np.stack([np.matmul(dphi_ref[..., k], x) for k in range(2)], axis=-1)  # (ne,nq,3,2)
 
     g1 = jac[..., 0]
     e1 = g1 / np.linalg.norm(g1, axis=-1, keepdims=True)
@@ -65,6 +65,6 @@ def element_geometry(mesh, degree: int = 4) -> ElementGeometry:
     Linv[..., 1, 0] = -L[..., 1, 0] / det
     weights = 0.5 * rule.weights[None, :] * np.abs(det)
 
-    dp2 = np.einsum("qak,eqkb->eqab", dphi_ref, Linv)
-    dcr = np.einsum("qak,eqkb->eqab", cr_gradients(bary.shape[0]), Linv)
+    dp2 = np.matmul(dphi_ref[None], Linv)                    # (ne, nq, 6, 2)
+    dcr = np.matmul(cr_gradients(bary.shape[0])[None], Linv)  # (ne, nq, 3, 2)
     return ElementGeometry(points, frames, normal, weights, phi, dp2, cr_values(bary), dcr)

@@ -15,10 +15,11 @@ _DPHI = p2_gradients(_RULE.barycentric)
 
 def _area_vectors(mesh, nodes: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Points ``(ne, nq, 3)`` and weighted area vectors ``n dA`` ``(ne, nq, 3)``."""
-    x = (mesh.nodes if nodes is None else nodes)[mesh.triangles]
-    points = np.einsum("qa,eai->eqi", _PHI, x)
-    jac = np.einsum("qak,eai->eqik", _DPHI, x)
-    return points, 0.5 * _RULE.weights[None, :, None] * np.cross(jac[..., 0], jac[..., 1])
+    x = (mesh.nodes if nodes is None else nodes)[mesh.triangles]     # (ne, 6, 3)
+    points = np.matmul(_PHI, x)                                       # (ne, nq, 3)
+    g1 = np.matmul(_DPHI[..., 0], x)
+    g2 = np.matmul(_DPHI[..., 1], x)
+    return points, 0.5 * _RULE.weights[None, :, None] * np.cross(g1, g2)
 
 
 def surface_area(mesh, nodes: np.ndarray | None = None) -> float:

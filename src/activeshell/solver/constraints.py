@@ -107,10 +107,11 @@ def rigid_projector(geo: ElementGeometry, mesh, layout: DofLayout, modes: np.nda
     gram = np.einsum("eq,keqi,leqi->kl", geo.weights, at_qp, at_qp)
     gram_inv = np.linalg.inv(gram)
 
+    weighted = (at_qp * geo.weights[None, ..., None]).reshape(modes.shape[1], -1)
+
     def project(x: np.ndarray) -> np.ndarray:
-        u = x[: layout.n_u].reshape(-1, 3)[mesh.triangles]
-        uq = np.einsum("qa,eai->eqi", geo.p2, u)
-        c = gram_inv @ np.einsum("eq,keqi,eqi->k", geo.weights, at_qp, uq)
+        uq = np.matmul(geo.p2, x[: layout.n_u].reshape(-1, 3)[mesh.triangles])  # (ne, nq, 3)
+        c = gram_inv @ (weighted @ uq.reshape(-1))
         return x - modes @ c
 
     return project

@@ -203,7 +203,7 @@ class ShellSolver:
 
         t0 = time.perf_counter()
         x_loc = x[l2g]
-        r_e = np.einsum("eij,ej->ei", K_e, x_loc) - pressure * g_e
+        r_e = np.matmul(K_e, x_loc[..., None])[..., 0] - pressure * g_e
         if f_e is not None:
             r_e += f_e
         residual_vec = assemble_vector(l2g, r_e, n)
@@ -211,7 +211,7 @@ class ShellSolver:
         scale = max(np.linalg.norm(f), abs(pressure) * np.linalg.norm(g), 1e-300)
         residual = float(np.linalg.norm(residual_vec) / scale)
 
-        E = np.einsum("eqki,ei->eqk", kin.B, x_loc)
+        E = np.matmul(kin.B, x_loc[:, None, :, None])[..., 0]   # (ne, nq, 8)
         totals, densities = dissipation_and_power(E, pm, geo.weights)
         vdot_domain = float(g @ x)
         totals["P_pressure"] = pressure * vdot_domain
