@@ -15,17 +15,21 @@ from activeshell.geometry import (
     mirror,
     sphere,
 )
+from activeshell.io.config import ConfigError, load_config
 from activeshell.model.parameters import Material, Terms
+from activeshell.simulation import Simulation, resume
 from activeshell.solver.step import ShellSolver, StepResult, solve_step
 
 __version__ = "0.1.0"
 
 __all__ = [
     "ActiveShellError",
+    "ConfigError",
     "Material",
     "MeshError",
     "ParameterError",
     "ShellSolver",
+    "Simulation",
     "SolverError",
     "StepResult",
     "SurfaceMesh",
@@ -34,9 +38,11 @@ __all__ = [
     "__version__",
     "eighth_sphere",
     "ellipsoid",
+    "load_config",
     "load_mesh",
     "make_activity",
     "mirror",
+    "resume",
     "solve_step",
     "sphere",
 ]

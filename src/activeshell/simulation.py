@@ -17,10 +17,12 @@ from pathlib import Path
 import numpy as np
 
 from activeshell.activity import make_activity
+from activeshell.analysis.shape import furrow_measures
 from activeshell.errors import ParameterError
 from activeshell.geometry import eighth_sphere, ellipsoid, load_mesh, sphere
 from activeshell.geometry.generate import flat_patch
 from activeshell.geometry.normals import nodal_normals
+from activeshell.geometry.remesh import curvature_sizes, element_quality, remesh
 from activeshell.geometry.symmetry import SymmetryPlane, reference_point
 from activeshell.io.config import Config, load_config
 from activeshell.io.formula import Formula
@@ -92,7 +94,8 @@ class Simulation:
         self.control = TimeControl(t.dt, t.t_end, t.adaptive, t.cfl, t.max_thickness_change,
                                    t.dt_min, t.thickness_scheme)
         self.solver = ShellSolver(self.material, self.terms, n.solver, n.quadrature_degree,
-                                  planar=config.geometry.shape == "flat_patch")
+                                  planar=config.geometry.shape == "flat_patch",
+                                  thin_check="warn")
         self.evolution = Evolution(self.solver, self.activity,
                                    make_volume_program(config.volume.mode, config.volume.formula),
                                    self.control)
@@ -141,6 +144,7 @@ class Simulation:
             "time": state.time, "step": state.step, "dt": rec.dt,
             "volume": rec.volume, "area": rec.area, "pressure": res.pressure,
             "volume_rate": res.volume_rate,
+            "pressure_rate": res.pressure if res.pressure_rate is None else res.pressure_rate,
             "thickness_mean": float((Tq * geo.weights).sum() / area_sim),
             "thickness_min": float(state.thickness.min()),
             "thickness_max": float(state.thickness.max()),
@@ -161,9 +165,40 @@ class Simulation:
             "max_speed": float(np.linalg.norm(res.velocity, axis=1).max()),
             "radius_mean": float(radii.mean()),
             "radius_spread": float((radii.max() - radii.min()) / radii.mean()),
+            "thickness_curvature_max": self.solver.thinness,
             "residual": res.residual, "wall_time": wall,
         }
+        act = self.config.activity
+        furrow = furrow_measures(mesh, state.thickness, act.axis, act.center)
+        pt, pc = t.get("P_turnover_tension", 0.0), t.get("P_contractility", 0.0)
+        row.update({
+            "furrow_radius": furrow.radius, "length": furrow.length,
+            "furrow_thickness": furrow.thickness,
+            "turnover_power_share": pt / (pt + pc) if abs(pt + pc) > 1e-300 else 0.0,
+            "min_quality": float(element_quality(mesh).min()),
+            "remeshed": 0.0, "remesh_volume_error": 0.0, "remesh_cortex_error": 0.0,
+        })
         return row
+
+    # -- remeshing ----------------------------------------------------------------------------
+    def remesh_due(self, state: State) -> bool:
+        r = self.config.remeshing
+        if r.every and state.step % r.every == 0:
+            return True
+        return bool(r.min_quality) and float(element_quality(state.mesh).min()) < r.min_quality
+
+    def remesh(self, state: State, mean_curvature: np.ndarray) -> tuple[State, dict]:
+        """New mesh for ``state`` with the thickness carried over (see geometry.remesh)."""
+        r = self.config.remeshing
+        hsiz = r.hsiz or self.config.geometry.h
+        sizes = None
+        if r.points_per_radius > 0:
+            sizes = curvature_sizes(state.mesh, mean_curvature, hsiz, r.hmin or hsiz / 4,
+                                    r.points_per_radius)
+        out = remesh(state.mesh, {"thickness": state.thickness}, r.hausd, hsiz, r.hgrad, sizes)
+        info = {"remeshed": 1.0, "remesh_volume_error": out.volume_error,
+                "remesh_cortex_error": out.integral_errors.get("thickness", 0.0)}
+        return State(state.step, state.time, out.mesh, out.fields["thickness"], state.dt), info
 
     def write_fields(self, run: RunDirectory, rec: StepRecord) -> None:
         mesh, res = rec.state.mesh, rec.result
@@ -187,6 +222,8 @@ class Simulation:
         bar = _Progress(self.control.t_end, state.time, show)
         rows: list[dict] = []
         start = time.perf_counter()
+        pending: dict = {}
+        stop_radius = self.config.stop.furrow_radius_below
         if run_dir is not None:
             run_dir.manifest["n_dofs"] = 3 * state.mesh.n_nodes + 2 * state.mesh.n_edges
             run_dir.manifest["solver"] = self.solver.linear.name
@@ -197,6 +234,11 @@ class Simulation:
                 t0 = time.perf_counter()
                 rec = self.evolution.snapshot(state, 0.0 if last else dt)
                 row = self.record_row(rec, time.perf_counter() - t0)
+                row.update(pending)
+                pending = {}
+                if stop_radius is not None and row["furrow_radius"] < stop_radius:
+                    last = True
+                    row["dt"] = 0.0
                 rows.append(row)
                 if run_dir is not None:
                     run_dir.append_row(row)
@@ -208,7 +250,13 @@ class Simulation:
                     cb(rec, row)
                 if last:
                     break
+                H_nodes = rec.mean_curvature
                 state = self.evolution.update(rec)
+                if self.remesh_due(state):
+                    t0 = time.perf_counter()
+                    state, pending = self.remesh(state, H_nodes)
+                    if run_dir is not None:
+                        run_dir.add_timings({"remesh": time.perf_counter() - t0})
                 bar.update(dt, row)
                 if run_dir is not None and out_cfg.checkpoint_every and (
                         state.step % out_cfg.checkpoint_every == 0):

@@ -1,6 +1,7 @@
 """TOML run configuration validated into typed settings, with messages that name the key.
 
-Sections: ``[geometry] [material] [activity] [volume] [time] [output] [numerics]``. Every setting
+Sections: ``[geometry] [material] [activity] [volume] [time] [output] [numerics] [remeshing]
+[stop]``. Every setting
 has a default (documented in docs/configuration.md); unknown keys, wrong types, out-of-range
 values and unparsable formulas are rejected with :class:`ConfigError`, one line per problem::
 
@@ -155,6 +156,23 @@ class OutputConfig(_Section):
     progress: bool = Field(True, description="progress bar")
 
 
+class RemeshingConfig(_Section):
+    every: int = Field(0, ge=0, description="remesh every N steps (0: only on the quality bound)")
+    hausd: float = Field(0.002, gt=0, description="MMG Hausdorff distance")
+    hsiz: float | None = Field(None, gt=0, description="target size (default geometry.h)")
+    hgrad: float = Field(1.3, ge=1.0, description="MMG size gradation")
+    min_quality: float = Field(0.0, ge=0, lt=1.0,
+                               description="remesh when the worst triangle quality is below")
+    points_per_radius: float = Field(0.0, ge=0, description="refine where curved: size <= "
+                                     "1/(points_per_radius κ) (0: uniform size)")
+    hmin: float | None = Field(None, gt=0, description="smallest size (default hsiz/4)")
+
+
+class StopConfig(_Section):
+    furrow_radius_below: float | None = Field(None, gt=0, description="stop when the furrow "
+                                              "radius falls below this")
+
+
 class NumericsConfig(_Section):
     shear_penalty: float = Field(100.0, gt=0, description="k_pen of eq:phi")
     coupling: Literal["paper", "symmetric"] = Field(
@@ -181,6 +199,8 @@ class Config(_Section):
     time: TimeConfig = Field(default_factory=TimeConfig)
     output: OutputConfig = Field(default_factory=OutputConfig)
     numerics: NumericsConfig = Field(default_factory=NumericsConfig)
+    remeshing: RemeshingConfig = Field(default_factory=RemeshingConfig)
+    stop: StopConfig = Field(default_factory=StopConfig)
 
     @model_validator(mode="after")
     def _cross_checks(self):

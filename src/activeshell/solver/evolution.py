@@ -106,8 +106,8 @@ class Evolution:
         t1 = state.time + dt
         if dt > 0:
             target = self.volume.target(state.time, t1, volume, area)
-            res = self.solver.solve(mesh, state.thickness, self.activity,
-                                    volume_rate=None if target is None else 0.0,
+            rate = self.volume.rate(state.time, volume, area)
+            res = self.solver.solve(mesh, state.thickness, self.activity, volume_rate=rate,
                                     volume_target=None if target is None else (target, dt))
         else:
             # final snapshot: the instantaneous rate the program prescribes

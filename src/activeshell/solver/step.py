@@ -61,6 +61,7 @@ class StepResult:
     timings: dict[str, float] = field(default_factory=dict)
     mean_curvature: np.ndarray | None = None  # H at the quadrature points, (ne, nq)
     geometry: ElementGeometry | None = None    # the quadrature-point geometry of the solve
+    pressure_rate: float | None = None  # P of the instantaneous constraint ∫U·n = V̇
 
 
 class _Topology:
@@ -104,7 +105,7 @@ class ShellSolver:
 
     def __init__(self, material: Material | None = None, terms: Terms | None = None,
                  solver: str | LinearSolver = "auto", quadrature_degree: int = 4,
-                 planar: bool = False) -> None:
+                 planar: bool = False, thin_check: str = "error") -> None:
         self.material = material or Material()
         self.terms = terms or Terms()
         self.linear = make_solver(solver) if isinstance(solver, str) else solver
@@ -112,6 +113,10 @@ class ShellSolver:
             raise ParameterError("quadrature degree must be >= 4 (P2 products with curvature)")
         self.quadrature_degree = quadrature_degree
         self.planar = planar
+        if thin_check not in ("error", "warn"):
+            raise ParameterError(f"thin_check must be 'error' or 'warn', got {thin_check!r}")
+        self.thin_check = thin_check
+        self.thinness = 0.0  # max T κ of the last solve
         self._topology: tuple[np.ndarray, _Topology] | None = None
 
     def _topology_for(self, mesh) -> _Topology:
@@ -131,7 +136,8 @@ class ShellSolver:
         ``volume_rate`` is the imposed dV/dt of the whole cell (0: conserved volume; None: no
         volume constraint, P = 0). ``volume_target = (V, dt)`` instead chooses P so that the
         moved surface ``x + dt U`` encloses exactly the whole-cell volume V (used by the time
-        stepper so that a volume program is followed without drift).
+        stepper so that a volume program is followed without drift); ``volume_rate`` is then
+        only used for ``pressure_rate``, the multiplier of the instantaneous constraint.
         """
         timings: dict[str, float] = {}
         t0 = time.perf_counter()
@@ -151,7 +157,7 @@ class ShellSolver:
         topo.B_buffer = kin.B
         T = np.einsum("qa,ea->eq", geo.p2, T_nodes[mesh.triangles])
         zeta = np.einsum("qa,ea->eq", geo.p2, zeta_nodes[mesh.triangles])
-        _check_thin(T, kin.curvature)
+        self.thinness = _check_thin(T, kin.curvature, self.thin_check == "error")
         timings["geometry"] = time.perf_counter() - t0
 
         t0 = time.perf_counter()
@@ -188,6 +194,10 @@ class ShellSolver:
         project = rigid_projector(geo, mesh, layout, modes)
         x_f, x_g = project(sol[:, 0]), project(sol[:, 1])
         multiplicity = mesh.multiplicity
+        stiffness = float(g @ x_g)
+        pressure_rate = None  # multiplier of the instantaneous rate constraint g·x = V̇
+        if volume_rate is not None and stiffness > 0:
+            pressure_rate = (volume_rate / multiplicity - float(g @ x_f)) / stiffness
         if volume_target is not None:
             pressure = _pressure_for_volume(mesh, layout, x_f, x_g, g, *volume_target)
             x = x_f + pressure * x_g
@@ -195,10 +205,9 @@ class ShellSolver:
             pressure = 0.0
             x = x_f
         else:
-            stiffness = float(g @ x_g)
-            if stiffness <= 0:
+            if pressure_rate is None:
                 raise SolverError("volume constraint is degenerate (g·K⁻¹g <= 0)")
-            pressure = (volume_rate / multiplicity - float(g @ x_f)) / stiffness
+            pressure = pressure_rate
             x = x_f + pressure * x_g
 
         t0 = time.perf_counter()
@@ -222,7 +231,8 @@ class ShellSolver:
         H = 0.5 * (kin.curvature[..., 0, 0] + kin.curvature[..., 1, 1])
         return StepResult(U.copy(), omega, theta.copy(), float(pressure),
                           vdot_domain * multiplicity, E, totals, densities, residual,
-                          self.linear.name, n, timings, mean_curvature=H, geometry=geo)
+                          self.linear.name, n, timings, mean_curvature=H, geometry=geo,
+                          pressure_rate=pressure_rate)
 
 
 def solve_step(mesh, thickness, activity, material: Material | None = None,
@@ -281,14 +291,22 @@ def _activity_field(activity, mesh) -> np.ndarray:
     return _nodal_field("activity", activity, mesh)
 
 
-def _check_thin(T: np.ndarray, b: np.ndarray) -> None:
-    """Reject a thickness not smaller than the local radius of curvature (T κ_max >= 1)."""
+def _check_thin(T: np.ndarray, b: np.ndarray, strict: bool) -> float:
+    """Max of T κ_max; with ``strict``, reject a thickness not smaller than the local radius of
+    curvature (T κ >= 1). In a time loop (not strict) a fold or a furrow may get there locally:
+    the run goes on, warns once, and the time series reports the value."""
     H = 0.5 * (b[..., 0, 0] + b[..., 1, 1])
     G = b[..., 0, 0] * b[..., 1, 1] - b[..., 0, 1] ** 2
     kappa = np.abs(H) + np.sqrt(np.maximum(H**2 - G, 0.0))
     ratio = T * kappa
     worst = np.unravel_index(np.argmax(ratio), ratio.shape)
-    if ratio[worst] >= 1.0:
+    if ratio[worst] >= 1.0 and strict:
         raise ParameterError(
             f"thickness T = {T[worst]:.4g} is not smaller than the local radius of curvature "
             f"1/κ = {1.0 / kappa[worst]:.4g} (element {worst[0]}); the thin-shell laws need T < R")
+    if ratio[worst] >= 1.0:
+        import warnings
+
+        warnings.warn(f"thickness {T[worst]:.4g} exceeds the local radius of curvature "
+                      f"{1.0 / kappa[worst]:.4g}: outside the thin-shell regime", stacklevel=3)
+    return float(ratio[worst])

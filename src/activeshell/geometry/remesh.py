@@ -1,0 +1,135 @@
+"""Surface remeshing with MMG (mmgpy ``MmgMeshS``) and transfer of nodal fields.
+
+1. MMG remeshes the corner triangulation (Hausdorff distance ``hausd``, size ``hsiz`` or a
+   per-vertex size map, gradation ``hgrad``).
+2. Every node of the new P2 mesh (corners and edge nodes) is put at its closest point on the old
+   P2 surface, and nodes of mirror-plane edges are snapped back onto their plane.
+3. Nodal fields are interpolated at those closest points (P2 interpolation on the old surface).
+4. Invariants: the enclosed volume is restored by a uniform normal offset of the new surface, and
+   the integrals of the ``conserve`` fields (the cortex volume ∫T dA) by a uniform factor. The
+   errors *before* these corrections are returned, so the transfer quality stays visible.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from activeshell.errors import MeshError, ParameterError
+from activeshell.geometry.closest_point import evaluate_p2, locate
+from activeshell.geometry.measures import enclosed_volume, surface_area
+from activeshell.geometry.mesh import SurfaceMesh, from_linear
+from activeshell.geometry.normals import nodal_normals
+
+
+@dataclass(frozen=True, eq=False)
+class RemeshResult:
+    """The new mesh, the transferred fields and the relative errors before correction."""
+
+    mesh: SurfaceMesh
+    fields: dict[str, np.ndarray]
+    volume_error: float
+    integral_errors: dict[str, float]
+
+
+def element_quality(mesh: SurfaceMesh) -> np.ndarray:
+    """``4√3 A / Σ l²`` of the corner triangles (1 for equilateral, → 0 when degenerate)."""
+    x = mesh.nodes[mesh.triangles[:, :3]]
+    e = x[:, [1, 2, 0]] - x
+    area = 0.5 * np.linalg.norm(np.cross(e[:, 0], -e[:, 2]), axis=1)
+    return 4.0 * np.sqrt(3.0) * area / (e**2).sum(axis=(1, 2))
+
+
+def curvature_sizes(mesh: SurfaceMesh, mean_curvature: np.ndarray, hsiz: float,
+                    hmin: float, points_per_radius: float) -> np.ndarray:
+    """Vertex sizes ``min(hsiz, 1 / (points_per_radius κ))`` clipped to ``hmin`` (refines where
+    the surface is strongly curved, e.g. in a furrow); κ ≈ 2|H| bounds the larger principal
+    curvature from below on saddle-free shapes."""
+    kappa = 2.0 * np.abs(mean_curvature[: mesh.n_vertices])
+    with np.errstate(divide="ignore"):
+        h = np.where(kappa > 0, 1.0 / (points_per_radius * kappa), hsiz)
+    return np.clip(h, hmin, hsiz)
+
+
+def _integral(mesh: SurfaceMesh, nodal: np.ndarray) -> float:
+    from activeshell.fem.geometry import element_geometry
+
+    geo = element_geometry(mesh)
+    return float((np.einsum("qa,ea->eq", geo.p2, nodal[mesh.triangles]) * geo.weights).sum())
+
+
+def remesh(mesh: SurfaceMesh, fields: dict[str, np.ndarray], hausd: float, hsiz: float,
+           hgrad: float = 1.3, sizes: np.ndarray | None = None,
+           conserve: tuple[str, ...] = ("thickness",)) -> RemeshResult:
+    """Remesh ``mesh`` and carry ``fields`` (nodal, ``(n_nodes, ...)``) over to the new mesh."""
+    import mmgpy
+
+    if hausd <= 0 or hsiz <= 0 or hgrad < 1:
+        raise ParameterError(f"remeshing needs hausd > 0, hsiz > 0, hgrad >= 1 (got {hausd}, "
+                             f"{hsiz}, {hgrad})")
+    corners = np.ascontiguousarray(mesh.nodes[: mesh.n_vertices])
+    tri = np.ascontiguousarray(mesh.triangles[:, :3].astype(np.int32))
+    mm = mmgpy.MmgMeshS(corners, tri)
+    options = {"hausd": hausd, "hgrad": hgrad, "verbose": -1}
+    if sizes is not None:
+        mm.set_field("metric", np.ascontiguousarray(sizes, dtype=float).reshape(-1, 1))
+    else:
+        options["hsiz"] = hsiz
+    report = mm.remesh(**options)
+    if report.get("return_code", 0) != 0:
+        raise MeshError(f"MMG remeshing failed: {report}")
+    new_corners = np.asarray(mm.get_vertices(), dtype=float)
+    new_tri = np.asarray(mm.get_triangles(), dtype=np.int64)
+    new_corners = _snap_boundary(new_corners, new_tri, mesh)
+    candidate = from_linear(new_corners, new_tri, mesh.symmetry_planes, closed=True)
+
+    # every new node onto the old curved surface, then back onto its mirror plane
+    loc = locate(mesh, candidate.nodes)
+    nodes = _snap(evaluate_p2(mesh, loc, mesh.nodes), mesh)
+    new = candidate.with_nodes(nodes)
+    moved = {k: evaluate_p2(mesh, loc, np.asarray(v)) for k, v in fields.items()}
+
+    v_old = enclosed_volume(mesh)
+    v_new = enclosed_volume(new)
+    volume_error = v_new / v_old - 1.0
+    for _ in range(3):  # uniform normal offset restoring the volume (converges quadratically)
+        area = surface_area(new) * new.multiplicity
+        offset = (v_old - enclosed_volume(new)) / area
+        new = new.with_nodes(_snap(new.nodes + offset * nodal_normals(new), mesh))
+    errors = {}
+    for key in conserve:
+        if key in moved:
+            before, after = _integral(mesh, np.asarray(fields[key])), _integral(new, moved[key])
+            errors[key] = after / before - 1.0
+            moved[key] = moved[key] * (before / after)
+    return RemeshResult(new, moved, float(volume_error), errors)
+
+
+def _snap_boundary(corners: np.ndarray, tri: np.ndarray, mesh: SurfaceMesh) -> np.ndarray:
+    """Put the vertices of the open edges of a new triangulation onto their nearest mirror
+    plane (and onto any other plane within 0.1 h: the corners where two planes meet)."""
+    if not mesh.symmetry_planes:
+        return corners
+    edges = np.sort(tri[:, [[1, 2], [2, 0], [0, 1]]].reshape(-1, 2), axis=1)
+    uniq, counts = np.unique(edges, axis=0, return_counts=True)
+    boundary = np.unique(uniq[counts == 1])
+    out = corners.copy()
+    planes = mesh.symmetry_planes
+    dist = np.stack([np.abs(out[boundary, p.axis] - p.offset) for p in planes], axis=1)
+    nearest = np.argmin(dist, axis=1)
+    h = mesh.mean_edge_length()
+    for k, plane in enumerate(planes):
+        hit = boundary[(nearest == k) | (dist[:, k] < 0.1 * h)]
+        out[hit, plane.axis] = plane.offset
+    return out
+
+
+def _snap(points: np.ndarray, mesh: SurfaceMesh) -> np.ndarray:
+    """Put points lying within a small distance of a mirror plane exactly on it."""
+    out = np.array(points, dtype=float, copy=True)
+    tol = 1e-3 * mesh.mean_edge_length()
+    for plane in mesh.symmetry_planes:
+        close = np.abs(out[:, plane.axis] - plane.offset) < tol
+        out[close, plane.axis] = plane.offset
+    return out

@@ -1,0 +1,56 @@
+"""Remeshing invariants on a deformed cell, and the furrow measures on known shapes."""
+
+import numpy as np
+import pytest
+from conftest import eighth_mesh, sphere_mesh
+
+from activeshell.analysis.shape import furrow_measures
+from activeshell.geometry.measures import enclosed_volume
+from activeshell.geometry.remesh import element_quality, remesh
+
+
+def _pinched(mesh, depth=0.4):
+    """Squeeze the sphere into a peanut: r_xy *= 1 - depth exp(-z²/0.1)."""
+    x = mesh.nodes.copy()
+    x[:, :2] *= 1.0 - depth * np.exp(-x[:, 2:3] ** 2 / 0.1)
+    return mesh.with_nodes(x)
+
+
+@pytest.mark.parametrize("make", [sphere_mesh, eighth_mesh], ids=["full", "eighth"])
+def test_remesh_keeps_volume_cortex_and_planes(make):
+    shape = _pinched(make(0.1))
+    T = 0.02 * (1.0 + 0.5 * np.cos(3.0 * shape.nodes[:, 2]))
+    out = remesh(shape, {"thickness": T}, hausd=0.002, hsiz=0.08)
+    new = out.mesh
+    # before the correction: transfer onto the old P2 surface is accurate far beyond the
+    # required 1e-4 (volume) and 0.5 % (cortex volume); measured ~3e-7 and ~3e-6
+    assert abs(out.volume_error) < 1e-5
+    assert abs(out.integral_errors["thickness"]) < 1e-4
+    # after the correction: exact to round-off
+    assert enclosed_volume(new) == pytest.approx(enclosed_volume(shape), rel=1e-12)
+    from activeshell.geometry.remesh import _integral
+
+    assert _integral(new, out.fields["thickness"]) == pytest.approx(_integral(shape, T),
+                                                                    rel=1e-12)
+    assert new.n_elements != shape.n_elements
+    assert element_quality(new).min() > 0.4
+    for edge in new.boundary_edges:  # every mirror edge has its nodes on one plane
+        a, b = new.edges[edge]
+        m = new.n_vertices + edge
+        on = [p for p in new.symmetry_planes
+              if all(new.nodes[i, p.axis] == p.offset for i in (a, b, m))]
+        assert on, f"edge {edge} left its mirror plane"
+
+
+@pytest.mark.parametrize("make", [sphere_mesh, eighth_mesh], ids=["full", "eighth"])
+def test_furrow_measures(make):
+    h = 0.05
+    sphere = make(h)
+    T = np.full(sphere.n_nodes, 0.02)
+    f = furrow_measures(sphere, T, (0, 0, 1))
+    # crossing points lie on chords between corners on the unit sphere: O(h²) inside
+    assert f.radius == pytest.approx(1.0, abs=h**2)
+    assert f.length == pytest.approx(2.0, abs=1e-12)
+    assert f.thickness == pytest.approx(0.02)
+    peanut = _pinched(sphere)
+    assert furrow_measures(peanut, T, (0, 0, 1)).radius == pytest.approx(0.6, abs=h**2)
