@@ -1,9 +1,10 @@
-"""Command line: ``activeshell run | resume | plot | render | examples``.
+"""Command line: ``activeshell run | resume | plot | render | sweep | examples``.
 
     activeshell run CONFIG [--set key=value ...] [--out DIR]
     activeshell resume RUN_DIR
     activeshell plot RUN_DIR [--out FILE]
     activeshell render RUN_DIR [--field thickness] [--frames 4] [--out FILE]
+    activeshell sweep CONFIG --param KEY=V1,V2,... | --bisect KEY=LOW:HIGH [--scheduler ADDR]
     activeshell examples [NAME ...] [--to DIR]
 """
 
@@ -90,6 +91,21 @@ def cmd_render(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    from activeshell.sweep import bisect, sweep
+
+    out = Path(args.out) if args.out else Path("sweeps") / Path(args.config).stem
+    if args.bisect:
+        low, high, rows = bisect(args.config, args.bisect, out, args.set, args.tol,
+                                 args.scheduler, args.workers)
+        print(f"threshold between {low:g} and {high:g} ({len(rows)} runs) -> {out}")
+        return 0
+    rows = sweep(args.config, args.param, out, args.set, args.scheduler, args.workers)
+    failed = sum(1 for r in rows if r["error"])
+    print(f"{len(rows)} runs ({failed} failed) -> {out / 'sweep.csv'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="activeshell",
                                      description="Thin viscous active shell simulations.")
@@ -105,6 +121,19 @@ def build_parser() -> argparse.ArgumentParser:
     res.add_argument("run_dir")
     res.add_argument("--quiet", action="store_true")
     res.set_defaults(func=cmd_resume)
+    sw = sub.add_parser("sweep", help="run parameter variants on Dask (local or a cluster)")
+    sw.add_argument("config")
+    sw.add_argument("--param", action="append", default=[], metavar="KEY=V1,V2|START:STOP:N",
+                    help="values of one setting (repeatable: Cartesian product)")
+    sw.add_argument("--bisect", metavar="KEY=LOW:HIGH",
+                    help="locate the value above which division completes")
+    sw.add_argument("--tol", type=float, default=0.5, help="bisection tolerance")
+    sw.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a setting of every run")
+    sw.add_argument("--out", help="sweep directory (default sweeps/<config name>)")
+    sw.add_argument("--scheduler", help="address of an existing Dask scheduler")
+    sw.add_argument("--workers", type=int, default=2, help="local workers (default 2)")
+    sw.set_defaults(func=cmd_sweep)
     plot = sub.add_parser("plot", help="plot a run's time series to PNG")
     plot.add_argument("run_dir")
     plot.add_argument("--out", help="PNG file (default RUN_DIR/timeseries.png)")

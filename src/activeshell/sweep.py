@@ -1,0 +1,230 @@
+"""Parameter sweeps and threshold search on Dask (``activeshell sweep``).
+
+Each variant is a full run (its own run directory) executed by a Dask worker — a local cluster by
+default, or an existing scheduler given by address. A failed run is a row with its error, never a
+crashed sweep. Results: ``sweep.csv`` (one row per run) and ``bifurcation.png`` (final furrow
+radius against the swept parameter).
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from activeshell.errors import ActiveShellError
+from activeshell.io.config import ConfigError, apply_override, parse_config
+
+TABLE_COLUMNS = ["run", "final_furrow_radius", "completed", "completion_time", "final_time",
+                 "steps", "wall_time", "run_dir", "error"]
+
+
+def parse_values(spec: str) -> tuple[str, list[float]]:
+    """``"activity.overactivity=2,5,10"`` or ``"...=2:20:7"`` (start:stop:count, inclusive)."""
+    key, sep, raw = spec.partition("=")
+    if not sep or "." not in key:
+        raise ConfigError(f"--param {spec!r} must look like section.key=v1,v2,... or "
+                          "section.key=start:stop:count")
+    try:
+        if ":" in raw:
+            start, stop, count = raw.split(":")
+            values = np.linspace(float(start), float(stop), int(count)).tolist()
+        else:
+            values = [float(v) for v in raw.split(",") if v.strip()]
+    except ValueError:
+        raise ConfigError(f"--param {spec!r}: values must be numbers") from None
+    if not values:
+        raise ConfigError(f"--param {spec!r} has no values")
+    return key.strip(), values
+
+
+def run_variant(config_data: dict, overrides: dict[str, float], out_dir: str) -> dict:
+    """Run one variant to its end; always returns a row (with ``error`` set on failure)."""
+    import copy
+
+    from activeshell.simulation import Simulation
+
+    row = {"run": Path(out_dir).name, "run_dir": out_dir, **overrides,
+           "final_furrow_radius": float("nan"), "completed": False,
+           "completion_time": float("nan"), "final_time": float("nan"), "steps": 0,
+           "wall_time": 0.0, "error": ""}
+    start = time.perf_counter()
+    try:
+        data = copy.deepcopy(config_data)
+        for key, value in overrides.items():
+            apply_override(data, f"{key}={value!r}")
+        data.setdefault("output", {})["progress"] = False
+        config = parse_config(data, source=Path(out_dir).name)
+        summary = Simulation(config).run(out_dir, progress=False)
+        last = summary.rows[-1]
+        threshold = config.stop.furrow_radius_below
+        completed = threshold is not None and last["furrow_radius"] < threshold
+        row.update(final_furrow_radius=last["furrow_radius"], completed=completed,
+                   completion_time=last["time"] if completed else float("nan"),
+                   final_time=last["time"], steps=summary.steps)
+    except Exception as exc:  # a failed run is a row, not a crashed sweep
+        row["error"] = f"{type(exc).__name__}: {exc}".replace("\n", " ")
+    row["wall_time"] = time.perf_counter() - start
+    return row
+
+
+@dataclass
+class Engine:
+    """A Dask client: a local cluster of ``workers`` processes, or an existing scheduler."""
+
+    scheduler: str | None = None
+    workers: int = 2
+
+    def __enter__(self):
+        from distributed import Client, LocalCluster
+
+        if self.scheduler:
+            self.cluster = None
+            self.client = Client(self.scheduler)
+        else:
+            self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
+                                        processes=True, dashboard_address=None,
+                                        env={"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"})
+            self.client = Client(self.cluster)
+        return self
+
+    def map(self, jobs: list[tuple[dict, dict, str]]) -> list[dict]:
+        futures = [self.client.submit(run_variant, *job, pure=False) for job in jobs]
+        return self.client.gather(futures)
+
+    def __exit__(self, *exc) -> None:
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+def _load(config_path: str | Path, sets: list[str]) -> dict:
+    import tomllib
+
+    path = Path(config_path)
+    if not path.exists():
+        raise ConfigError(f"configuration file not found: {path}")
+    data = tomllib.loads(path.read_text())
+    for item in sets:
+        apply_override(data, item)
+    parse_config(data, str(path))  # fail early on a bad base configuration
+    return data
+
+
+def sweep(config_path: str | Path, params: list[str], out: str | Path, sets: list[str] = (),
+          scheduler: str | None = None, workers: int = 2) -> list[dict]:
+    """Run the Cartesian product of ``params`` values; writes sweep.csv and bifurcation.png."""
+    data = _load(config_path, list(sets))
+    grid = [parse_values(p) for p in params]
+    if not grid:
+        raise ConfigError("sweep needs at least one --param")
+    keys = [k for k, _ in grid]
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = []
+    for i, combo in enumerate(itertools.product(*(v for _, v in grid))):
+        jobs.append((data, dict(zip(keys, combo, strict=True)), str(out / f"run_{i:03d}")))
+    with Engine(scheduler, workers) as engine:
+        rows = engine.map(jobs)
+    write_table(out / "sweep.csv", rows, keys)
+    if len(keys) == 1:
+        plot_bifurcation(out / "bifurcation.png", rows, keys[0], data)
+    return rows
+
+
+def bisect(config_path: str | Path, param: str, out: str | Path, sets: list[str] = (),
+           tol: float = 0.5, scheduler: str | None = None, workers: int = 2
+           ) -> tuple[float, float, list[dict]]:
+    """Locate the value of ``param`` (given as ``key=low:high``) above which division completes.
+
+    Each round evaluates ``workers`` interior points in parallel and keeps the bracket between
+    the last non-completing and first completing value. Returns ``(low, high, rows)`` with
+    ``high - low <= tol``.
+    """
+    data = _load(config_path, list(sets))
+    key, sep, raw = param.partition("=")
+    try:
+        low, high = (float(v) for v in raw.split(":"))
+    except ValueError:
+        raise ConfigError(f"--bisect {param!r} must look like section.key=low:high") from None
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows: list[dict] = []
+    with Engine(scheduler, workers) as engine:
+        ends = engine.map([(data, {key: low}, str(out / "run_000")),
+                           (data, {key: high}, str(out / "run_001"))])
+        rows += ends
+        if ends[0]["completed"] or not ends[1]["completed"]:
+            write_table(out / "sweep.csv", rows, [key])
+            raise ActiveShellError(f"{key} = {low} must fail to divide and {high} must divide "
+                                   f"(got {ends[0]['completed']}, {ends[1]['completed']})")
+        while high - low > tol:
+            points = np.linspace(low, high, workers + 2)[1:-1]
+            start = len(rows)
+            jobs = [(data, {key: float(p)}, str(out / f"run_{start + i:03d}"))
+                    for i, p in enumerate(points)]
+            results = engine.map(jobs)
+            rows += results
+            for p, r in zip(points, results, strict=True):
+                if r["error"]:
+                    raise ActiveShellError(f"run at {key} = {p} failed: {r['error']}")
+            done = [p for p, r in zip(points, results, strict=True) if r["completed"]]
+            fail = [p for p, r in zip(points, results, strict=True) if not r["completed"]]
+            high = min(done, default=high)
+            low = max([f for f in fail if f < high], default=low)
+    write_table(out / "sweep.csv", rows, [key])
+    plot_bifurcation(out / "bifurcation.png", rows, key, data)
+    return low, high, rows
+
+
+def write_table(path: Path, rows: list[dict], keys: list[str]) -> None:
+    from activeshell.io.atomic import atomic_write_text
+
+    columns = [*keys, *TABLE_COLUMNS]
+    lines = [",".join(columns)]
+    for r in sorted(rows, key=lambda r: tuple(r.get(k, 0.0) for k in keys)):
+        lines.append(",".join(_cell(r.get(c, "")) for c in columns))
+    atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+def _cell(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return repr(v)
+    text = str(v)
+    return '"' + text.replace('"', "'") + '"' if ("," in text or '"' in text) else text
+
+
+def read_table(path: str | Path) -> list[dict]:
+    with Path(path).open() as f:
+        return list(csv.DictReader(f))
+
+
+def plot_bifurcation(path: Path, rows: list[dict], key: str, data: dict) -> None:
+    """Final furrow radius against the parameter (divided by ζ0 for the over-activity)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    basal = float(data.get("activity", {}).get("basal", 1.0))
+    scale = basal if key == "activity.overactivity" and basal else 1.0
+    ok = [r for r in rows if not r["error"]]
+    x = np.array([r[key] for r in ok]) / scale
+    y = np.array([r["final_furrow_radius"] for r in ok])
+    done = np.array([r["completed"] for r in ok], dtype=bool)
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    ax.plot(x[~done], y[~done], "o", label="no division")
+    ax.plot(x[done], y[done], "s", label="division completed")
+    ax.set_xlabel("δζ/ζ0" if scale != 1.0 or key == "activity.overactivity" else key)
+    ax.set_ylabel("final furrow radius")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
