@@ -100,12 +100,6 @@ def sym_to_mandel(t: np.ndarray) -> np.ndarray:
     return np.stack([t[..., 0, 0], t[..., 1, 1], SQRT2 * t[..., 0, 1]], axis=-1)
 
 
-def mandel_to_sym(v: np.ndarray) -> np.ndarray:
-    """Mandel ``(..., 3)`` -> symmetric ``(..., 2, 2)``."""
-    off = v[..., 2] / SQRT2
-    return np.stack([np.stack([v[..., 0], off], -1), np.stack([off, v[..., 1]], -1)], -2)
-
-
 def tensor4_to_mandel(c: np.ndarray) -> np.ndarray:
     """Fourth-order ``(..., 2, 2, 2, 2)`` with minor symmetries -> Mandel ``(..., 3, 3)``."""
     out = np.empty(c.shape[:-4] + (3, 3))
