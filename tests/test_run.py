@@ -76,12 +76,13 @@ def test_atomic_write_leaves_old_file_on_failure(tmp_path):
 
 
 def test_resume_after_kill_matches_uninterrupted_run(tmp_path):
+    longer = ["time.dt=0.025"]  # 40 steps: time to kill it mid-way
     ref = tmp_path / "ref"
-    assert _run_cli(ref) == 0
+    assert _run_cli(ref, longer) == 0
     killed = tmp_path / "killed"
     cmd = [sys.executable, "-m", "activeshell.cli", "run", "examples/hypo_osmotic.toml",
            "--out", str(killed), "--quiet"]
-    for s in SMALL:
+    for s in (*SMALL, *longer):
         cmd += ["--set", s]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 120
@@ -93,10 +94,10 @@ def test_resume_after_kill_matches_uninterrupted_run(tmp_path):
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     partial = _rows(killed)
-    assert 9 <= len(partial) < 21, "the run should have been killed mid-way"
+    assert 9 <= len(partial) < 41, "the run should have been killed mid-way"
     assert main(["resume", str(killed), "--quiet"]) == 0
     a, b = _rows(ref), _rows(killed)
-    assert len(a) == len(b) == 21
+    assert len(a) == len(b) == 41
     for key in ("time", "volume", "pressure", "thickness_mean", "D_stretch", "max_speed"):
         x, y = np.array([r[key] for r in a]), np.array([r[key] for r in b])
         assert np.allclose(x, y, rtol=1e-8, atol=1e-14), key
