@@ -115,3 +115,16 @@ def test_symmetry_plane_parsing():
     assert SymmetryPlane.parse("z = 0.5") == SymmetryPlane(2, 0.5)
     with pytest.raises(ValueError, match="unknown symmetry plane 'w'"):
         SymmetryPlane.parse("w")
+
+
+def test_bow_tie_vertex_is_rejected():
+    # two tetrahedra touching at one vertex: every edge is manifold, the vertex is not
+    v, t = _tetrahedron()
+    v2 = v.copy()
+    v2[:, 0] = 2.0 - v2[:, 0]  # mirror image sharing the vertex (1, 1, 1)
+    shared = 0
+    verts = np.vstack([v, v2[1:]])
+    remap = np.array([shared, 4, 5, 6])
+    t2 = remap[t][:, [0, 2, 1]]  # mirrored copy with its orientation restored
+    with pytest.raises(MeshError, match="non-manifold surface: 1 vertex"):
+        from_linear(verts, np.vstack([t, t2]), closed=True)

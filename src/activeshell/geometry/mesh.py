@@ -138,6 +138,7 @@ def from_p2(nodes: np.ndarray, triangles: np.ndarray,
 
     mesh = SurfaceMesh(new_nodes, new_tri, n_vertices, edges, element_edges, edge_elements,
                        tuple(symmetry_planes))
+    _check_vertex_fans(mesh)
     _check_boundary(mesh, closed)
     _check_nondegenerate(mesh)
     return orient_outward(mesh)
@@ -194,6 +195,34 @@ def _check_manifold(edges, element_edges, edge_elements, info) -> None:
             f"inconsistently oriented surface: {inconsistent.size} edge(s) are traversed in the "
             f"same direction by both of their triangles (first: corners "
             f"{tuple(edges[inconsistent[0]])}); reorder the triangles' corners consistently")
+
+
+def _check_vertex_fans(mesh: SurfaceMesh) -> None:
+    """Reject vertices whose triangles form more than one edge-connected fan (bow-ties)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    tri = mesh.triangles[:, :3]
+    inner = np.flatnonzero(mesh.edge_elements[:, 1] >= 0)
+    t1, t2 = mesh.edge_elements[inner, 0], mesh.edge_elements[inner, 1]
+    links = []
+    for end in (0, 1):  # join the incidences (vertex, t1) and (vertex, t2) of both edge ends
+        v = mesh.edges[inner, end]
+        k1 = np.argmax(tri[t1] == v[:, None], axis=1)
+        k2 = np.argmax(tri[t2] == v[:, None], axis=1)
+        links.append((3 * t1 + k1, 3 * t2 + k2))
+    rows = np.concatenate([a for a, _ in links])
+    cols = np.concatenate([b for _, b in links])
+    n = 3 * tri.shape[0]
+    graph = coo_matrix((np.ones(rows.size), (rows, cols)), shape=(n, n))
+    _, labels = connected_components(graph, directed=False)
+    pairs = np.unique(np.stack([tri.ravel(), labels]), axis=1)
+    fans = np.bincount(pairs[0], minlength=mesh.n_vertices)
+    bad = np.flatnonzero(fans > 1)
+    if bad.size:
+        raise MeshError(f"non-manifold surface: {bad.size} vertex(es) join separate sheets "
+                        f"(first at {np.round(mesh.nodes[bad[0]], 6).tolist()}, "
+                        f"{fans[bad[0]]} fans of triangles)")
 
 
 def _check_boundary(mesh: SurfaceMesh, closed: bool | None) -> None:
