@@ -72,3 +72,16 @@ def test_bisection_finds_the_threshold(tiny, tmp_path, capsys):
     above = [float(r["activity.overactivity"]) for r in rows if r["completed"] == "true"]
     assert max(below) == pytest.approx(low) and min(above) == pytest.approx(high)
     assert len(rows) <= 12
+
+
+def test_sweep_on_an_existing_scheduler(tiny, tmp_path):
+    # a scheduler started elsewhere (here: a local cluster on loopback) is used by address
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster:
+        out = tmp_path / "remote"
+        assert main(["sweep", str(tiny), "--param", "activity.overactivity=2,25",
+                     "--scheduler", cluster.scheduler_address, "--out", str(out)]) == 0
+    rows = read_table(out / "sweep.csv")
+    assert [r["completed"] for r in rows] == ["false", "true"]
