@@ -23,7 +23,7 @@ from activeshell.geometry import eighth_sphere, ellipsoid, load_mesh, sphere
 from activeshell.geometry.generate import flat_patch
 from activeshell.geometry.normals import nodal_normals
 from activeshell.geometry.remesh import curvature_sizes, element_quality, remesh
-from activeshell.geometry.symmetry import SymmetryPlane, reference_point
+from activeshell.geometry.symmetry import SymmetryPlane
 from activeshell.io.config import Config, load_config
 from activeshell.io.formula import Formula
 from activeshell.io.run import RunDirectory, load_checkpoint
@@ -138,7 +138,7 @@ class Simulation:
         corners = mesh.nodes[: mesh.n_vertices]
         centre = (geo.points * geo.weights[..., None]).sum(axis=(0, 1)) / area_sim
         for plane in mesh.symmetry_planes:
-            centre[plane.axis] = reference_point((plane,))[plane.axis]
+            centre[plane.axis] = plane.offset
         radii = np.linalg.norm(corners - centre, axis=1)
         row = {
             "time": state.time, "step": state.step, "dt": rec.dt,
@@ -206,7 +206,7 @@ class Simulation:
                 "thickness": rec.state.thickness, "activity": self.activity(mesh.nodes),
                 "mean_curvature": rec.mean_curvature, "divergence": rec.divergence}
         run.fields.write(rec.state.step, rec.state.time, mesh.nodes, mesh.triangles, node,
-                         dict(res.densities))
+                         dict(res.densities), mesh.symmetry_planes)
 
     # -- the loop -----------------------------------------------------------------------------
     def run(self, out: str | Path | None = None, callbacks: tuple[Callback, ...] = (),

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from activeshell.errors import ActiveShellError
-from activeshell.io.config import ConfigError, apply_override, parse_config
+from activeshell.io.config import ConfigError, apply_override, parse_config, read_config_data
 
 TABLE_COLUMNS = ["run", "final_furrow_radius", "completed", "completion_time", "final_time",
                  "steps", "wall_time", "run_dir", "error"]
@@ -103,15 +103,9 @@ class Engine:
 
 
 def _load(config_path: str | Path, sets: list[str]) -> dict:
-    import tomllib
-
-    path = Path(config_path)
-    if not path.exists():
-        raise ConfigError(f"configuration file not found: {path}")
-    data = tomllib.loads(path.read_text())
-    for item in sets:
-        apply_override(data, item)
-    parse_config(data, str(path))  # fail early on a bad base configuration
+    """Base configuration data of every variant, validated once up front."""
+    data = read_config_data(config_path, sets)
+    parse_config(data, str(config_path))  # fail early on a bad base configuration
     return data
 
 

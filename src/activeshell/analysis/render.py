@@ -19,7 +19,8 @@ def load_frame(path: str | Path) -> dict:
 
     with h5py.File(path, "r") as f:
         frame = {"nodes": f["geometry"][...], "triangles": f["topology"][...][:, _FROM_VTK],
-                 "time": float(f.attrs["time"]), "step": int(f.attrs["step"])}
+                 "time": float(f.attrs["time"]), "step": int(f.attrs["step"]),
+                 "planes": np.asarray(f.attrs.get("symmetry_planes", np.zeros((0, 2))))}
         frame["node"] = {k: f[f"node/{k}"][...] for k in f.get("node", {})}
         frame["cell"] = {k: f[f"cell/{k}"][...] for k in f.get("cell", {})}
     return frame
@@ -32,20 +33,14 @@ def _flat_triangles(tri6: np.ndarray) -> np.ndarray:
 
 
 def _mirror_for_display(nodes, tri, values, planes):
-    for axis in planes:
+    """Reflect across each stored mirror plane ``(axis, offset)``."""
+    for axis, offset in planes:
         refl = nodes.copy()
-        refl[:, axis] *= -1
+        refl[:, int(axis)] = 2.0 * offset - refl[:, int(axis)]
         nodes = np.concatenate([nodes, refl])
         tri = np.concatenate([tri, tri[:, ::-1] + len(refl)])
         values = np.concatenate([values, values])
     return nodes, tri, values
-
-
-def frame_planes(nodes: np.ndarray) -> list[int]:
-    """Axes of the mirror planes through 0 of a reduced domain (all nodes on one side)."""
-    span = np.ptp(nodes, axis=0).max()
-    return [a for a in range(3) if nodes[:, a].min() > -1e-9 * span
-            and np.count_nonzero(np.abs(nodes[:, a]) < 1e-9 * span) > 2]
 
 
 def render_frames(frames: list[dict], field: str, out: str | Path,
@@ -62,7 +57,7 @@ def render_frames(frames: list[dict], field: str, out: str | Path,
         clim = (min(v.min() for v in values_all), max(v.max() for v in values_all))
     for i, (fr, values) in enumerate(zip(frames, values_all, strict=True)):
         nodes, tri = fr["nodes"], _flat_triangles(fr["triangles"])
-        nodes, tri, values = _mirror_for_display(nodes, tri, values, frame_planes(fr["nodes"]))
+        nodes, tri, values = _mirror_for_display(nodes, tri, values, fr["planes"])
         faces = np.column_stack([np.full(len(tri), 3), tri]).ravel()
         mesh = pv.PolyData(nodes, faces)
         mesh.point_data[field] = values

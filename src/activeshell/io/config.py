@@ -31,9 +31,6 @@ class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=True)
 
 
-PositiveFloat = float
-
-
 class GeometryConfig(_Section):
     shape: Literal["sphere", "eighth_sphere", "ellipsoid", "flat_patch", "file"] = "sphere"
     radius: float = Field(1.0, gt=0, description="sphere radius")
@@ -247,8 +244,8 @@ def parse_config(data: dict, source: str = "config") -> Config:
         raise ConfigError(f"invalid configuration ({source}):\n{_format_errors(exc)}") from None
 
 
-def load_config(path: str | Path, overrides: list[str] | None = None) -> Config:
-    """Read a TOML file, apply ``key=value`` overrides (``time.t_end=0.5``), validate."""
+def read_config_data(path: str | Path, overrides: list[str] | None = None) -> dict:
+    """The raw TOML data of ``path`` with ``key=value`` overrides applied (not yet validated)."""
     path = Path(path)
     if not path.exists():
         raise ConfigError(f"configuration file not found: {path}")
@@ -258,7 +255,12 @@ def load_config(path: str | Path, overrides: list[str] | None = None) -> Config:
         raise ConfigError(f"{path} is not valid TOML: {exc}") from None
     for item in overrides or []:
         apply_override(data, item)
-    return parse_config(data, str(path))
+    return data
+
+
+def load_config(path: str | Path, overrides: list[str] | None = None) -> Config:
+    """Read a TOML file, apply ``key=value`` overrides (``time.t_end=0.5``), validate."""
+    return parse_config(read_config_data(path, overrides), str(path))
 
 
 def apply_override(data: dict, item: str) -> None:

@@ -24,7 +24,8 @@ class FieldWriter:
         self.frames: list[tuple[int, float, str, int, int, dict[str, tuple[str, int]]]] = []
 
     def write(self, step: int, time: float, nodes: np.ndarray, triangles: np.ndarray,
-              node_data: dict[str, np.ndarray], cell_data: dict[str, np.ndarray]) -> None:
+              node_data: dict[str, np.ndarray], cell_data: dict[str, np.ndarray],
+              planes=()) -> None:
         import h5py
 
         name = f"fields_{step:06d}.h5"
@@ -36,6 +37,8 @@ class FieldWriter:
                 f["topology"] = triangles[:, _TO_VTK].astype(np.int64)
                 f.attrs["time"] = time
                 f.attrs["step"] = step
+                f.attrs["symmetry_planes"] = np.array([[p.axis, p.offset] for p in planes],
+                                                      dtype=float).reshape(-1, 2)
                 for group, data in (("node", node_data), ("cell", cell_data)):
                     for key, value in data.items():
                         f[f"{group}/{key}"] = value

@@ -18,7 +18,7 @@ and growing by at most 1.5× per step.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -62,7 +62,6 @@ class State:
     mesh: SurfaceMesh
     thickness: np.ndarray
     dt: float
-    extras: dict = field(default_factory=dict)
 
 
 @dataclass(eq=False)

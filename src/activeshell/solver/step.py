@@ -21,6 +21,7 @@ from activeshell.errors import ParameterError, SolverError
 from activeshell.fem.assembly import MatrixPattern, assemble_vector
 from activeshell.fem.geometry import ElementGeometry, element_geometry
 from activeshell.geometry.normals import edge_frames, nodal_normals
+from activeshell.model.constitutive import invariants
 from activeshell.model.diagnostics import dissipation_and_power
 from activeshell.model.kinematics import build_kinematics
 from activeshell.model.operator import element_loads, element_matrices, point_model
@@ -228,7 +229,7 @@ class ShellSolver:
 
         U, theta = layout.split(x)
         omega = np.einsum("ek,eik->ei", theta, frames)
-        H = 0.5 * (kin.curvature[..., 0, 0] + kin.curvature[..., 1, 1])
+        H, _ = invariants(kin.curvature)
         return StepResult(U.copy(), omega, theta.copy(), float(pressure),
                           vdot_domain * multiplicity, E, totals, densities, residual,
                           self.linear.name, n, timings, mean_curvature=H, geometry=geo,
@@ -295,8 +296,7 @@ def _check_thin(T: np.ndarray, b: np.ndarray, strict: bool) -> float:
     """Max of T κ_max; with ``strict``, reject a thickness not smaller than the local radius of
     curvature (T κ >= 1). In a time loop (not strict) a fold or a furrow may get there locally:
     the run goes on, warns once, and the time series reports the value."""
-    H = 0.5 * (b[..., 0, 0] + b[..., 1, 1])
-    G = b[..., 0, 0] * b[..., 1, 1] - b[..., 0, 1] ** 2
+    H, G = invariants(b)
     kappa = np.abs(H) + np.sqrt(np.maximum(H**2 - G, 0.0))
     ratio = T * kappa
     worst = np.unravel_index(np.argmax(ratio), ratio.shape)
