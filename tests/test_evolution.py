@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from conftest import sphere_mesh
 from scipy.integrate import solve_ivp
 
 from activeshell.fem.geometry import element_geometry
@@ -68,10 +69,11 @@ def test_volume_programs_are_followed_exactly(mode, formula, expected):
         assert r["volume"] == pytest.approx(expected(r["time"], V0), rel=1e-9)
 
 
-def _growth_rate(zeta: float) -> float:
+def _growth_rate(zeta: float, diffusion: float = 0.0) -> float:
     cfg = parse_config({
         "geometry": {"shape": "flat_patch", "size": [1.0, 0.5], "h": 0.1},
-        "material": {"initial_thickness": "0.02*(1 + 1e-3*cos(pi*x))"},
+        "material": {"initial_thickness": "0.02*(1 + 1e-3*cos(pi*x))",
+                     "thickness_diffusion": diffusion},
         "activity": {"kind": "uniform", "basal": zeta}, "volume": {"mode": "none"},
         "time": {"dt": 0.004, "t_end": 0.4}, "output": {"progress": False}})
     times, amps = [], []
@@ -97,3 +99,25 @@ def test_flat_sheet_thickness_instability_threshold():
         exact = z / 8 - KD / 2
         assert s == pytest.approx(exact, rel=0.05), f"ζ = {z}: σ = {s:.4f}, theory {exact}"
     assert rates[1] < 0 < rates[2]
+
+
+def test_thickness_diffusion_selects_the_wavelength():
+    # with D ∇²T in eq:thickness, σ(q) = ζ/(8μ) - k_d/2 - D q² (docs/model.md §7); q = π here.
+    # Same discretisation error as above (first order in dt, ~1.5 %), so the same 5 % bound
+    diffusion = 0.02
+    for zeta in (12.0, 20.0):
+        exact = zeta / 8 - KD / 2 - diffusion * np.pi**2
+        rate = _growth_rate(zeta, diffusion)
+        assert rate == pytest.approx(exact, rel=0.05), f"ζ = {zeta}: σ = {rate:.4f}, {exact}"
+    # D = 0.06 stabilises ζ = 20 at this wavelength (σ = 0.5 - 0.59 < 0)
+    assert _growth_rate(20.0, 0.06) < 0
+
+
+def test_mesh_distortion_time_ignores_rigid_motion_and_sees_stretching():
+    # a translation never tangles a Lagrangian mesh; a uniform dilation U = s x moves every
+    # node pair apart at rate s, so the distortion time is exactly 1/s
+    from activeshell.solver.evolution import mesh_distortion_time
+
+    mesh = sphere_mesh(0.3)
+    assert mesh_distortion_time(mesh, np.tile([0.3, -1.0, 2.0], (mesh.n_nodes, 1))) == np.inf
+    assert mesh_distortion_time(mesh, 2.5 * mesh.nodes) == pytest.approx(1 / 2.5, rel=1e-12)

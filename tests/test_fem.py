@@ -45,3 +45,24 @@ def test_laplace_beltrami_eigenvalues_of_the_sphere(space, rate_min):
     rate = np.log(errors[0] / errors[1]) / np.log(hs[0] / hs[1])
     assert rate > rate_min, f"{space}: observed rate {rate:.2f}, errors {errors}"
     assert errors[1] < (2e-3 if space == "P2" else 0.05)
+
+
+def test_backward_euler_diffusion_of_a_spherical_harmonic():
+    # (M + cK) T' = M T with T = 1 + ε P_2(z) on the unit sphere: P_2 is an eigenfunction of the
+    # Laplace–Beltrami operator (l(l+1) = 6), so T' = 1 + ε P_2 / (1 + 6c) exactly; the P2
+    # eigenvalue error at h = 0.1 is ~1e-5 (test above), and ∫T dA is kept since 1ᵀK = 0
+    from activeshell.fem.diffusion import SurfaceDiffusion
+
+    mesh = sphere_mesh(0.1)
+    geo = element_geometry(mesh)
+    z = mesh.nodes[:, 2] / np.linalg.norm(mesh.nodes, axis=1)
+    p2 = 0.5 * (3 * z**2 - 1)
+    c, eps = 0.05, 0.1
+    new = SurfaceDiffusion(mesh)(geo, 1.0 + eps * p2, c)
+
+    def integral(f):
+        return float((np.einsum("qa,ea->eq", geo.p2, f[mesh.triangles]) * geo.weights).sum())
+
+    assert integral(new) == pytest.approx(integral(1.0 + eps * p2), rel=1e-12)
+    amplitude = (new - 1.0) @ p2 / (p2 @ p2)
+    assert amplitude == pytest.approx(eps / (1 + 6 * c), rel=1e-4)

@@ -128,3 +128,19 @@ def test_plot_and_render(tmp_path):
         data = (out / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000
     assert main(["render", str(out), "--field", "nope"]) == 2
+
+
+def test_run_stops_cleanly_when_it_leaves_the_thin_shell_regime(tmp_path):
+    # the hyper-osmotic shock thickens the cortex and (at h = 0.2) T κ rises from 0.020 past
+    # 0.03 within 0.3 time units: the run ends with its own status, the last row is the first
+    # one above the threshold, and nothing is marked failed
+    args = ["run", "examples/hyper_osmotic.toml", "--out", str(tmp_path / "thin"), "--quiet"]
+    for s in (*SMALL, "stop.thickness_curvature_above=0.03"):
+        args += ["--set", s]
+    assert main(args) == 0
+    manifest = json.loads((tmp_path / "thin" / "manifest.json").read_text())
+    assert manifest["status"] == "left_thin_shell_regime"
+    rows = _rows(tmp_path / "thin")
+    assert rows[-1]["thickness_curvature_max"] > 0.03
+    assert all(r["thickness_curvature_max"] <= 0.03 for r in rows[:-1])
+    assert 1 < len(rows) < 21

@@ -39,15 +39,21 @@ def cmd_run(args) -> int:
     out = Path(args.out) if args.out else Path("runs") / Path(args.config).stem
     summary = sim.run(out, progress=False if args.quiet else None)
     print(f"run finished: {summary.steps} steps to t = {summary.time:g} in "
-          f"{summary.wall_time:.1f} s -> {summary.directory}")
+          f"{summary.wall_time:.1f} s ({_REASONS[summary.stop_reason]}) -> {summary.directory}")
     return 0
+
+
+_REASONS = {"t_end": "reached t_end", "furrow_radius_below": "furrow closed",
+            "left_thin_shell_regime": "stopped: T·κ exceeded stop.thickness_curvature_above, "
+            "the cortex is thicker than the shell theory allows"}
 
 
 def cmd_resume(args) -> int:
     from activeshell.simulation import resume
 
     summary = resume(args.run_dir, progress=False if args.quiet else None)
-    print(f"run finished: {summary.steps} steps to t = {summary.time:g} -> {summary.directory}")
+    print(f"run finished: {summary.steps} steps to t = {summary.time:g} "
+          f"({_REASONS[summary.stop_reason]}) -> {summary.directory}")
     return 0
 
 
@@ -97,7 +103,7 @@ def cmd_sweep(args) -> int:
     out = Path(args.out) if args.out else Path("sweeps") / Path(args.config).stem
     if args.bisect:
         low, high, rows = bisect(args.config, args.bisect, out, args.set, args.tol,
-                                 args.scheduler, args.workers)
+                                 args.scheduler, args.workers, args.criterion)
         print(f"threshold between {low:g} and {high:g} ({len(rows)} runs) -> {out}")
         return 0
     rows = sweep(args.config, args.param, out, args.set, args.scheduler, args.workers)
@@ -128,6 +134,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--bisect", metavar="KEY=LOW:HIGH",
                     help="locate the value above which division completes")
     sw.add_argument("--tol", type=float, default=0.5, help="bisection tolerance")
+    sw.add_argument("--criterion", choices=("divided", "not_stalled"), default="divided",
+                    help="bisection outcome: division completes (default), or the furrow does "
+                    "not stall (divides or creases)")
     sw.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a setting of every run")
     sw.add_argument("--out", help="sweep directory (default sweeps/<config name>)")

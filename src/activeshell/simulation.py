@@ -42,6 +42,7 @@ class RunSummary:
     time: float
     wall_time: float
     rows: list[dict]
+    stop_reason: str = "t_end"  # or furrow_radius_below, left_thin_shell_regime
 
 
 def build_mesh(config: Config):
@@ -86,13 +87,14 @@ class Simulation:
         self.config = config
         m, n = config.material, config.numerics
         self.material = Material(m.viscosity, m.depolymerization, m.polymerization,
-                                 n.shear_penalty)
+                                 n.shear_penalty, m.thickness_diffusion)
         switches = {name: False for name in n.terms_off}
-        self.terms = Terms(coupling=n.coupling, **switches)
+        self.terms = Terms(coupling=n.coupling, cross_curvature_limit=n.cross_curvature_limit,
+                           **switches)
         self.activity = make_activity(config.activity.kind, **config.activity.settings())
         t = config.time
         self.control = TimeControl(t.dt, t.t_end, t.adaptive, t.cfl, t.max_thickness_change,
-                                   t.dt_min, t.thickness_scheme)
+                                   t.dt_min, t.thickness_scheme, t.tension_cfl)
         self.solver = ShellSolver(self.material, self.terms, n.solver, n.quadrature_degree,
                                   planar=config.geometry.shape == "flat_patch",
                                   thin_check="warn")
@@ -223,7 +225,11 @@ class Simulation:
         rows: list[dict] = []
         start = time.perf_counter()
         pending: dict = {}
+        rec: StepRecord | None = None
+        written: set[int] = set()
         stop_radius = self.config.stop.furrow_radius_below
+        stop_thin = self.config.stop.thickness_curvature_above
+        stop_reason = "t_end"
         if run_dir is not None:
             run_dir.manifest["n_dofs"] = 3 * state.mesh.n_nodes + 2 * state.mesh.n_edges
             run_dir.manifest["solver"] = self.solver.linear.name
@@ -233,12 +239,23 @@ class Simulation:
                 last = dt <= 1e-12 * self.control.dt
                 t0 = time.perf_counter()
                 rec = self.evolution.snapshot(state, 0.0 if last else dt)
+                if self.control.adaptive and not rows and not last:
+                    # the first step of a run has no previous solve to size it: check it
+                    safe = self.evolution.next_dt(rec, dt)
+                    if safe < dt:
+                        dt = safe
+                        rec = self.evolution.snapshot(state, dt)
                 row = self.record_row(rec, time.perf_counter() - t0)
                 row.update(pending)
                 pending = {}
                 if stop_radius is not None and row["furrow_radius"] < stop_radius:
                     last = True
                     row["dt"] = 0.0
+                    stop_reason = "furrow_radius_below"
+                if stop_thin is not None and row["thickness_curvature_max"] > stop_thin:
+                    last = True
+                    row["dt"] = 0.0
+                    stop_reason = "left_thin_shell_regime"
                 rows.append(row)
                 if run_dir is not None:
                     run_dir.append_row(row)
@@ -246,6 +263,7 @@ class Simulation:
                     every = out_cfg.fields_every
                     if every and (state.step % every == 0 or last):
                         self.write_fields(run_dir, rec)
+                        written.add(state.step)
                 for cb in callbacks:
                     cb(rec, row)
                 if last:
@@ -271,6 +289,11 @@ class Simulation:
             raise
         except Exception as exc:
             if run_dir is not None:
+                if rec is not None and rec.state.step not in written:
+                    try:  # the last solved state, to see what broke
+                        self.write_fields(run_dir, rec)
+                    except Exception:  # noqa: BLE001 - the original error matters more
+                        pass
                 run_dir.manifest["status"] = "failed"
                 run_dir.manifest["error"] = f"{type(exc).__name__}: {exc}"
                 run_dir.write_manifest()
@@ -280,11 +303,14 @@ class Simulation:
         wall = time.perf_counter() - start
         if run_dir is not None:
             run_dir.save_checkpoint(state)
-            run_dir.manifest.update({"status": "completed", "steps": state.step,
-                                     "final_time": state.time})
+            status = "left_thin_shell_regime" if stop_reason == "left_thin_shell_regime" \
+                else "completed"
+            run_dir.manifest.update({"status": status, "stop_reason": stop_reason,
+                                     "steps": state.step, "final_time": state.time})
             run_dir.manifest["wall_time"] = run_dir.manifest.get("wall_time", 0.0) + wall
             run_dir.write_manifest()
-        return RunSummary(run_dir.path if run_dir else None, state.step, state.time, wall, rows)
+        return RunSummary(run_dir.path if run_dir else None, state.step, state.time, wall, rows,
+                          stop_reason)
 
 
 def resume(path: str | Path, progress: bool | None = None) -> RunSummary:

@@ -19,8 +19,15 @@ import numpy as np
 from activeshell.errors import ActiveShellError
 from activeshell.io.config import ConfigError, apply_override, parse_config, read_config_data
 
-TABLE_COLUMNS = ["run", "final_furrow_radius", "completed", "completion_time", "final_time",
-                 "steps", "wall_time", "run_dir", "error"]
+TABLE_COLUMNS = ["run", "final_furrow_radius", "completed", "outcome", "completion_time",
+                 "final_time", "stop_reason", "steps", "wall_time", "run_dir", "error"]
+
+#: how a run ended: the furrow closed (division completed), the furrow creased (the cortex left
+#: the thin-shell regime, stop.thickness_curvature_above, before closing), or it reached t_end
+OUTCOMES = {"furrow_radius_below": "divided", "left_thin_shell_regime": "creased",
+            "t_end": "stalled"}
+#: bisection criteria: which outcomes count as "above the threshold"
+CRITERIA = {"divided": ("divided",), "not_stalled": ("divided", "creased")}
 
 
 def parse_values(spec: str) -> tuple[str, list[float]]:
@@ -50,8 +57,9 @@ def run_variant(config_data: dict, overrides: dict[str, float], out_dir: str) ->
 
     row = {"run": Path(out_dir).name, "run_dir": out_dir, **overrides,
            "final_furrow_radius": float("nan"), "completed": False,
-           "completion_time": float("nan"), "final_time": float("nan"), "steps": 0,
-           "wall_time": 0.0, "error": ""}
+           "outcome": "", "completion_time": float("nan"), "final_time": float("nan"),
+           "stop_reason": "",
+           "steps": 0, "wall_time": 0.0, "error": ""}
     start = time.perf_counter()
     try:
         data = copy.deepcopy(config_data)
@@ -65,7 +73,8 @@ def run_variant(config_data: dict, overrides: dict[str, float], out_dir: str) ->
         completed = threshold is not None and last["furrow_radius"] < threshold
         row.update(final_furrow_radius=last["furrow_radius"], completed=completed,
                    completion_time=last["time"] if completed else float("nan"),
-                   final_time=last["time"], steps=summary.steps)
+                   final_time=last["time"], stop_reason=summary.stop_reason,
+                   outcome=OUTCOMES[summary.stop_reason], steps=summary.steps)
     except Exception as exc:  # a failed run is a row, not a crashed sweep
         row["error"] = f"{type(exc).__name__}: {exc}".replace("\n", " ")
     row["wall_time"] = time.perf_counter() - start
@@ -131,14 +140,20 @@ def sweep(config_path: str | Path, params: list[str], out: str | Path, sets: lis
 
 
 def bisect(config_path: str | Path, param: str, out: str | Path, sets: list[str] = (),
-           tol: float = 0.5, scheduler: str | None = None, workers: int = 2
-           ) -> tuple[float, float, list[dict]]:
-    """Locate the value of ``param`` (given as ``key=low:high``) above which division completes.
+           tol: float = 0.5, scheduler: str | None = None, workers: int = 2,
+           criterion: str = "divided") -> tuple[float, float, list[dict]]:
+    """Locate the value of ``param`` (given as ``key=low:high``) above which division completes
+    (``criterion="divided"``) or the furrow no longer stalls (``"not_stalled"``: it divides or
+    creases).
 
     Each round evaluates ``workers`` interior points in parallel and keeps the bracket between
-    the last non-completing and first completing value. Returns ``(low, high, rows)`` with
+    the last value below and the first value above. Returns ``(low, high, rows)`` with
     ``high - low <= tol``.
     """
+    if criterion not in CRITERIA:
+        raise ConfigError(f"unknown bisection criterion {criterion!r}; choose one of "
+                          f"{', '.join(CRITERIA)}")
+    above = CRITERIA[criterion]
     data = _load(config_path, list(sets))
     key, sep, raw = param.partition("=")
     try:
@@ -152,10 +167,12 @@ def bisect(config_path: str | Path, param: str, out: str | Path, sets: list[str]
         ends = engine.map([(data, {key: low}, str(out / "run_000")),
                            (data, {key: high}, str(out / "run_001"))])
         rows += ends
-        if ends[0]["completed"] or not ends[1]["completed"]:
+        if ends[0]["outcome"] in above or ends[1]["outcome"] not in above:
             write_table(out / "sweep.csv", rows, [key])
-            raise ActiveShellError(f"{key} = {low} must fail to divide and {high} must divide "
-                                   f"(got {ends[0]['completed']}, {ends[1]['completed']})")
+            raise ActiveShellError(
+                f"{key} = {low} must end below the threshold and {high} above it for "
+                f"criterion {criterion!r} (outcomes: {ends[0]['outcome'] or ends[0]['error']}, "
+                f"{ends[1]['outcome'] or ends[1]['error']})")
         while high - low > tol:
             points = np.linspace(low, high, workers + 2)[1:-1]
             start = len(rows)
@@ -166,8 +183,9 @@ def bisect(config_path: str | Path, param: str, out: str | Path, sets: list[str]
             for p, r in zip(points, results, strict=True):
                 if r["error"]:
                     raise ActiveShellError(f"run at {key} = {p} failed: {r['error']}")
-            done = [p for p, r in zip(points, results, strict=True) if r["completed"]]
-            fail = [p for p, r in zip(points, results, strict=True) if not r["completed"]]
+            done = [p for p, r in zip(points, results, strict=True) if r["outcome"] in above]
+            fail = [p for p, r in zip(points, results, strict=True)
+                    if r["outcome"] not in above]
             high = min(done, default=high)
             low = max([f for f in fail if f < high], default=low)
     write_table(out / "sweep.csv", rows, [key])
@@ -211,10 +229,14 @@ def plot_bifurcation(path: Path, rows: list[dict], key: str, data: dict) -> None
     ok = [r for r in rows if not r["error"]]
     x = np.array([r[key] for r in ok]) / scale
     y = np.array([r["final_furrow_radius"] for r in ok])
-    done = np.array([r["completed"] for r in ok], dtype=bool)
+    outcome = np.array([r["outcome"] for r in ok])
     fig, ax = plt.subplots(figsize=(5, 3.5))
-    ax.plot(x[~done], y[~done], "o", label="no division")
-    ax.plot(x[done], y[done], "s", label="division completed")
+    for name, marker, label in (("stalled", "o", "furrow stalls (t_end)"),
+                                ("creased", "^", "furrow creases (T·κ stop)"),
+                                ("divided", "s", "division completed")):
+        sel = outcome == name
+        if sel.any():
+            ax.plot(x[sel], y[sel], marker, label=label)
     ax.set_xlabel("δζ/ζ0" if scale != 1.0 or key == "activity.overactivity" else key)
     ax.set_ylabel("final furrow radius")
     ax.legend()

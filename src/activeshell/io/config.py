@@ -60,6 +60,9 @@ class MaterialConfig(_Section):
     viscosity: float = Field(1.0, gt=0, description="μ, cortex shear viscosity")
     depolymerization: float = Field(4.0, ge=0, description="k_d, bulk depolymerisation rate")
     polymerization: float = Field(0.08, ge=0, description="v_p, polymerisation speed")
+    thickness_diffusion: float = Field(
+        0.0, ge=0, description="D, surface diffusion of the thickness (not in the paper; "
+        "regularises the band instability, docs/model.md §7)")
     initial_thickness: float | str | None = Field(
         None, description="number, formula in x, y, z, or None for the steady thickness")
 
@@ -133,7 +136,11 @@ class TimeConfig(_Section):
     dt: float = Field(0.02, gt=0, description="time step (maximum step if adaptive)")
     t_end: float = Field(1.0, gt=0)
     adaptive: bool = Field(False, description="limit dt by cfl and max_thickness_change")
-    cfl: float = Field(0.25, gt=0, le=1.0, description="max |U| dt / h (adaptive)")
+    cfl: float = Field(0.25, gt=0, le=1.0, description="max |U_a - U_b| dt / |x_a - x_b| over "
+                       "half-edges (adaptive)")
+    tension_cfl: float = Field(1.0, gt=0, description="dt / tension relaxation time, the "
+                               "explicit surface update's stability limit (adaptive; "
+                               "docs/model.md §7.3)")
     max_thickness_change: float = Field(0.05, gt=0, lt=1.0,
                                         description="max relative thickness change per step")
     dt_min: float = Field(1e-6, gt=0)
@@ -168,6 +175,9 @@ class RemeshingConfig(_Section):
 class StopConfig(_Section):
     furrow_radius_below: float | None = Field(None, gt=0, description="stop when the furrow "
                                               "radius falls below this")
+    thickness_curvature_above: float | None = Field(
+        1.5, gt=0, description="stop (status 'left_thin_shell_regime') when max T·κ exceeds "
+        "this: the paper's passive laws stop being dissipative at T·κ = 3/2 (docs/model.md §7)")
 
 
 class NumericsConfig(_Section):
@@ -177,11 +187,16 @@ class NumericsConfig(_Section):
     solver: Literal["auto", "pardiso", "scipy"] = Field("auto", description="linear solver")
     quadrature_degree: Literal[4, 5] = 4
     terms_off: list[str] = Field(default_factory=list, description="constitutive terms to drop")
+    cross_curvature_limit: float | None = Field(
+        None, gt=0, description="cap on T·κ in the T³ cross modulus (None: exact laws); keeps "
+        "the passive laws dissipative where the cortex is thicker than the shell theory "
+        "allows (dissipative for T·κ < 1.5 paper / 0.75 symmetric, docs/model.md §7)")
 
     @field_validator("terms_off")
     @classmethod
     def _terms(cls, v):
-        names = {f for f in Terms.__dataclass_fields__ if f != "coupling"}
+        names = {f for f in Terms.__dataclass_fields__
+                 if f not in ("coupling", "cross_curvature_limit")}
         bad = [t for t in v if t not in names]
         if bad:
             raise ValueError(f"unknown term(s) {bad}; terms are {sorted(names)}")

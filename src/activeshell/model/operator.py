@@ -67,7 +67,12 @@ def point_model(T: np.ndarray, zeta: np.ndarray, curvature: np.ndarray, material
         D[..., 3:6, 3:6] = tensor4_to_mandel(law.bending_modulus(mu, T))
     D_cross = None
     if terms.cross:
-        D_cross = tensor4_to_mandel(law.cross_modulus(mu, T, b, H))
+        if terms.cross_curvature_limit is None:
+            D_cross = tensor4_to_mandel(law.cross_modulus(mu, T, b, H))
+        else:
+            scale = law.curvature_limit_factor(T, H, G, terms.cross_curvature_limit)
+            D_cross = tensor4_to_mandel(law.cross_modulus(mu, T, b * scale[..., None, None],
+                                                          H * scale))
         D[..., 0:3, 3:6] = D_cross
         if terms.coupling == "symmetric":
             D[..., 3:6, 0:3] = np.swapaxes(D_cross, -1, -2)

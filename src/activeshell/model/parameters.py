@@ -12,18 +12,23 @@ from activeshell.errors import ParameterError
 class Material:
     """Cortex parameters, non-dimensional as in the paper's Table (appendix "Numerical values").
 
-    ``viscosity`` μ, ``depolymerization`` k_d, ``polymerization`` v_p (speed), and the shear
-    penalty constant k_pen of ``eq:phi``.
+    ``viscosity`` μ, ``depolymerization`` k_d, ``polymerization`` v_p (speed), the shear
+    penalty constant k_pen of ``eq:phi``, and ``thickness_diffusion`` D — an optional surface
+    diffusion ``D ∇²T`` added to eq:thickness (not in the paper; 0 by default). It gives the
+    thickness instability of a contractile band (ζ > 4μk_d) a finite width ~ sqrt(D/σ); see
+    docs/model.md §7.
     """
 
     viscosity: float = 1.0
     depolymerization: float = 4.0
     polymerization: float = 0.08
     shear_penalty: float = 1.0e2  # from the k_pen study in docs/validation.md
+    thickness_diffusion: float = 0.0
 
     def __post_init__(self) -> None:
         for name, low, strict in (("viscosity", 0.0, True), ("depolymerization", 0.0, False),
-                                  ("polymerization", 0.0, False), ("shear_penalty", 0.0, True)):
+                                  ("polymerization", 0.0, False), ("shear_penalty", 0.0, True),
+                                  ("thickness_diffusion", 0.0, False)):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ParameterError(f"{name} must be a finite number, got {value!r}")
@@ -64,16 +69,24 @@ class Terms:
     turnover_moment: bool = True       # μ T³/12 (6H a + 4b)(k_d - v_p/T) in M
     active_moment: bool = True         # T³/12 ζ D_b:Q                 in M
     coupling: str = "paper"
+    # None: the cross modulus exactly as in eq:N_composite. A number c: where T·κ_max > c the
+    # curvature entering C is scaled down to T·κ_max = c. The composite laws are asymptotic in
+    # T·κ and stop being dissipative near T·κ ≈ 1.3 (symmetric) / 2.5 (paper) — docs/model.md §7
+    cross_curvature_limit: float | None = None
 
     def __post_init__(self) -> None:
         if self.coupling not in COUPLINGS:
             raise ParameterError(
                 f"unknown coupling {self.coupling!r}; choose one of {', '.join(COUPLINGS)}")
+        c = self.cross_curvature_limit
+        if c is not None and not (isinstance(c, (int, float)) and math.isfinite(c) and c > 0):
+            raise ParameterError(f"cross_curvature_limit must be a number > 0 or None, got {c!r}")
 
     @classmethod
     def only(cls, *names: str, **kwargs) -> Terms:
         """All terms off except ``names`` (handy for isolating one term in a diagnostic)."""
-        switches = {f.name: False for f in fields(cls) if f.name != "coupling"}
+        switches = {f.name: False for f in fields(cls)
+                    if f.name not in ("coupling", "cross_curvature_limit")}
         for name in names:
             if name not in switches:
                 raise ParameterError(f"unknown term {name!r}; terms are {', '.join(switches)}")

@@ -7,12 +7,16 @@ One step from ``t_n`` to ``t_{n+1} = t_n + Δt``:
 2. thickness, semi-implicit ``eq:thickness_discrete``:
    ``(T_{n+1} - T_n)/Δt = -T_{n+1} a:Δ_{n+1} - T_{n+1} k_d + v_p (1 - H_n T_{n+1})``,
    with a:Δ and H projected onto the P2 nodes (the nodes move with the material, so this is
-   the material derivative);
+   the material derivative); with ``thickness_diffusion`` D > 0 a backward-Euler diffusion
+   step ``(M + ΔtDK) T_{n+1} = M T*`` follows on the surface ``x_n`` (Lie splitting);
 3. geometry ``x_{n+1} = x_n + Δt U`` (``eq:geometry-update``); the director is reset to the new
    normal, which the next solve recomputes from the geometry.
 
 With ``adaptive`` time stepping the next Δt is the largest one with
-``max|U| Δt <= cfl · h_min`` and ``max|Ṫ/T| Δt <= max_thickness_change``, at most ``dt_max``
+``|U_a - U_b| Δt <= cfl |x_a - x_b|`` on every half-edge (no node pair moves by more than a
+fraction ``cfl`` of its distance: the Lagrangian mesh cannot tangle; a rigid motion is free),
+``Δt <= tension_cfl · t_tension`` (stability of the explicit surface update under tension,
+docs/model.md §7.3) and ``max|Ṫ/T| Δt <= max_thickness_change``, at most ``dt_max``
 and growing by at most 1.5× per step.
 """
 
@@ -24,6 +28,7 @@ import numpy as np
 
 from activeshell.activity import Activity
 from activeshell.errors import ParameterError
+from activeshell.fem.diffusion import SurfaceDiffusion
 from activeshell.fem.projection import P2Projector
 from activeshell.geometry.measures import enclosed_volume, surface_area
 from activeshell.geometry.mesh import SurfaceMesh
@@ -43,6 +48,7 @@ class TimeControl:
     max_thickness_change: float = 0.05
     dt_min: float = 1e-6
     thickness_scheme: str = "semi_implicit"
+    tension_cfl: float = 1.0
 
     def __post_init__(self) -> None:
         if self.thickness_scheme not in THICKNESS_SCHEMES:
@@ -87,6 +93,7 @@ class Evolution:
         self.volume = volume
         self.control = control
         self._projector: tuple[np.ndarray, P2Projector] | None = None
+        self._diffusion: tuple[np.ndarray, SurfaceDiffusion] | None = None
 
     @property
     def material(self) -> Material:
@@ -133,7 +140,19 @@ class Evolution:
                        thickness=thickness, dt=self.next_dt(record, dt))
 
     def new_thickness(self, record: StepRecord) -> np.ndarray:
-        """``T_{n+1}`` from ``Ṫ = -λ T + v_p``, ``λ = a:Δ_{n+1} + k_d + v_p H_n``.
+        """``T_{n+1}``: the local update, then the optional diffusion step."""
+        thickness = self.local_thickness(record)
+        diffusivity = self.material.thickness_diffusion
+        if diffusivity > 0 and record.dt > 0:
+            mesh = record.state.mesh
+            if self._diffusion is None or self._diffusion[0] is not mesh.triangles:
+                self._diffusion = (mesh.triangles, SurfaceDiffusion(mesh))
+            thickness = self._diffusion[1](record.result.geometry, thickness,
+                                           record.dt * diffusivity)
+        return thickness
+
+    def local_thickness(self, record: StepRecord) -> np.ndarray:
+        """``T*`` from ``Ṫ = -λ T + v_p``, ``λ = a:Δ_{n+1} + k_d + v_p H_n``.
 
         ``semi_implicit`` is eq:thickness_discrete, ``T_{n+1} = (T_n + Δt v_p)/(1 + Δt λ)``;
         ``exponential`` integrates the same linear equation exactly over the step,
@@ -159,12 +178,9 @@ class Evolution:
         c = self.control
         if not c.adaptive:
             return c.dt
-        h = record.state.mesh.mean_edge_length() * 0.5
-        speed = float(np.abs(record.result.velocity).max())
         rate = float(np.abs(self.thickness_rate(record) / record.state.thickness).max())
-        limits = [c.dt, 1.5 * max(dt, c.dt_min)]
-        if speed > 0:
-            limits.append(c.cfl * h / speed)
+        limits = [c.dt, 1.5 * max(dt, c.dt_min), c.cfl * mesh_distortion_time(
+            record.state.mesh, record.result.velocity), c.tension_cfl * record.result.tension_time]
         if rate > 0:
             limits.append(c.max_thickness_change / rate)
         return max(min(limits), c.dt_min)
@@ -176,3 +192,15 @@ class Evolution:
         if remaining - dt < 1e-9 * self.control.dt:
             dt = remaining
         return dt
+
+
+def mesh_distortion_time(mesh: SurfaceMesh, velocity: np.ndarray) -> float:
+    """``min |x_a - x_b| / |U_a - U_b|`` over the half-edges (corner to mid-edge node) of the
+    P2 mesh: the time in which the flow would move some node pair by its own distance."""
+    mid = mesh.n_vertices + np.arange(mesh.n_edges)
+    a = np.concatenate([mesh.edges[:, 0], mesh.edges[:, 1]])
+    b = np.concatenate([mid, mid])
+    length = np.linalg.norm(mesh.nodes[a] - mesh.nodes[b], axis=1)
+    rel = np.linalg.norm(velocity[a] - velocity[b], axis=1)
+    with np.errstate(divide="ignore"):
+        return float(np.min(np.where(rel > 0, length / rel, np.inf)))

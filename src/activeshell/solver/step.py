@@ -12,6 +12,7 @@ solved with one factorisation of ``K`` and two right-hand sides (Schur complemen
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -63,6 +64,8 @@ class StepResult:
     mean_curvature: np.ndarray | None = None  # H at the quadrature points, (ne, nq)
     geometry: ElementGeometry | None = None    # the quadrature-point geometry of the solve
     pressure_rate: float | None = None  # P of the instantaneous constraint ∫U·n = V̇
+    #: 1 / (fastest tension-driven relaxation rate of normal modes), docs/model.md §7.3
+    tension_time: float = float("inf")
 
 
 class _Topology:
@@ -118,6 +121,7 @@ class ShellSolver:
             raise ParameterError(f"thin_check must be 'error' or 'warn', got {thin_check!r}")
         self.thin_check = thin_check
         self.thinness = 0.0  # max T κ of the last solve
+        self._thin_warned = False
         self._topology: tuple[np.ndarray, _Topology] | None = None
 
     def _topology_for(self, mesh) -> _Topology:
@@ -159,6 +163,11 @@ class ShellSolver:
         T = np.einsum("qa,ea->eq", geo.p2, T_nodes[mesh.triangles])
         zeta = np.einsum("qa,ea->eq", geo.p2, zeta_nodes[mesh.triangles])
         self.thinness = _check_thin(T, kin.curvature, self.thin_check == "error")
+        if self.thinness >= 1.0 and not self._thin_warned:
+            self._thin_warned = True
+            warnings.warn(f"T·κ = {self.thinness:.3g} >= 1: the cortex is thicker than the local "
+                          "radius of curvature, outside the thin-shell regime (warned once; the "
+                          "time series reports thickness_curvature_max)", stacklevel=2)
         timings["geometry"] = time.perf_counter() - t0
 
         t0 = time.perf_counter()
@@ -229,11 +238,12 @@ class ShellSolver:
 
         U, theta = layout.split(x)
         omega = np.einsum("ek,eik->ei", theta, frames)
-        H, _ = invariants(kin.curvature)
+        H, G = invariants(kin.curvature)
         return StepResult(U.copy(), omega, theta.copy(), float(pressure),
                           vdot_domain * multiplicity, E, totals, densities, residual,
                           self.linear.name, n, timings, mean_curvature=H, geometry=geo,
-                          pressure_rate=pressure_rate)
+                          pressure_rate=pressure_rate,
+                          tension_time=_tension_time(T, zeta, H, G, self.material))
 
 
 def solve_step(mesh, thickness, activity, material: Material | None = None,
@@ -292,6 +302,23 @@ def _activity_field(activity, mesh) -> np.ndarray:
     return _nodal_field("activity", activity, mesh)
 
 
+def _tension_time(T, zeta, H, G, material: Material) -> float:
+    """``min 8μT²κ / (√12 τ)`` over the quadrature points, with τ = ζT/2 + 2μ(k_d T - v_p) the
+    isotropic active tension and κ = |b|/√2 (1/R on a sphere).
+
+    A normal mode of wavenumber q relaxes at ``τq² / (4μTκ² + μT³q⁴/3)``; the maximum over q is
+    ``√12 τ / (8μT²κ)``. The explicit geometry update needs Δt below about twice the inverse
+    (docs/model.md §7.3); the factor is checked on the cytokinesis band, not derived exactly.
+    """
+    m = material
+    tau = np.maximum(0.5 * zeta * T + 2.0 * m.viscosity * (m.depolymerization * T
+                                                            - m.polymerization), 0.0)
+    kappa = np.sqrt(np.maximum(2.0 * H * H - G, 0.0))  # |b|/√2 = sqrt((κ1² + κ2²)/2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(tau > 0, 8.0 * m.viscosity * T * T * kappa / (np.sqrt(12.0) * tau), np.inf)
+    return float(t.min())
+
+
 def _check_thin(T: np.ndarray, b: np.ndarray, strict: bool) -> float:
     """Max of T κ_max; with ``strict``, reject a thickness not smaller than the local radius of
     curvature (T κ >= 1). In a time loop (not strict) a fold or a furrow may get there locally:
@@ -304,9 +331,4 @@ def _check_thin(T: np.ndarray, b: np.ndarray, strict: bool) -> float:
         raise ParameterError(
             f"thickness T = {T[worst]:.4g} is not smaller than the local radius of curvature "
             f"1/κ = {1.0 / kappa[worst]:.4g} (element {worst[0]}); the thin-shell laws need T < R")
-    if ratio[worst] >= 1.0:
-        import warnings
-
-        warnings.warn(f"thickness {T[worst]:.4g} exceeds the local radius of curvature "
-                      f"{1.0 / kappa[worst]:.4g}: outside the thin-shell regime", stacklevel=3)
     return float(ratio[worst])
