@@ -47,6 +47,7 @@ def test_sweep_table_plot_and_failed_row(tiny, tmp_path):
     radius = [float(r["final_furrow_radius"]) for r in rows]
     completed = [r["completed"] == "true" for r in rows]
     assert completed == [False, False, True, True, True, True]
+    assert [r["outcome"] for r in rows] == ["stalled"] * 2 + ["divided"] * 4
     # no division: the furrow stays open, more so for weaker over-activity
     assert radius[0] > radius[1] > 0.95
     assert all(0.9 < r < 0.95 for r in radius[2:])
@@ -85,3 +86,23 @@ def test_sweep_on_an_existing_scheduler(tiny, tmp_path):
                      "--scheduler", cluster.scheduler_address, "--out", str(out)]) == 0
     rows = read_table(out / "sweep.csv")
     assert [r["completed"] for r in rows] == ["false", "true"]
+
+
+def test_creased_runs_and_the_not_stalled_bisection(tiny, tmp_path, capsys):
+    # T κ in this setting rises from 0.0203 to at most 0.0223 (δζ = 2) and 0.0263 (δζ = 5) by
+    # t = 0.2, and past 0.0275 for δζ >= 8: with that stop threshold the strong bands "crease"
+    # and the weak ones stall; the not_stalled bisection brackets the change between 5 and 8
+    sets = ["--set", "stop.thickness_curvature_above=0.0275", "--set",
+            "stop.furrow_radius_below=0.1"]
+    out = tmp_path / "crease"
+    assert main(["sweep", str(tiny), "--param", "activity.overactivity=2,5,8,20", "--out",
+                 str(out), *sets]) == 0
+    rows = read_table(out / "sweep.csv")
+    assert [r["outcome"] for r in rows] == ["stalled", "stalled", "creased", "creased"]
+    assert [r["completed"] for r in rows] == ["false"] * 4
+    assert all(float(r["final_time"]) < 0.2 for r in rows[2:])
+    assert main(["sweep", str(tiny), "--bisect", "activity.overactivity=2:20", "--tol", "1.0",
+                 "--criterion", "not_stalled", "--out", str(tmp_path / "b"), *sets]) == 0
+    message = capsys.readouterr().out
+    low, high = (float(v) for v in message.split("between ")[1].split(" (")[0].split(" and "))
+    assert 5.0 <= low < high <= 8.0 and high - low <= 1.0
