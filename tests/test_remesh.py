@@ -54,3 +54,25 @@ def test_furrow_measures(make):
     assert f.thickness == pytest.approx(0.02)
     peanut = _pinched(sphere)
     assert furrow_measures(peanut, T, (0, 0, 1)).radius == pytest.approx(0.6, abs=h**2)
+
+
+def test_refinement_near_a_corner_of_the_mirror_planes():
+    # vertices refined to 0.005 near the corner (1, 0, 0) where the planes y = 0 and z = 0 meet:
+    # each open edge is snapped to its own plane, so none of these vertices is pulled onto the
+    # corner (which would collapse triangles and give NaN normals)
+    from activeshell.geometry.remesh import remesh
+
+    mesh = eighth_mesh(0.15)
+    corners = mesh.nodes[: mesh.n_vertices]
+    near = np.linalg.norm(corners - [1.0, 0.0, 0.0], axis=1)
+    sizes = np.clip(0.005 + 0.5 * near, 0.005, 0.15)
+    thickness = 0.02 + 0.01 * mesh.nodes[:, 2]
+    out = remesh(mesh, {"thickness": thickness}, hausd=0.002, hsiz=0.15, sizes=sizes)
+    new = out.mesh
+    assert np.all(np.isfinite(new.nodes)) and np.all(np.isfinite(out.fields["thickness"]))
+    v = new.nodes[: new.n_vertices]
+    gaps = np.linalg.norm(v[new.edges[:, 0]] - v[new.edges[:, 1]], axis=1)
+    assert gaps.min() > 1e-3  # no edge collapsed onto the corner
+    corner = np.argmin(np.linalg.norm(v - [1.0, 0.0, 0.0], axis=1))
+    assert v[corner, 1] == 0.0 and v[corner, 2] == 0.0 and abs(v[corner, 0] - 1) < 1e-5
+    assert abs(out.volume_error) < 1e-4

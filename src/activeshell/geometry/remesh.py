@@ -97,6 +97,9 @@ def remesh(mesh: SurfaceMesh, fields: dict[str, np.ndarray], hausd: float, hsiz:
         area = surface_area(new) * new.multiplicity
         offset = (v_old - enclosed_volume(new)) / area
         new = new.with_nodes(_snap(new.nodes + offset * nodal_normals(new), mesh))
+    if not np.all(np.isfinite(new.nodes)):
+        raise MeshError("remeshing produced a degenerate surface (non-finite nodes after the "
+                        "volume correction); try a larger remeshing.hmin or hausd")
     errors = {}
     for key in conserve:
         if key in moved:
@@ -107,20 +110,25 @@ def remesh(mesh: SurfaceMesh, fields: dict[str, np.ndarray], hausd: float, hsiz:
 
 
 def _snap_boundary(corners: np.ndarray, tri: np.ndarray, mesh: SurfaceMesh) -> np.ndarray:
-    """Put the vertices of the open edges of a new triangulation onto their nearest mirror
-    plane (and onto any other plane within 0.1 h: the corners where two planes meet)."""
+    """Put the vertices of the open edges of a new triangulation onto their mirror planes.
+
+    Each open edge belongs to the plane nearest to both its ends; a vertex is snapped onto the
+    planes of its open edges — one plane, or two at a corner where planes meet. (Snapping by
+    distance alone would pull the vertices of a finely refined stretch near a corner onto the
+    corner itself.)"""
     if not mesh.symmetry_planes:
         return corners
     edges = np.sort(tri[:, [[1, 2], [2, 0], [0, 1]]].reshape(-1, 2), axis=1)
     uniq, counts = np.unique(edges, axis=0, return_counts=True)
-    boundary = np.unique(uniq[counts == 1])
+    open_edges = uniq[counts == 1]
     out = corners.copy()
     planes = mesh.symmetry_planes
-    dist = np.stack([np.abs(out[boundary, p.axis] - p.offset) for p in planes], axis=1)
-    nearest = np.argmin(dist, axis=1)
-    h = mesh.mean_edge_length()
+    dist = np.stack([np.maximum(np.abs(out[open_edges[:, 0], p.axis] - p.offset),
+                                np.abs(out[open_edges[:, 1], p.axis] - p.offset))
+                     for p in planes], axis=1)
+    plane_of_edge = np.argmin(dist, axis=1)
     for k, plane in enumerate(planes):
-        hit = boundary[(nearest == k) | (dist[:, k] < 0.1 * h)]
+        hit = np.unique(open_edges[plane_of_edge == k])
         out[hit, plane.axis] = plane.offset
     return out
 
