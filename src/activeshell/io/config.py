@@ -62,7 +62,7 @@ class MaterialConfig(_Section):
     polymerization: float = Field(0.08, ge=0, description="v_p, polymerisation speed")
     thickness_diffusion: float = Field(
         0.0, ge=0, description="D, surface diffusion of the thickness (not in the paper; "
-        "regularises the band instability, docs/model.md §7)")
+        "gives the band's thickness instability a width ~ sqrt(D/σ), docs/model.md §7.2)")
     initial_thickness: float | str | None = Field(
         None, description="number, formula in x, y, z, or None for the steady thickness")
 
@@ -177,7 +177,8 @@ class StopConfig(_Section):
                                               "radius falls below this")
     thickness_curvature_above: float | None = Field(
         1.5, gt=0, description="stop (status 'left_thin_shell_regime') when max T·κ exceeds "
-        "this: the paper's passive laws stop being dissipative at T·κ = 3/2 (docs/model.md §7)")
+        "this: the paper's passive laws stop being dissipative at T·κ = 3/2 (3/4 with the "
+        "symmetric coupling unless numerics.cross_curvature_limit is set; docs/model.md §7)")
 
 
 class NumericsConfig(_Section):
