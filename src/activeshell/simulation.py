@@ -228,7 +228,7 @@ class Simulation:
         rec: StepRecord | None = None
         written: set[int] = set()
         stop_radius = self.config.stop.furrow_radius_below
-        stop_thin = self.config.stop.thickness_curvature_above
+        stop_thin = self.config.stop.thickness_curvature_above or dissipative_limit(self.terms)
         stop_reason = "t_end"
         if run_dir is not None:
             run_dir.manifest["n_dofs"] = 3 * state.mesh.n_nodes + 2 * state.mesh.n_edges
@@ -311,6 +311,13 @@ class Simulation:
             run_dir.write_manifest()
         return RunSummary(run_dir.path if run_dir else None, state.step, state.time, wall, rows,
                           stop_reason)
+
+
+def dissipative_limit(terms: Terms) -> float:
+    """T·κ up to which the passive laws stay dissipative (docs/model.md §7.1)."""
+    if terms.coupling == "symmetric" and terms.cross_curvature_limit is None:
+        return 0.75
+    return 1.5
 
 
 def resume(path: str | Path, progress: bool | None = None) -> RunSummary:

@@ -176,9 +176,10 @@ class StopConfig(_Section):
     furrow_radius_below: float | None = Field(None, gt=0, description="stop when the furrow "
                                               "radius falls below this")
     thickness_curvature_above: float | None = Field(
-        1.5, gt=0, description="stop (status 'left_thin_shell_regime') when max T·κ exceeds "
-        "this: the paper's passive laws stop being dissipative at T·κ = 3/2 (3/4 with the "
-        "symmetric coupling unless numerics.cross_curvature_limit is set; docs/model.md §7)")
+        None, gt=0, description="stop (status 'left_thin_shell_regime') when max T·κ exceeds "
+        "this; None: where the passive laws stop being dissipative, T·κ = 3/2 (paper coupling, "
+        "or any coupling with numerics.cross_curvature_limit) or 3/4 (symmetric), "
+        "docs/model.md §7.1")
 
 
 class NumericsConfig(_Section):
