@@ -96,7 +96,7 @@ class Engine:
             self.client = Client(self.scheduler)
         else:
             self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
-                                        processes=True, dashboard_address=None,
+                                        processes=True, dashboard_address=":0",  # any free port
                                         env={"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"})
             self.client = Client(self.cluster)
         return self
