@@ -252,7 +252,7 @@ class Simulation:
                     last = True
                     row["dt"] = 0.0
                     stop_reason = "furrow_radius_below"
-                if stop_thin is not None and row["thickness_curvature_max"] > stop_thin:
+                if row["thickness_curvature_max"] > stop_thin:
                     last = True
                     row["dt"] = 0.0
                     stop_reason = "left_thin_shell_regime"

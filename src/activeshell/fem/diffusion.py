@@ -9,33 +9,23 @@ diffusion (``Material.thickness_diffusion``).
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.linalg import cg
 
-from activeshell.errors import SolverError
 from activeshell.fem.assembly import MatrixPattern
+from activeshell.fem.forms import local_matrices
 from activeshell.fem.geometry import ElementGeometry
+from activeshell.fem.projection import solve_spd
 
 
 class SurfaceDiffusion:
     """Backward-Euler diffusion on one mesh topology (the pattern is built once)."""
 
     def __init__(self, mesh) -> None:
-        self.triangles = mesh.triangles
-        self.n_nodes = mesh.n_nodes
         self.pattern = MatrixPattern(mesh.triangles, mesh.n_nodes)
 
     def __call__(self, geo: ElementGeometry, values: np.ndarray, dt_diffusivity: float
                  ) -> np.ndarray:
         """``T_new`` from nodal ``values`` after a step with ``Δt·D = dt_diffusivity``."""
-        w = geo.weights
-        m_loc = np.einsum("eq,qa,qb->eab", w, geo.p2, geo.p2)
-        k_loc = np.einsum("eq,eqak,eqbk->eab", w, geo.dp2, geo.dp2)
-        mass = self.pattern.assemble(m_loc)
+        k_loc, m_loc = local_matrices(geo, "P2")
+        rhs = self.pattern.assemble(m_loc) @ values
         system = self.pattern.assemble(m_loc + dt_diffusivity * k_loc)
-        rhs = mass @ values
-        precond = sp.diags(1.0 / system.diagonal())
-        sol, info = cg(system, rhs, x0=values, rtol=1e-12, atol=0.0, maxiter=2000, M=precond)
-        if info != 0:
-            raise SolverError(f"thickness diffusion solve did not converge (cg info {info})")
-        return sol
+        return solve_spd(system, rhs, "thickness diffusion solve", x0=values)

@@ -21,12 +21,18 @@ def scalar_dofmap(mesh, space: str) -> tuple[np.ndarray, int]:
     raise ValueError(f"unknown scalar space {space!r} (use 'P2' or 'CR')")
 
 
+def local_matrices(geo: ElementGeometry, space: str) -> tuple[np.ndarray, np.ndarray]:
+    """Element stiffness and mass ``(ne, n_loc, n_loc)`` of the scalar ``space``."""
+    values, grads = (geo.p2, geo.dp2) if space == "P2" else (geo.cr, geo.dcr)
+    k_loc = np.einsum("eq,eqak,eqbk->eab", geo.weights, grads, grads)
+    m_loc = np.einsum("eq,qa,qb->eab", geo.weights, values, values)
+    return k_loc, m_loc
+
+
 def stiffness_and_mass(mesh, geo: ElementGeometry, space: str
                        ) -> tuple[sp.csr_matrix, sp.csr_matrix]:
     """``K_ij = ∫ ∇φ_i·∇φ_j dA`` and ``M_ij = ∫ φ_i φ_j dA`` on the surface."""
     l2g, n = scalar_dofmap(mesh, space)
-    values, grads = (geo.p2, geo.dp2) if space == "P2" else (geo.cr, geo.dcr)
-    k_loc = np.einsum("eq,eqak,eqbk->eab", geo.weights, grads, grads)
-    m_loc = np.einsum("eq,qa,qb->eab", geo.weights, values, values)
+    k_loc, m_loc = local_matrices(geo, space)
     pattern = MatrixPattern(l2g, n)
     return pattern.assemble(k_loc), pattern.assemble(m_loc)

@@ -30,12 +30,18 @@ class P2Projector:
         mass = self.pattern.assemble(m_loc)
         rhs_loc = np.einsum("eq,qa,eqk->eak", geo.weights, geo.p2, values)
         out = np.empty((self.n_nodes, values.shape[-1]))
-        precond = sp.diags(1.0 / mass.diagonal())
         for k in range(values.shape[-1]):
             rhs = np.bincount(self.triangles.ravel(), weights=rhs_loc[..., k].ravel(),
                               minlength=self.n_nodes)
-            sol, info = cg(mass, rhs, rtol=1e-12, atol=0.0, maxiter=1000, M=precond)
-            if info != 0:
-                raise SolverError(f"L2 projection did not converge (cg info {info})")
-            out[:, k] = sol
+            out[:, k] = solve_spd(mass, rhs, "L2 projection", maxiter=1000)
         return out
+
+
+def solve_spd(matrix: sp.csr_matrix, rhs: np.ndarray, what: str,
+              x0: np.ndarray | None = None, maxiter: int = 2000) -> np.ndarray:
+    """Jacobi-preconditioned CG to 1e-12 for the well-conditioned mass-like P2 systems."""
+    precond = sp.diags(1.0 / matrix.diagonal())
+    sol, info = cg(matrix, rhs, x0=x0, rtol=1e-12, atol=0.0, maxiter=maxiter, M=precond)
+    if info != 0:
+        raise SolverError(f"{what} did not converge (cg info {info})")
+    return sol

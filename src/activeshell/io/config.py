@@ -197,8 +197,7 @@ class NumericsConfig(_Section):
     @field_validator("terms_off")
     @classmethod
     def _terms(cls, v):
-        names = {f for f in Terms.__dataclass_fields__
-                 if f not in ("coupling", "cross_curvature_limit")}
+        names = set(Terms.switch_names())
         bad = [t for t in v if t not in names]
         if bad:
             raise ValueError(f"unknown term(s) {bad}; terms are {sorted(names)}")

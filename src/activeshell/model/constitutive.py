@@ -97,11 +97,15 @@ def cross_modulus(mu: float, T: np.ndarray, b: np.ndarray, H: np.ndarray) -> np.
     return mu * T[..., None, None, None, None] ** 3 / 12.0 * tensor_C(b, H)
 
 
+def max_principal_curvature(H: np.ndarray, G: np.ndarray) -> np.ndarray:
+    """``κ_max = |H| + sqrt(H² - G)``: the largest principal curvature in magnitude."""
+    return np.abs(H) + np.sqrt(np.maximum(H * H - G, 0.0))
+
+
 def curvature_limit_factor(T: np.ndarray, H: np.ndarray, G: np.ndarray, limit: float
                            ) -> np.ndarray:
-    """``min(1, limit / (T κ_max))`` with ``κ_max = |H| + sqrt(H² - G)`` the largest principal
-    curvature in magnitude: the factor that brings ``T κ_max`` down to ``limit``."""
-    kappa = np.abs(H) + np.sqrt(np.maximum(H * H - G, 0.0))
+    """``min(1, limit / (T κ_max))``: the factor that brings ``T κ_max`` down to ``limit``."""
+    kappa = max_principal_curvature(H, G)
     with np.errstate(divide="ignore"):
         return np.minimum(1.0, np.where(kappa > 0, limit / (T * kappa), 1.0))
 

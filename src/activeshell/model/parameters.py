@@ -71,7 +71,7 @@ class Terms:
     coupling: str = "paper"
     # None: the cross modulus exactly as in eq:N_composite. A number c: where T·κ_max > c the
     # curvature entering C is scaled down to T·κ_max = c. The composite laws are asymptotic in
-    # T·κ and stop being dissipative near T·κ ≈ 1.3 (symmetric) / 2.5 (paper) — docs/model.md §7
+    # T·κ and stop being dissipative at T·κ = 3/4 (symmetric) / 3/2 (paper) — docs/model.md §7.1
     cross_curvature_limit: float | None = None
 
     def __post_init__(self) -> None:
@@ -83,10 +83,15 @@ class Terms:
             raise ParameterError(f"cross_curvature_limit must be a number > 0 or None, got {c!r}")
 
     @classmethod
+    def switch_names(cls) -> tuple[str, ...]:
+        """The on/off switches (every field but the coupling options)."""
+        return tuple(f.name for f in fields(cls)
+                     if f.name not in ("coupling", "cross_curvature_limit"))
+
+    @classmethod
     def only(cls, *names: str, **kwargs) -> Terms:
         """All terms off except ``names`` (handy for isolating one term in a diagnostic)."""
-        switches = {f.name: False for f in fields(cls)
-                    if f.name not in ("coupling", "cross_curvature_limit")}
+        switches = dict.fromkeys(cls.switch_names(), False)
         for name in names:
             if name not in switches:
                 raise ParameterError(f"unknown term {name!r}; terms are {', '.join(switches)}")

@@ -92,17 +92,18 @@ class Evolution:
         self.activity = activity
         self.volume = volume
         self.control = control
-        self._projector: tuple[np.ndarray, P2Projector] | None = None
-        self._diffusion: tuple[np.ndarray, SurfaceDiffusion] | None = None
+        self._per_topology: dict[type, tuple[np.ndarray, object]] = {}
 
     @property
     def material(self) -> Material:
         return self.solver.material
 
-    def _project(self, mesh, geo, values):
-        if self._projector is None or self._projector[0] is not mesh.triangles:
-            self._projector = (mesh.triangles, P2Projector(mesh))
-        return self._projector[1](geo, values)
+    def _operator(self, kind: type, mesh):
+        """The ``kind`` (P2Projector, SurfaceDiffusion) of ``mesh``'s topology, built once."""
+        cached = self._per_topology.get(kind)
+        if cached is None or cached[0] is not mesh.triangles:
+            cached = self._per_topology[kind] = (mesh.triangles, kind(mesh))
+        return cached[1]
 
     def snapshot(self, state: State, dt: float) -> StepRecord:
         """Solve at ``state`` for a step of size ``dt`` (``dt = 0``: rate constraint only)."""
@@ -121,7 +122,8 @@ class Evolution:
             res = self.solver.solve(mesh, state.thickness, self.activity, volume_rate=rate)
         geo = res.geometry
         div_q = res.strain_rates[..., 0] + res.strain_rates[..., 1]
-        nodal = self._project(mesh, geo, np.stack([div_q, res.mean_curvature], axis=-1))
+        nodal = self._operator(P2Projector, mesh)(
+            geo, np.stack([div_q, res.mean_curvature], axis=-1))
         return StepRecord(state, res, dt, volume, area, nodal[:, 0], nodal[:, 1])
 
     def thickness_rate(self, record: StepRecord) -> np.ndarray:
@@ -144,11 +146,8 @@ class Evolution:
         thickness = self.local_thickness(record)
         diffusivity = self.material.thickness_diffusion
         if diffusivity > 0 and record.dt > 0:
-            mesh = record.state.mesh
-            if self._diffusion is None or self._diffusion[0] is not mesh.triangles:
-                self._diffusion = (mesh.triangles, SurfaceDiffusion(mesh))
-            thickness = self._diffusion[1](record.result.geometry, thickness,
-                                           record.dt * diffusivity)
+            diffuse = self._operator(SurfaceDiffusion, record.state.mesh)
+            thickness = diffuse(record.result.geometry, thickness, record.dt * diffusivity)
         return thickness
 
     def local_thickness(self, record: StepRecord) -> np.ndarray:

@@ -22,7 +22,7 @@ from activeshell.errors import ParameterError, SolverError
 from activeshell.fem.assembly import MatrixPattern, assemble_vector
 from activeshell.fem.geometry import ElementGeometry, element_geometry
 from activeshell.geometry.normals import edge_frames, nodal_normals
-from activeshell.model.constitutive import invariants
+from activeshell.model.constitutive import invariants, max_principal_curvature
 from activeshell.model.diagnostics import dissipation_and_power
 from activeshell.model.kinematics import build_kinematics
 from activeshell.model.operator import element_loads, element_matrices, point_model
@@ -162,7 +162,8 @@ class ShellSolver:
         topo.B_buffer = kin.B
         T = np.einsum("qa,ea->eq", geo.p2, T_nodes[mesh.triangles])
         zeta = np.einsum("qa,ea->eq", geo.p2, zeta_nodes[mesh.triangles])
-        self.thinness = _check_thin(T, kin.curvature, self.thin_check == "error")
+        H, G = invariants(kin.curvature)
+        self.thinness = _check_thin(T, H, G, self.thin_check == "error")
         if self.thinness >= 1.0 and not self._thin_warned:
             self._thin_warned = True
             warnings.warn(f"T·κ = {self.thinness:.3g} >= 1: the cortex is thicker than the local "
@@ -238,7 +239,6 @@ class ShellSolver:
 
         U, theta = layout.split(x)
         omega = np.einsum("ek,eik->ei", theta, frames)
-        H, G = invariants(kin.curvature)
         return StepResult(U.copy(), omega, theta.copy(), float(pressure),
                           vdot_domain * multiplicity, E, totals, densities, residual,
                           self.linear.name, n, timings, mean_curvature=H, geometry=geo,
@@ -319,12 +319,11 @@ def _tension_time(T, zeta, H, G, material: Material) -> float:
     return float(t.min())
 
 
-def _check_thin(T: np.ndarray, b: np.ndarray, strict: bool) -> float:
+def _check_thin(T: np.ndarray, H: np.ndarray, G: np.ndarray, strict: bool) -> float:
     """Max of T κ_max; with ``strict``, reject a thickness not smaller than the local radius of
     curvature (T κ >= 1). In a time loop (not strict) a fold or a furrow may get there locally:
     the run goes on, warns once, and the time series reports the value."""
-    H, G = invariants(b)
-    kappa = np.abs(H) + np.sqrt(np.maximum(H**2 - G, 0.0))
+    kappa = max_principal_curvature(H, G)
     ratio = T * kappa
     worst = np.unravel_index(np.argmax(ratio), ratio.shape)
     if ratio[worst] >= 1.0 and strict:
