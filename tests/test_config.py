@@ -54,6 +54,10 @@ MISTAKES = [
     ({"output": {"fields_every": -1}}, r"output\.fields_every: must be greater than or equal"),
     ({"geometry": {"shape": "flat_patch"}}, r"flat patch encloses no volume"),
     ({"activity": {"axis": [0, 0, 0]}}, r"activity\.axis: must be a non-zero vector"),
+    ({"model": {"formulation": "weak"}}, r"model\.formulation: Input should be 'rayleighian' "
+                                         r"or 'virtual_power'"),
+    ({"numerics": {"coupling": "symmetric"}}, r"numerics\.coupling has no meaning under "
+                                              r"model\.formulation = 'rayleighian'"),
 ]
 
 

@@ -62,33 +62,46 @@ def test_nematic_tension_is_half_the_metric():
     assert np.allclose(law.nematic_Q(), 0.5 * I)
 
 
-def _min_dissipation_eigenvalue(coupling: str, T: float, k1: np.ndarray, k2: np.ndarray,
+CASES = {  # formulation settings -> T·κ_max where the passive operator stops being positive
+    "rayleighian": (dict(formulation="rayleighian"), 1.5),
+    "virtual_power-paper": (dict(formulation="virtual_power", coupling="paper"), 1.5),
+    "virtual_power-symmetric": (dict(formulation="virtual_power", coupling="symmetric"), 0.75),
+}
+
+
+def _min_dissipation_eigenvalue(settings: dict, T: float, k1: np.ndarray, k2: np.ndarray,
                                 limit: float | None = None) -> float:
-    """Smallest eigenvalue of the symmetric part of the passive [Δ, Ω] modulus, in μT³/3."""
+    """Smallest eigenvalue of the symmetric part of the assembled passive [Δ, Ω] modulus (the
+    rayleighian's Hessian, or the virtual-power operator), in w μT³/3 (w its passive weight)."""
     from activeshell.model.operator import point_model
 
     b = np.zeros(k1.shape + (2, 2))
     b[..., 0, 0], b[..., 1, 1] = k1, k2
+    terms = Terms(**settings, cross_curvature_limit=limit)
     pm = point_model(np.full(k1.shape, T)[:, None], np.full(k1.shape, 20.0)[:, None],
-                     b[:, None], Material(), Terms(coupling=coupling,
-                                                   cross_curvature_limit=limit))
-    D = pm.D[:, 0, :6, :6]
-    return float(np.linalg.eigvalsh(0.5 * (D + np.swapaxes(D, -1, -2)))[:, 0].min() / (T**3 / 3))
+                     b[:, None], Material(), terms)
+    K = pm.stiffness[:, 0, :6, :6]
+    sym = 0.5 * (K + np.swapaxes(K, -1, -2))
+    return float(np.linalg.eigvalsh(sym)[:, 0].min() / (terms.passive_weight * T**3 / 3))
 
 
-@pytest.mark.parametrize(("coupling", "threshold"), [("paper", 1.5), ("symmetric", 0.75)])
-def test_passive_laws_are_dissipative_only_for_thin_shells(coupling, threshold):
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_passive_laws_are_dissipative_only_for_thin_shells(case):
     # The composite laws are asymptotic in T·κ: their passive part stops being positive
-    # (dissipation can become negative) once T·κ_max passes 1.5 (paper coupling) or 0.75
-    # (symmetrised). Checked over all principal-curvature ratios k2/k1 in [-1, 1] and both signs
+    # (dissipation can become negative) once T·κ_max passes 1.5 (paper coupling, and the
+    # rayleighian, whose Hessian D + Dᵀ is twice the symmetric part of the paper's laws) or
+    # 0.75 (symmetrised). Checked over all principal-curvature ratios k2/k1 in [-1, 1] and
+    # both signs; the limit is also the default thin-shell stop of each formulation
+    settings, threshold = CASES[case]
+    assert Terms(**settings).dissipative_limit == threshold
     T = 0.05
     ratio = np.linspace(-1.0, 1.0, 201)
     for sign in (1.0, -1.0):
         below = sign * 0.99 * threshold / T
-        assert _min_dissipation_eigenvalue(coupling, T, np.full_like(ratio, below),
+        assert _min_dissipation_eigenvalue(settings, T, np.full_like(ratio, below),
                                            below * ratio) > 0
     above = 1.02 * threshold / T
-    worst = min(_min_dissipation_eigenvalue(coupling, T, np.full_like(ratio, s * above),
+    worst = min(_min_dissipation_eigenvalue(settings, T, np.full_like(ratio, s * above),
                                             s * above * ratio) for s in (1.0, -1.0))
     assert worst < 0
 
@@ -97,9 +110,10 @@ def test_cross_curvature_limit_keeps_the_laws_dissipative_and_exact_when_thin():
     rng = np.random.default_rng(3)
     k1 = rng.normal(size=4000) * 10 ** rng.uniform(-1, 3, 4000)
     k2 = k1 * rng.uniform(-1, 1, 4000)
-    for coupling, limit in (("paper", 1.0), ("symmetric", 0.5)):
+    for case, limit in (("rayleighian", 1.0), ("virtual_power-paper", 1.0),
+                        ("virtual_power-symmetric", 0.5)):
         for T in (0.01, 0.05, 0.2):
-            assert _min_dissipation_eigenvalue(coupling, T, k1, k2, limit) > 0.4
+            assert _min_dissipation_eigenvalue(CASES[case][0], T, k1, k2, limit) > 0.4
     # below the limit the modulus is the exact one, bit for bit
     from activeshell.model.operator import point_model
 

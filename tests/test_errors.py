@@ -53,11 +53,17 @@ def test_bad_band_width_and_axis():
         ash.make_activity("gaussian_band", axis=(0, 0, 0))
 
 
-def test_unknown_term_and_coupling():
+def test_unknown_term_formulation_and_coupling():
     with pytest.raises(ParameterError, match="unknown term 'bendng'"):
         ash.Terms.only("bendng")
     with pytest.raises(ParameterError, match="unknown coupling"):
-        ash.Terms(coupling="sym")
+        ash.Terms(formulation="virtual_power", coupling="sym")
+    with pytest.raises(ParameterError, match="unknown formulation 'rayleigh'; choose one of "
+                                             "rayleighian, virtual_power"):
+        ash.Terms(formulation="rayleigh")
+    # under the rayleighian the cross term enters through D + Dᵀ: a coupling has no meaning
+    with pytest.raises(ParameterError, match="coupling has no meaning under the rayleighian"):
+        ash.Terms(coupling="paper")
 
 
 def test_bad_mesh_size():

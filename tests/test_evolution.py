@@ -69,8 +69,10 @@ def test_volume_programs_are_followed_exactly(mode, formula, expected):
         assert r["volume"] == pytest.approx(expected(r["time"], V0), rel=1e-9)
 
 
-def _growth_rate(zeta: float, diffusion: float = 0.0) -> float:
+def _growth_rate(zeta: float, diffusion: float = 0.0,
+                 formulation: str = "rayleighian") -> float:
     cfg = parse_config({
+        "model": {"formulation": formulation},
         "geometry": {"shape": "flat_patch", "size": [1.0, 0.5], "h": 0.1},
         "material": {"initial_thickness": "0.02*(1 + 1e-3*cos(pi*x))",
                      "thickness_diffusion": diffusion},
@@ -90,27 +92,40 @@ def _growth_rate(zeta: float, diffusion: float = 0.0) -> float:
     return np.polyfit(times, np.log(np.abs(amps)), 1)[0]
 
 
-def test_flat_sheet_thickness_instability_threshold():
-    # σ = ζ/(8μ) - k_d/2 (docs/model.md §6): threshold ζ = 4 μ k_d = 16. Measured errors are
-    # 1.4-1.8 % at dt = 0.004 (first order in dt: 3.4-4.3 % at dt = 0.01)
-    zetas = (8.0, 12.0, 20.0, 24.0)
-    rates = [_growth_rate(z) for z in zetas]
+# flat-sheet growth rate σ(ζ, D) with D ∇²T and q = π (docs/model.md §6): the passive tension
+# counts w times (w = 2 rayleighian, 1 virtual power), so σ = (2μk_d + ζ/2)/(4wμ) - k_d - Dq²
+FLAT_SHEET = {  # formulation -> (σ(ζ, D), the four ζ straddling the threshold)
+    "virtual_power": (lambda z, d=0.0: z / 8 - KD / 2 - d * np.pi**2, (8.0, 12.0, 20.0, 24.0)),
+    "rayleighian": (lambda z, d=0.0: z / 16 - 3 * KD / 4 - d * np.pi**2,
+                    (24.0, 36.0, 60.0, 72.0)),
+}
+
+
+@pytest.mark.parametrize("formulation", sorted(FLAT_SHEET))
+def test_flat_sheet_thickness_instability_threshold(formulation):
+    # thresholds ζ = 4μk_d = 16 (virtual power, the paper's footnote) and 12μk_d = 48
+    # (rayleighian). Measured errors are 1.4-1.8 % at dt = 0.004 (first order in dt: 3.4-4.3 %
+    # at dt = 0.01), so 5 %
+    sigma, zetas = FLAT_SHEET[formulation]
+    rates = [_growth_rate(z, formulation=formulation) for z in zetas]
     for z, s in zip(zetas, rates, strict=True):
-        exact = z / 8 - KD / 2
+        exact = sigma(z)
         assert s == pytest.approx(exact, rel=0.05), f"ζ = {z}: σ = {s:.4f}, theory {exact}"
     assert rates[1] < 0 < rates[2]
 
 
-def test_thickness_diffusion_selects_the_wavelength():
-    # with D ∇²T in eq:thickness, σ(q) = ζ/(8μ) - k_d/2 - D q² (docs/model.md §7); q = π here.
+@pytest.mark.parametrize("formulation", sorted(FLAT_SHEET))
+def test_thickness_diffusion_selects_the_wavelength(formulation):
+    # with D ∇²T in eq:thickness, σ(q) = σ(0) - D q² (docs/model.md §7.2); q = π here.
     # Same discretisation error as above (first order in dt, ~1.5 %), so the same 5 % bound
+    sigma, zetas = FLAT_SHEET[formulation]
     diffusion = 0.02
-    for zeta in (12.0, 20.0):
-        exact = zeta / 8 - KD / 2 - diffusion * np.pi**2
-        rate = _growth_rate(zeta, diffusion)
+    for zeta in zetas[1:3]:
+        exact = sigma(zeta, diffusion)
+        rate = _growth_rate(zeta, diffusion, formulation)
         assert rate == pytest.approx(exact, rel=0.05), f"ζ = {zeta}: σ = {rate:.4f}, {exact}"
-    # D = 0.06 stabilises ζ = 20 at this wavelength (σ = 0.5 - 0.59 < 0)
-    assert _growth_rate(20.0, 0.06) < 0
+    # D = 0.1 stabilises the unstable ζ at this wavelength (σ(0) = 0.5 or 0.75 < 0.1 π²)
+    assert _growth_rate(zetas[2], 0.1, formulation) < 0
 
 
 def test_mesh_distortion_time_ignores_rigid_motion_and_sees_stretching():

@@ -54,13 +54,16 @@ def test_uniform_expansion_of_a_sphere(h):
     assert np.abs(omega + expected).max() < 0.6 * rate * h**2
 
 
-def test_closed_sphere_has_exactly_six_zero_modes():
-    # the kernel of the passive operator is the rigid motions and nothing else
+@pytest.mark.parametrize("settings", [dict(formulation="rayleighian"),
+                                      dict(formulation="virtual_power", coupling="symmetric")],
+                         ids=["rayleighian", "virtual_power-symmetric"])
+def test_closed_sphere_has_exactly_six_zero_modes(settings):
+    # the kernel of the (symmetric) passive operator is the rigid motions and nothing else
     mesh = sphere_mesh(0.5)
     geo, kin, layout, l2g, *_ = _setup(mesh)
     T = np.full(geo.weights.shape, 0.05)
-    pm = point_model(T, np.ones_like(T), kin.curvature, PAPER, ash.Terms(coupling="symmetric"))
-    K_e = element_matrices(kin.B, geo.weights, pm.D)
+    pm = point_model(T, np.ones_like(T), kin.curvature, PAPER, ash.Terms(**settings))
+    K_e = element_matrices(kin.B, geo.weights, pm.stiffness)
     from activeshell.fem.assembly import MatrixPattern
 
     K = MatrixPattern(l2g, layout.n_dofs).assemble(K_e).toarray()

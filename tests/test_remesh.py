@@ -76,3 +76,29 @@ def test_refinement_near_a_corner_of_the_mirror_planes():
     corner = np.argmin(np.linalg.norm(v - [1.0, 0.0, 0.0], axis=1))
     assert v[corner, 1] == 0.0 and v[corner, 2] == 0.0 and abs(v[corner, 0] - 1) < 1e-5
     assert abs(out.volume_error) < 1e-4
+
+
+@pytest.mark.parametrize("make", [sphere_mesh, eighth_mesh], ids=["full", "eighth"])
+def test_curvature_sizes_resolve_a_catenoid_like_neck(make):
+    # r(z) = f(z) sqrt(1 - z²), f = 1 - a exp(-z²/(2s²)): at the waist r = 1 - a = 0.5, r' = 0
+    # and r'' = a/s² - (1 - a) = 2 = 1/r, so the principal curvatures are ±2 and H = 0, as on a
+    # catenoid. Sizes follow κ_max = 2 there; a 2|H| rule would leave the neck at hsiz
+    from activeshell.fem.projection import P2Projector
+    from activeshell.geometry.remesh import curvature_sizes
+    from activeshell.solver.step import solve_step
+
+    a, s2 = 0.5, 0.2
+    mesh = make(0.05)
+    x = mesh.nodes.copy()
+    x[:, :2] *= 1.0 - a * np.exp(-x[:, 2:3] ** 2 / (2 * s2))
+    neck = mesh.with_nodes(x)
+    res = solve_step(neck, 0.01, 1.0)
+    nodal = P2Projector(neck)(res.geometry, np.stack([res.mean_curvature, res.max_curvature],
+                                                     axis=-1))
+    waist = np.abs(neck.nodes[: neck.n_vertices, 2]) < 0.02
+    assert waist.sum() >= 8
+    # discrete curvature (from the averaged P2 normals) is O(h²)-accurate: 3 % at h = 0.05
+    assert nodal[: neck.n_vertices][waist, 1] == pytest.approx(2.0, rel=0.03)
+    assert np.abs(nodal[: neck.n_vertices][waist, 0]).max() < 0.06  # H ≈ 0 at the saddle
+    sizes = curvature_sizes(neck, nodal[:, 1], hsiz=0.1, hmin=0.005, points_per_radius=6.0)
+    assert sizes[waist] == pytest.approx(1.0 / (6.0 * 2.0), rel=0.03)

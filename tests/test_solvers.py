@@ -12,10 +12,13 @@ BAND = ash.make_activity("gaussian_band", basal=1.0, overactivity=20.0, width=0.
 
 
 @pytest.mark.skipif(not pardiso_available(), reason="MKL PARDISO not available")
-@pytest.mark.parametrize("coupling", ["paper", "symmetric"])
-def test_scipy_fallback_matches_pardiso(coupling):
+@pytest.mark.parametrize("settings", [dict(formulation="rayleighian"),
+                                      dict(formulation="virtual_power", coupling="paper"),
+                                      dict(formulation="virtual_power", coupling="symmetric")],
+                         ids=["rayleighian", "virtual_power-paper", "virtual_power-symmetric"])
+def test_scipy_fallback_matches_pardiso(settings):
     mesh = eighth_mesh(0.1)
-    terms = ash.Terms(coupling=coupling)
+    terms = ash.Terms(**settings)
     a = ash.solve_step(mesh, 0.02, BAND, material=PAPER, terms=terms, solver="pardiso")
     b = ash.solve_step(mesh, 0.02, BAND, material=PAPER, terms=terms, solver="scipy")
     assert a.solver == "pardiso" and b.solver == "scipy"

@@ -1,8 +1,11 @@
-"""Uniform sphere: U = 0 and the pressure derived from the weak form (docs/model.md, §3).
+"""Uniform sphere: U = 0, the pressure at rest, dP/dV̇ and the power balance (docs/model.md §3),
+under each formulation.
 
 For isotropic resultants N = n a, M = m a on a sphere of radius R, the radial virtual velocity
 gives P = 2n/R - 2m/R^2. At the steady thickness T0 = R v_p/(k_d R - v_p), k_d - v_p/T0 = v_p/R,
-and every term contributes as listed in STEADY_TERMS.
+and every term contributes as listed in STEADY_TERMS. At rest the passive stresses vanish, so
+the pressure is the same under the rayleighian and the virtual-power balance; the passive part
+(dP/dV̇, the dissipation) counts twice under the rayleighian.
 """
 
 import numpy as np
@@ -32,9 +35,14 @@ def test_steady_thickness_value():
     assert T0 == pytest.approx(0.020408163, rel=1e-7)
 
 
-def test_uniform_sphere_at_rest_pressure_all_terms():
+FORMULATIONS = ("rayleighian", "virtual_power")
+
+
+@pytest.mark.parametrize("formulation", FORMULATIONS)
+def test_uniform_sphere_at_rest_pressure_all_terms(formulation):
     mesh = sphere_mesh(0.05)
-    res = ash.solve_step(mesh, T0, ZETA, material=PAPER, volume_rate=0.0)
+    res = ash.solve_step(mesh, T0, ZETA, material=PAPER, volume_rate=0.0,
+                         terms=ash.Terms(formulation=formulation))
     expected = sum(STEADY_TERMS.values())
     # tolerance 0.5 % (issue); measured ~1e-5, the O(h^2) curvature error of the director
     assert res.pressure == pytest.approx(expected, rel=5e-3)
@@ -45,43 +53,78 @@ def test_uniform_sphere_at_rest_pressure_all_terms():
     assert res.residual < 1e-9
 
 
+@pytest.mark.parametrize("formulation", FORMULATIONS)
 @pytest.mark.parametrize("term", sorted(STEADY_TERMS))
-def test_each_active_term_gives_its_own_pressure(term):
+def test_each_active_term_gives_its_own_pressure(term, formulation):
     # the problem is linear in the forcing: each term alone must give its own share of P;
     # the T^3 terms are ~1e-5 of the total, so checking them alone is the only way to see them
     mesh = sphere_mesh(0.1)
-    terms = ash.Terms.only(term, *PASSIVE)
+    terms = ash.Terms.only(term, *PASSIVE, formulation=formulation)
     res = ash.solve_step(mesh, T0, ZETA, material=PAPER, terms=terms, volume_rate=0.0)
     assert res.pressure == pytest.approx(STEADY_TERMS[term], rel=2e-3)
 
 
-@pytest.mark.parametrize("coupling", ["paper", "symmetric"])
-def test_imposed_volume_rate_slope(coupling):
-    # U = Rdot n with Rdot = V̇/(4πR^2): dP/dV̇ = 12μT/(4πR^4) with the paper's laws (the T^3
-    # cross and bending contributions cancel), and (12μT/R^2 - μT^3/R^4)/(4πR^2) when M also has
-    # the transposed coupling. A thick shell (T = 0.2) makes the T^3 difference visible.
+# dP/dV̇ of a uniform expansion (docs/model.md §3.3): 12μT/(4πR^4) under virtual power with the
+# paper's laws (the T^3 cross and bending parts cancel), (12μT/R^2 - μT^3/R^4)/(4πR^2) with the
+# symmetrised coupling, and exactly twice the first, 24μT/(4πR^4), under the rayleighian
+SLOPES = {
+    "rayleighian": (dict(formulation="rayleighian"), lambda T: 24 * MU * T / R**2),
+    "virtual_power-paper": (dict(formulation="virtual_power", coupling="paper"),
+                            lambda T: 12 * MU * T / R**2),
+    "virtual_power-symmetric": (dict(formulation="virtual_power", coupling="symmetric"),
+                                lambda T: 12 * MU * T / R**2 - MU * T**3 / R**4),
+}
+
+
+@pytest.mark.parametrize("case", sorted(SLOPES))
+def test_imposed_volume_rate_slope(case):
+    # A thick shell (T = 0.2) makes the T^3 difference between the couplings visible
+    settings, numerator = SLOPES[case]
     T = 0.2
     mesh = sphere_mesh(0.1)
-    terms = ash.Terms(coupling=coupling)
+    terms = ash.Terms(**settings)
     p0 = ash.solve_step(mesh, T, ZETA, material=PAPER, terms=terms, volume_rate=0.0).pressure
     p1 = ash.solve_step(mesh, T, ZETA, material=PAPER, terms=terms, volume_rate=0.5).pressure
     slope = (p1 - p0) / 0.5
-    exact = (12 * MU * T / R**2 - (MU * T**3 / R**4 if coupling == "symmetric" else 0.0)) / (
-        4 * np.pi * R**2)
-    # the two laws differ by T^2/12 = 0.33 %; the discretisation error is far below that
+    exact = numerator(T) / (4 * np.pi * R**2)
+    # the two couplings differ by T^2/12 = 0.33 %; the discretisation error is far below that
     assert slope == pytest.approx(exact, rel=3e-4)
 
 
-def test_power_balance_and_weak_form_residual():
-    # with the real velocity as test function: total dissipation = Σ power inputs + P V̇
+@pytest.mark.parametrize(("formulation", "weight"), [("rayleighian", 2.0),
+                                                      ("virtual_power", 1.0)])
+def test_power_balance_and_residual(formulation, weight):
+    # with the real velocity as test function: w × dissipation = Σ power inputs + P V̇, w = 2
+    # under the rayleighian (its stationarity is (D + Dᵀ)E + σ_act = P g), 1 under virtual power
     mesh = sphere_mesh(0.1)
     band = ash.make_activity("gaussian_band", basal=1.0, overactivity=20.0, width=0.15,
                              axis=(0.0, 0.0, 1.0))
-    res = ash.solve_step(mesh, 0.03, band, material=PAPER, volume_rate=0.2)
+    res = ash.solve_step(mesh, 0.03, band, material=PAPER, volume_rate=0.2,
+                         terms=ash.Terms(formulation=formulation))
     t = res.totals
     dissipation = t["D_stretch"] + t["D_bend"] + t["D_cross"] + t["D_shear"]
     inputs = sum(v for k, v in t.items() if k.startswith("P_") and k[2:] in
                  ash.model.operator.ACTIVE_TERMS) + t["P_pressure"]
-    assert dissipation == pytest.approx(inputs, rel=1e-9)
+    assert weight * dissipation == pytest.approx(inputs, rel=1e-9)
     assert res.residual < 1e-9
     assert res.volume_rate == pytest.approx(0.2, rel=1e-10)
+
+
+def test_rayleighian_is_the_virtual_power_balance_with_halved_active_stresses():
+    # Without the cross term D is symmetric, so the rayleighian's 2 D E + σ_act(ζ) = P g is
+    # the virtual-power balance D E + σ_act(ζ/2) = (P/2) g: same velocity, twice the pressure.
+    # (Contractility is linear in ζ; the turnover stresses are left out, ζ cannot halve them.)
+    mesh = sphere_mesh(0.15)
+
+    def band(scale):
+        return ash.make_activity("gaussian_band", basal=scale, overactivity=20.0 * scale,
+                                 width=0.15, axis=(0.0, 0.0, 1.0))
+
+    kept = ("stretching", "bending", "shear_penalty", "contractility")
+    ray = ash.solve_step(mesh, 0.03, band(1.0), material=PAPER,
+                         terms=ash.Terms.only(*kept, formulation="rayleighian"))
+    vp = ash.solve_step(mesh, 0.03, band(0.5), material=PAPER,
+                        terms=ash.Terms.only(*kept, formulation="virtual_power"))
+    # one linear system each, same matrix up to a factor 2: agreement to round-off
+    assert np.abs(ray.velocity - vp.velocity).max() < 1e-9 * np.abs(vp.velocity).max()
+    assert ray.pressure == pytest.approx(2 * vp.pressure, rel=1e-9)

@@ -7,8 +7,12 @@ import pytest
 from activeshell.cli import main
 from activeshell.sweep import read_table
 
-# a tiny division-like setting: "division completes" = furrow radius below 0.95 by t = 0.2
+# a tiny division-like setting: "division completes" = furrow radius below 0.95 by t = 0.2.
+# These tests check the sweep engine (table, outcomes, bisection), not the physics; their
+# thresholds were set on the virtual-power balance, whose furrow ingresses about twice as fast
 TINY = """
+[model]
+formulation = "virtual_power"
 [geometry]
 shape = "eighth_sphere"
 h = 0.2

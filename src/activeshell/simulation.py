@@ -89,8 +89,8 @@ class Simulation:
         self.material = Material(m.viscosity, m.depolymerization, m.polymerization,
                                  n.shear_penalty, m.thickness_diffusion)
         switches = {name: False for name in n.terms_off}
-        self.terms = Terms(coupling=n.coupling, cross_curvature_limit=n.cross_curvature_limit,
-                           **switches)
+        self.terms = Terms(formulation=config.model.formulation, coupling=n.coupling,
+                           cross_curvature_limit=n.cross_curvature_limit, **switches)
         self.activity = make_activity(config.activity.kind, **config.activity.settings())
         t = config.time
         self.control = TimeControl(t.dt, t.t_end, t.adaptive, t.cfl, t.max_thickness_change,
@@ -189,13 +189,13 @@ class Simulation:
             return True
         return bool(r.min_quality) and float(element_quality(state.mesh).min()) < r.min_quality
 
-    def remesh(self, state: State, mean_curvature: np.ndarray) -> tuple[State, dict]:
+    def remesh(self, state: State, max_curvature: np.ndarray) -> tuple[State, dict]:
         """New mesh for ``state`` with the thickness carried over (see geometry.remesh)."""
         r = self.config.remeshing
         hsiz = r.hsiz or self.config.geometry.h
         sizes = None
         if r.points_per_radius > 0:
-            sizes = curvature_sizes(state.mesh, mean_curvature, hsiz, r.hmin or hsiz / 4,
+            sizes = curvature_sizes(state.mesh, max_curvature, hsiz, r.hmin or hsiz / 4,
                                     r.points_per_radius)
         out = remesh(state.mesh, {"thickness": state.thickness}, r.hausd, hsiz, r.hgrad, sizes)
         info = {"remeshed": 1.0, "remesh_volume_error": out.volume_error,
@@ -228,11 +228,12 @@ class Simulation:
         rec: StepRecord | None = None
         written: set[int] = set()
         stop_radius = self.config.stop.furrow_radius_below
-        stop_thin = self.config.stop.thickness_curvature_above or dissipative_limit(self.terms)
+        stop_thin = self.config.stop.thickness_curvature_above or self.terms.dissipative_limit
         stop_reason = "t_end"
         if run_dir is not None:
             run_dir.manifest["n_dofs"] = 3 * state.mesh.n_nodes + 2 * state.mesh.n_edges
             run_dir.manifest["solver"] = self.solver.linear.name
+            run_dir.manifest["formulation"] = self.terms.formulation
         try:
             while True:
                 dt = self.evolution.step_size(state)
@@ -268,11 +269,11 @@ class Simulation:
                     cb(rec, row)
                 if last:
                     break
-                H_nodes = rec.mean_curvature
+                kappa_nodes = rec.max_curvature
                 state = self.evolution.update(rec)
                 if self.remesh_due(state):
                     t0 = time.perf_counter()
-                    state, pending = self.remesh(state, H_nodes)
+                    state, pending = self.remesh(state, kappa_nodes)
                     if run_dir is not None:
                         run_dir.add_timings({"remesh": time.perf_counter() - t0})
                 bar.update(dt, row)
@@ -311,13 +312,6 @@ class Simulation:
             run_dir.write_manifest()
         return RunSummary(run_dir.path if run_dir else None, state.step, state.time, wall, rows,
                           stop_reason)
-
-
-def dissipative_limit(terms: Terms) -> float:
-    """T·κ up to which the passive laws stay dissipative (docs/model.md §7.1)."""
-    if terms.coupling == "symmetric" and terms.cross_curvature_limit is None:
-        return 0.75
-    return 1.5
 
 
 def resume(path: str | Path, progress: bool | None = None) -> RunSummary:

@@ -41,12 +41,14 @@ def element_quality(mesh: SurfaceMesh) -> np.ndarray:
     return 4.0 * np.sqrt(3.0) * area / (e**2).sum(axis=(1, 2))
 
 
-def curvature_sizes(mesh: SurfaceMesh, mean_curvature: np.ndarray, hsiz: float,
+def curvature_sizes(mesh: SurfaceMesh, max_curvature: np.ndarray, hsiz: float,
                     hmin: float, points_per_radius: float) -> np.ndarray:
-    """Vertex sizes ``min(hsiz, 1 / (points_per_radius κ))`` clipped to ``hmin`` (refines where
-    the surface is strongly curved, e.g. in a furrow); κ ≈ 2|H| bounds the larger principal
-    curvature from below on saddle-free shapes."""
-    kappa = 2.0 * np.abs(mean_curvature[: mesh.n_vertices])
+    """Vertex sizes ``min(hsiz, 1 / (points_per_radius κ_max))`` clipped to ``hmin``.
+
+    ``max_curvature`` is the largest principal curvature in magnitude at the nodes, so the
+    surface is resolved where it bends most in any direction — at a saddle-shaped furrow neck
+    too, where the mean curvature ``H`` (0 on a catenoid) would see nothing."""
+    kappa = np.abs(max_curvature[: mesh.n_vertices])
     with np.errstate(divide="ignore"):
         h = np.where(kappa > 0, 1.0 / (points_per_radius * kappa), hsiz)
     return np.clip(h, hmin, hsiz)

@@ -1,7 +1,7 @@
 """TOML run configuration validated into typed settings, with messages that name the key.
 
-Sections: ``[geometry] [material] [activity] [volume] [time] [output] [numerics] [remeshing]
-[stop]``. Every setting
+Sections: ``[model] [geometry] [material] [activity] [volume] [time] [output] [numerics]
+[remeshing] [stop]``. Every setting
 has a default (documented in docs/configuration.md); unknown keys, wrong types, out-of-range
 values and unparsable formulas are rejected with :class:`ConfigError`, one line per problem::
 
@@ -29,6 +29,12 @@ class ConfigError(ActiveShellError, ValueError):
 
 class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+class ModelConfig(_Section):
+    formulation: Literal["rayleighian", "virtual_power"] = Field(
+        "rayleighian", description="force balance: minimise the Rayleighian (the paper's "
+        "summary and its figures) or the virtual-power weak form eq:weak_form; docs/model.md §2")
 
 
 class GeometryConfig(_Section):
@@ -177,15 +183,17 @@ class StopConfig(_Section):
                                               "radius falls below this")
     thickness_curvature_above: float | None = Field(
         None, gt=0, description="stop (status 'left_thin_shell_regime') when max T·κ exceeds "
-        "this; None: where the passive laws stop being dissipative, T·κ = 3/2 (paper coupling, "
-        "or any coupling with numerics.cross_curvature_limit) or 3/4 (symmetric), "
+        "this; None: where the passive laws stop being dissipative, T·κ = 3/2 (rayleighian, "
+        "paper coupling, or any coupling with numerics.cross_curvature_limit) or 3/4 "
+        "(virtual_power with the symmetric coupling), "
         "docs/model.md §7.1")
 
 
 class NumericsConfig(_Section):
     shear_penalty: float = Field(100.0, gt=0, description="k_pen of eq:phi")
-    coupling: Literal["paper", "symmetric"] = Field(
-        "paper", description="T³ cross term: the paper's laws, or symmetrised")
+    coupling: Literal["paper", "symmetric"] | None = Field(
+        None, description="T³ cross term under the virtual_power formulation: the paper's "
+        "laws, or symmetrised (None: paper); not allowed under the rayleighian")
     solver: Literal["auto", "pardiso", "scipy"] = Field("auto", description="linear solver")
     quadrature_degree: Literal[4, 5] = 4
     terms_off: list[str] = Field(default_factory=list, description="constitutive terms to drop")
@@ -205,6 +213,7 @@ class NumericsConfig(_Section):
 
 
 class Config(_Section):
+    model: ModelConfig = Field(default_factory=ModelConfig)
     geometry: GeometryConfig = Field(default_factory=GeometryConfig)
     material: MaterialConfig = Field(default_factory=MaterialConfig)
     activity: ActivityConfig = Field(default_factory=ActivityConfig)
@@ -226,6 +235,11 @@ class Config(_Section):
         if kd > 0 and self.time.dt * kd > 1.0:
             raise ValueError(f"time.dt = {self.time.dt} is too large: it exceeds the turnover "
                              f"time 1/k_d = {1 / kd:g}")
+        if self.numerics.coupling is not None and self.model.formulation == "rayleighian":
+            raise ValueError(
+                "numerics.coupling has no meaning under model.formulation = 'rayleighian' (its "
+                "Hessian is the symmetric part of the laws, so the cross term needs no coupling "
+                "choice); remove it, or set model.formulation = 'virtual_power'")
         if g.shape == "flat_patch" and self.volume.mode != "none":
             raise ValueError("a flat patch encloses no volume: set volume.mode = 'none'")
         return self

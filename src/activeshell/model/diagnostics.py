@@ -1,14 +1,16 @@
 """Dissipation and power of every term, as densities and as integrals over the surface.
 
-With the real velocity as test function, the weak form gives the power balance
+``D_stretch = ∫ 4μT 𝒜:Δ:Δ`` and ``D_bend = ∫ μT³/3 𝒜:Ω:Ω`` are the paper's D_s and D_b
+(hyperosmotic-shock section), ``D_cross = ∫ E·D_cross E`` the passive T³ coupling and ``D_shear``
+the penalty: each is the quadratic form of the constitutive laws, the same definition in both
+formulations. ``P_term = -∫ (N_term:Δ + M_term:Ω)`` is the power an active or turnover stress
+feeds into the flow. With the real velocity as test function the force balance gives
 
-    D_stretch + D_bend + D_cross + D_shear = Σ_terms P_term + P V̇
+    w (D_stretch + D_bend + D_cross + D_shear) = Σ_terms P_term + P V̇,
 
-where ``D_stretch = ∫ 4μT 𝒜:Δ:Δ`` and ``D_bend = ∫ μT³/3 𝒜:Ω:Ω`` are the paper's D_s and D_b
-(hyperosmotic-shock section), ``D_cross`` the passive T³ coupling, ``D_shear`` the penalty, and
-``P_term = -∫ (N_term:Δ + M_term:Ω)`` the power that an active or turnover stress feeds into the
-flow. The paper's P_t and P_c ("Cell division") are -½ of ``P_turnover_tension`` and
-``P_contractility``; their ratio, the turnover share, is the same.
+with w = 2 under the rayleighian and 1 under virtual power (docs/model.md §3.5). The paper's
+P_t and P_c ("Cell division") are -½ of ``P_turnover_tension`` and ``P_contractility``; their
+ratio, the turnover share, is the same.
 """
 
 from __future__ import annotations

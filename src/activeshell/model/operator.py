@@ -1,14 +1,14 @@
 """Generalised moduli and active resultants at quadrature points, and element matrices.
 
-Weak form (eq:weak_form) with the shear penalty of eq:phi and the cell pressure P::
+Writing the passive part of ``σ = [N, M, S]`` (Mandel components of eq:N_composite,
+eq:M_composite and ``S = k_pen μ T γ`` of eq:phi) as ``σ = D E + σ_act``, the two force
+balances of :class:`~activeshell.model.parameters.Terms` assemble
 
-    ∫ (N:δΔ + M:δΩ + S·δγ) dA = P ∫ n·δU dA        for all (δU, δθ)
+* ``rayleighian`` (eq:discr-Rayleighian): the stationarity of ``R = ∫ σ·E dA = ∫ (E·D E +
+  σ_act·E) dA``, element matrix ``∫ Bᵀ (D + Dᵀ) B`` — the passive stresses count twice;
+* ``virtual_power`` (eq:weak_form): ``∫ σ·δE dA``, element matrix ``∫ Bᵀ D B`` — once;
 
-``N, M`` are the composite laws eq:N_composite, eq:M_composite and ``S = k_pen μ T γ``. Writing
-``σ = [N, M, S] = D E + σ_act`` in Mandel components, the element matrix is ``∫ Bᵀ D B`` and the
-element load ``∫ Bᵀ σ_act``: the passive stresses enter once, the active ones once — the
-discrete equations are the virtual-power statement itself, not the stationarity of ``∫ N:Δ`` (which
-would double the passive part).
+and in both the element load ``∫ Bᵀ σ_act`` (docs/model.md §2).
 """
 
 from __future__ import annotations
@@ -36,13 +36,14 @@ ACTIVE_TERMS = {
 class PointModel:
     """Everything constitutive at the quadrature points.
 
-    ``D (ne, nq, 8, 8)`` full passive modulus; ``D_sym`` the part factorised by the solver
-    (equal to ``D`` unless the paper's non-symmetric coupling is on, in which case the cross
-    block is kept apart in ``D_cross (ne, nq, 3, 3)``); ``active (name -> (ne, nq, 8))``.
+    ``D (ne, nq, 8, 8)`` the passive modulus of the laws (``σ_passive = D E``; with the paper's
+    coupling its cross block sits above the diagonal only); ``stiffness (ne, nq, 8, 8)`` the
+    modulus the element matrices use (``D + Dᵀ`` under the rayleighian, ``D`` otherwise);
+    ``active (name -> (ne, nq, 8))`` the active and turnover resultants.
     """
 
     D: np.ndarray
-    D_cross: np.ndarray | None
+    stiffness: np.ndarray
     active: dict[str, np.ndarray]
 
     @property
@@ -65,7 +66,6 @@ def point_model(T: np.ndarray, zeta: np.ndarray, curvature: np.ndarray, material
         D[..., 0:3, 0:3] = tensor4_to_mandel(law.stretching_modulus(mu, T))
     if terms.bending:
         D[..., 3:6, 3:6] = tensor4_to_mandel(law.bending_modulus(mu, T))
-    D_cross = None
     if terms.cross:
         if terms.cross_curvature_limit is None:
             D_cross = tensor4_to_mandel(law.cross_modulus(mu, T, b, H))
@@ -74,10 +74,11 @@ def point_model(T: np.ndarray, zeta: np.ndarray, curvature: np.ndarray, material
             D_cross = tensor4_to_mandel(law.cross_modulus(mu, T, b * scale[..., None, None],
                                                           H * scale))
         D[..., 0:3, 3:6] = D_cross
-        if terms.coupling == "symmetric":
+        if terms.cross_coupling == "symmetric":
             D[..., 3:6, 0:3] = np.swapaxes(D_cross, -1, -2)
     if terms.shear_penalty:
         D[..., 6, 6] = D[..., 7, 7] = material.shear_penalty * mu * T
+    stiffness = D + np.swapaxes(D, -1, -2) if terms.rayleighian else D
 
     resultants = {
         "turnover_tension": lambda: law.turnover_tension(mu, T, kd, vp),
@@ -96,7 +97,7 @@ def point_model(T: np.ndarray, zeta: np.ndarray, curvature: np.ndarray, material
         block = slice(0, 3) if where == "N" else slice(3, 6)
         sigma[..., block] = sym_to_mandel(resultants[name]())
         active[name] = sigma
-    return PointModel(D, D_cross if terms.coupling == "paper" else None, active)
+    return PointModel(D, stiffness, active)
 
 
 def element_matrices(B: np.ndarray, weights: np.ndarray, D: np.ndarray,

@@ -46,16 +46,25 @@ class Material:
 
 
 COUPLINGS = ("paper", "symmetric")
+FORMULATIONS = ("rayleighian", "virtual_power")
 
 
 @dataclass(frozen=True)
 class Terms:
-    """Which terms of the composite laws (eq:N_composite, eq:M_composite) are included.
+    """Which terms of the composite laws (eq:N_composite, eq:M_composite) are included, and how
+    the force balance is built from them.
 
-    ``coupling`` selects how the T³ cross term ``μT³/12 C:Ω`` enters: ``"paper"`` keeps the
-    composite laws exactly (it appears in N only; the operator is then non-symmetric);
-    ``"symmetric"`` adds the transposed term ``μT³/12 Cᵀ:Δ`` to M so that the passive operator is
-    the Hessian of a dissipation functional (symmetric). See docs/model.md.
+    ``formulation`` (docs/model.md §2):
+
+    * ``"rayleighian"`` (default, the paper's "Summary of the main equations" and
+      eq:discr-Rayleighian): (U, ω) minimise R = ∫(N:Δ + M:Ω + φ_shear) dA. Its stationarity is
+      ``(D + Dᵀ) E + σ_act = P g``: the passive stresses count twice against the active and
+      turnover ones, the operator is symmetric (SPD without rigid modes) and the cross term
+      needs no coupling choice.
+    * ``"virtual_power"``: eq:weak_form, ``D E + σ_act = P g``. ``coupling`` then selects how the
+      T³ cross term ``μT³/12 C:Ω`` enters: ``"paper"`` (default) keeps the composite laws exactly
+      (it appears in N only; the operator is non-symmetric); ``"symmetric"`` adds the transposed
+      term ``μT³/12 Cᵀ:Δ`` to M so that the operator is symmetric.
     """
 
     stretching: bool = True            # 4 μ T A:Δ                     in N
@@ -68,25 +77,36 @@ class Terms:
     active_curvature_tension: bool = True    # T³/12 ζ D_s:Q           in N
     turnover_moment: bool = True       # μ T³/12 (6H a + 4b)(k_d - v_p/T) in M
     active_moment: bool = True         # T³/12 ζ D_b:Q                 in M
-    coupling: str = "paper"
+    formulation: str = "rayleighian"
+    coupling: str | None = None        # virtual_power only; None means "paper"
     # None: the cross modulus exactly as in eq:N_composite. A number c: where T·κ_max > c the
     # curvature entering C is scaled down to T·κ_max = c. The composite laws are asymptotic in
-    # T·κ and stop being dissipative at T·κ = 3/4 (symmetric) / 3/2 (paper) — docs/model.md §7.1
+    # T·κ and stop being dissipative at T·κ = 3/4 (symmetric) / 3/2 (paper, rayleighian) —
+    # docs/model.md §7.1
     cross_curvature_limit: float | None = None
 
     def __post_init__(self) -> None:
-        if self.coupling not in COUPLINGS:
-            raise ParameterError(
-                f"unknown coupling {self.coupling!r}; choose one of {', '.join(COUPLINGS)}")
+        if self.formulation not in FORMULATIONS:
+            raise ParameterError(f"unknown formulation {self.formulation!r}; choose one of "
+                                 f"{', '.join(FORMULATIONS)}")
+        if self.coupling is not None:
+            if self.formulation == "rayleighian":
+                raise ParameterError(
+                    "coupling has no meaning under the rayleighian formulation: its Hessian "
+                    "is the symmetric part of the composite laws, so the cross term enters N "
+                    "and M alike; use formulation = 'virtual_power' to choose a coupling")
+            if self.coupling not in COUPLINGS:
+                raise ParameterError(
+                    f"unknown coupling {self.coupling!r}; choose one of {', '.join(COUPLINGS)}")
         c = self.cross_curvature_limit
         if c is not None and not (isinstance(c, (int, float)) and math.isfinite(c) and c > 0):
             raise ParameterError(f"cross_curvature_limit must be a number > 0 or None, got {c!r}")
 
     @classmethod
     def switch_names(cls) -> tuple[str, ...]:
-        """The on/off switches (every field but the coupling options)."""
+        """The on/off switches (every field but the formulation options)."""
         return tuple(f.name for f in fields(cls)
-                     if f.name not in ("coupling", "cross_curvature_limit"))
+                     if f.name not in ("formulation", "coupling", "cross_curvature_limit"))
 
     @classmethod
     def only(cls, *names: str, **kwargs) -> Terms:
@@ -99,6 +119,29 @@ class Terms:
         return cls(**switches, **kwargs)
 
     @property
+    def rayleighian(self) -> bool:
+        return self.formulation == "rayleighian"
+
+    @property
+    def cross_coupling(self) -> str:
+        """How the cross modulus enters the constitutive laws: ``"paper"`` (N only) or
+        ``"symmetric"`` (N and, transposed, M)."""
+        return self.coupling or "paper"
+
+    @property
+    def passive_weight(self) -> float:
+        """How many times the passive stresses count against the active ones (2 or 1)."""
+        return 2.0 if self.rayleighian else 1.0
+
+    @property
     def symmetric(self) -> bool:
-        """True when the passive operator is symmetric."""
-        return self.coupling == "symmetric" or not self.cross
+        """True when the assembled operator is symmetric."""
+        return self.rayleighian or self.cross_coupling == "symmetric" or not self.cross
+
+    @property
+    def dissipative_limit(self) -> float:
+        """T·κ_max up to which the passive laws are dissipative (docs/model.md §7.1): 3/4 with
+        the symmetrised coupling, else 3/2 (a cross-curvature cap keeps them dissipative)."""
+        if self.cross_coupling == "symmetric" and self.cross_curvature_limit is None:
+            return 0.75
+        return 1.5

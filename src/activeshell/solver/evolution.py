@@ -81,6 +81,7 @@ class StepRecord:
     area: float
     divergence: np.ndarray      # a:Δ at the nodes
     mean_curvature: np.ndarray  # H at the nodes
+    max_curvature: np.ndarray   # κ_max, the largest principal curvature in magnitude, at nodes
 
 
 class Evolution:
@@ -123,8 +124,8 @@ class Evolution:
         geo = res.geometry
         div_q = res.strain_rates[..., 0] + res.strain_rates[..., 1]
         nodal = self._operator(P2Projector, mesh)(
-            geo, np.stack([div_q, res.mean_curvature], axis=-1))
-        return StepRecord(state, res, dt, volume, area, nodal[:, 0], nodal[:, 1])
+            geo, np.stack([div_q, res.mean_curvature, res.max_curvature], axis=-1))
+        return StepRecord(state, res, dt, volume, area, nodal[:, 0], nodal[:, 1], nodal[:, 2])
 
     def thickness_rate(self, record: StepRecord) -> np.ndarray:
         """``Ṫ = -T a:Δ - T k_d + v_p (1 - H T)`` at the nodes (eq:thickness)."""

@@ -1,8 +1,9 @@
 """One time step's velocity, director rate and pressure on the current surface.
 
-Saddle point of eq:discr-Lagrangian / eq:Lagrangian-volume-change: the discrete virtual-power
-statement (see :mod:`activeshell.model.operator`) plus one scalar constraint ``∫ U·n dA = V̇``
-with the pressure ``P`` as multiplier (``P > 0``: the inside pushes outward)::
+Saddle point of eq:discr-Lagrangian / eq:Lagrangian-volume-change: the discrete force balance of
+the chosen formulation (the Rayleighian's stationarity or the virtual-power statement, see
+:mod:`activeshell.model.operator`) plus one scalar constraint ``∫ U·n dA = V̇`` with the pressure
+``P`` as multiplier (``P > 0``: the inside pushes outward)::
 
     K x - P g = -f,    gᵀ x = V̇
 
@@ -46,7 +47,7 @@ class StepResult:
     ``theta (n_edges, 2)`` (ω in the edge frames), ``pressure``, ``volume_rate`` (whole cell),
     ``strain_rates (ne, nq, 8)`` (Mandel Δ, Ω, γ), ``totals`` (integrals over the simulated
     surface: dissipations ``D_*``, powers ``P_*``), ``densities`` (per-element means),
-    ``residual`` (relative residual of the weak form), ``solver``, ``timings``, ``n_dofs``.
+    ``residual`` (relative residual of the discrete force balance), ``solver``, ``timings``, ``n_dofs``.
     """
 
     velocity: np.ndarray
@@ -62,6 +63,7 @@ class StepResult:
     n_dofs: int
     timings: dict[str, float] = field(default_factory=dict)
     mean_curvature: np.ndarray | None = None  # H at the quadrature points, (ne, nq)
+    max_curvature: np.ndarray | None = None   # κ_max = |H| + sqrt(H² - G) there, (ne, nq)
     geometry: ElementGeometry | None = None    # the quadrature-point geometry of the solve
     pressure_rate: float | None = None  # P of the instantaneous constraint ∫U·n = V̇
     #: 1 / (fastest tension-driven relaxation rate of normal modes), docs/model.md §7.3
@@ -174,7 +176,7 @@ class ShellSolver:
         t0 = time.perf_counter()
         layout, l2g = topo.layout, topo.l2g
         pm = point_model(T, zeta, kin.curvature, self.material, self.terms)
-        K_e = element_matrices(kin.B, geo.weights, pm.D, topo.work)
+        K_e = element_matrices(kin.B, geo.weights, pm.stiffness, topo.work)
         f_e = element_loads(kin.B, geo.weights, pm.sigma_active) if pm.active else None
         g_e = np.zeros((mesh.n_elements, 24))
         g_e[:, :18] = np.einsum("eq,qa,eqc->eac", geo.weights, geo.p2,
@@ -241,9 +243,11 @@ class ShellSolver:
         omega = np.einsum("ek,eik->ei", theta, frames)
         return StepResult(U.copy(), omega, theta.copy(), float(pressure),
                           vdot_domain * multiplicity, E, totals, densities, residual,
-                          self.linear.name, n, timings, mean_curvature=H, geometry=geo,
+                          self.linear.name, n, timings, mean_curvature=H,
+                          max_curvature=max_principal_curvature(H, G), geometry=geo,
                           pressure_rate=pressure_rate,
-                          tension_time=_tension_time(T, zeta, H, G, self.material))
+                          tension_time=_tension_time(T, zeta, H, G, self.material,
+                                                     self.terms.passive_weight))
 
 
 def solve_step(mesh, thickness, activity, material: Material | None = None,
@@ -302,12 +306,13 @@ def _activity_field(activity, mesh) -> np.ndarray:
     return _nodal_field("activity", activity, mesh)
 
 
-def _tension_time(T, zeta, H, G, material: Material) -> float:
-    """``min 8μT²κ / (√12 τ)`` over the quadrature points, with τ = ζT/2 + 2μ(k_d T - v_p) the
-    isotropic active tension and κ = |b|/√2 (1/R on a sphere).
+def _tension_time(T, zeta, H, G, material: Material, passive_weight: float = 1.0) -> float:
+    """``min 8wμT²κ / (√12 τ)`` over the quadrature points, with τ = ζT/2 + 2μ(k_d T - v_p) the
+    isotropic active tension, κ = |b|/√2 (1/R on a sphere) and w the passive weight of the
+    formulation (2 for the rayleighian, 1 for virtual power).
 
-    A normal mode of wavenumber q relaxes at ``τq² / (4μTκ² + μT³q⁴/3)``; the maximum over q is
-    ``√12 τ / (8μT²κ)``. The explicit geometry update needs Δt below about twice the inverse
+    A normal mode of wavenumber q relaxes at ``τq² / (w(4μTκ² + μT³q⁴/3))``; the maximum over q
+    is ``√12 τ / (8wμT²κ)``. The explicit geometry update needs Δt below about twice the inverse
     (docs/model.md §7.3); the factor is checked on the cytokinesis band, not derived exactly.
     """
     m = material
@@ -315,7 +320,8 @@ def _tension_time(T, zeta, H, G, material: Material) -> float:
                                                             - m.polymerization), 0.0)
     kappa = np.sqrt(np.maximum(2.0 * H * H - G, 0.0))  # |b|/√2 = sqrt((κ1² + κ2²)/2)
     with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.where(tau > 0, 8.0 * m.viscosity * T * T * kappa / (np.sqrt(12.0) * tau), np.inf)
+        t = np.where(tau > 0, 8.0 * passive_weight * m.viscosity * T * T * kappa
+                     / (np.sqrt(12.0) * tau), np.inf)
     return float(t.min())
 
 
