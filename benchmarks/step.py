@@ -1,7 +1,9 @@
 """Time one step (assembly + solve) on the paper's meshes; prints dofs, phase times, peak memory.
 
-    python benchmarks/step.py            # all cases
+    python benchmarks/step.py            # all cases, default formulation (rayleighian)
     python benchmarks/step.py --quick    # only the two coarse full spheres
+    python benchmarks/step.py --formulation virtual_power-paper
+    python benchmarks/step.py --quick --lu   # rayleighian: PARDISO Cholesky against general LU
 
 Each case is run in a fresh process so peak memory is that case's own. The first step includes
 the one-off work per mesh topology (CSR pattern, symbolic analysis); the second step on the same
@@ -20,15 +22,37 @@ import time
 CASES = [("sphere", 0.08), ("sphere", 0.04), ("sphere", 0.03), ("eighth_sphere", 0.02)]
 
 
-def run_case(shape: str, h: float, coupling: str) -> dict:
+FORMULATIONS = {
+    "rayleighian": {"formulation": "rayleighian"},
+    "virtual_power-paper": {"formulation": "virtual_power", "coupling": "paper"},
+    "virtual_power-symmetric": {"formulation": "virtual_power", "coupling": "symmetric"},
+}
+
+
+def general_lu_solver():
+    """PARDISO forced to its general LU (mtype 11) on the full matrix, even when symmetric."""
+    from activeshell.solver.linear import PardisoSolver
+
+    class PardisoLU(PardisoSolver):
+        name = "pardiso-lu"
+        wants_upper = False
+
+        def factor(self, A, symmetric):
+            super().factor(A, False)
+
+    return PardisoLU()
+
+
+def run_case(shape: str, h: float, formulation: str, lu: bool = False) -> dict:
     import activeshell as ash
     from activeshell.solver.step import ShellSolver
 
     mesh = ash.sphere(1.0, h) if shape == "sphere" else ash.eighth_sphere(1.0, h)
     band = ash.make_activity("gaussian_band", basal=1.0, overactivity=20.0, width=0.15,
                              axis=(0.0, 1.0, 0.0))
-    solver = ShellSolver(ash.Material(), ash.Terms(coupling=coupling))
-    out = {"shape": shape, "h": h, "coupling": coupling, "triangles": mesh.n_elements}
+    solver = ShellSolver(ash.Material(), ash.Terms(**FORMULATIONS[formulation]),
+                         solver=general_lu_solver() if lu else "auto")
+    out = {"shape": shape, "h": h, "formulation": formulation, "triangles": mesh.n_elements}
     for label, m in (("first", mesh), ("next", mesh.with_nodes(mesh.nodes * 1.001))):
         t0 = time.perf_counter()
         res = solver.solve(m, 0.02, band)
@@ -42,24 +66,36 @@ def run_case(shape: str, h: float, coupling: str) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--coupling", default="paper", choices=["paper", "symmetric"])
+    parser.add_argument("--formulation", default="rayleighian", choices=sorted(FORMULATIONS))
+    parser.add_argument("--lu", action="store_true",
+                        help="also time PARDISO's general LU on the same (symmetric) system")
     parser.add_argument("--case", nargs=2, metavar=("SHAPE", "H"), help=argparse.SUPPRESS)
+    parser.add_argument("--force-lu", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.case:
-        print(json.dumps(run_case(args.case[0], float(args.case[1]), args.coupling)))
+        print(json.dumps(run_case(args.case[0], float(args.case[1]), args.formulation,
+                                  args.force_lu)))
         return
     cases = CASES[:2] if args.quick else CASES
-    print(f"{'case':>20s} {'dofs':>8s} {'solver':>8s} | first step: {'total':>6s} | next step: "
+    print(f"formulation: {args.formulation}")
+    print(f"{'case':>20s} {'dofs':>8s} {'solver':>10s} | first step: {'total':>6s} | next step: "
           f"{'geom':>5s} {'asm':>5s} {'factor':>6s} {'solve':>5s} {'total':>6s} | peak GB")
     for shape, h in cases:
-        proc = subprocess.run([sys.executable, __file__, "--case", shape, str(h),
-                               "--coupling", args.coupling],
-                              capture_output=True, text=True, check=True)
-        r = json.loads(proc.stdout.strip().splitlines()[-1])
-        n = r["next"]
-        print(f"{shape + ' h=' + str(h):>20s} {r['dofs']:8d} {r['solver']:>8s} | "
-              f"{r['first']['total']:18.2f} | {n['geometry']:16.2f} {n['assemble']:5.2f} "
-              f"{n['factor']:6.2f} {n['solve']:5.2f} {n['total']:6.2f} | {r['peak_rss_GB']:.2f}")
+        factors = {}
+        for lu in (False, True) if args.lu else (False,):
+            cmd = [sys.executable, __file__, "--case", shape, str(h), "--formulation",
+                   args.formulation] + (["--force-lu"] if lu else [])
+            proc = subprocess.run(cmd, capture_output=True, text=True, check=True)
+            r = json.loads(proc.stdout.strip().splitlines()[-1])
+            n = r["next"]
+            factors[lu] = n["factor"]
+            print(f"{shape + ' h=' + str(h):>20s} {r['dofs']:8d} {r['solver']:>10s} | "
+                  f"{r['first']['total']:18.2f} | {n['geometry']:16.2f} {n['assemble']:5.2f} "
+                  f"{n['factor']:6.2f} {n['solve']:5.2f} {n['total']:6.2f} | "
+                  f"{r['peak_rss_GB']:.2f}")
+        if args.lu:
+            print(f"{'':>20s} general LU / Cholesky factorisation time: "
+                  f"{factors[True] / factors[False]:.2f}")
 
 
 if __name__ == "__main__":

@@ -58,7 +58,7 @@ def test_tensor_C_B_Ds_Db_definitions(curvature):
 
 
 def test_nematic_tension_is_half_the_metric():
-    # Q = diag(1/6, 1/6, -1/3) -> 𝒬 = Q_tangent - a Q_33 = ½ a (DESIGN.md)
+    # Q = diag(1/6, 1/6, -1/3) -> 𝒬 = Q_tangent - a Q_33 = ½ a (section "Numerical illustration")
     assert np.allclose(law.nematic_Q(), 0.5 * I)
 
 

@@ -36,12 +36,15 @@ def _hypo(overrides):
     return rows, t, V, T, R, ode
 
 
+@pytest.mark.parametrize("formulation", ["rayleighian", "virtual_power"])
 @pytest.mark.parametrize("dt,scheme", [(0.02, "semi_implicit"), (0.05, "exponential")])
-def test_hypo_osmotic_shock_follows_the_thickness_ode(dt, scheme):
+def test_hypo_osmotic_shock_follows_the_thickness_ode(dt, scheme, formulation):
     # The error is the time discretisation of the thickness update: the same scheme applied to
     # the scalar ODE predicts 0.22 % (semi-implicit, dt = 0.02) and 0.16 % (exponential,
     # dt = 0.05); with the paper's semi-implicit scheme at the example's dt = 0.05 it is 0.55 %.
-    rows, t, V, T, R, ode = _hypo([f"time.dt={dt}", f'time.thickness_scheme="{scheme}"'])
+    # The expansion is imposed by the volume program, so eq:ode_T holds in both formulations
+    rows, t, V, T, R, ode = _hypo([f"time.dt={dt}", f'time.thickness_scheme="{scheme}"',
+                                   f'model.formulation="{formulation}"'])
     err_T = np.abs(T / ode.sol(t)[0] - 1).max()
     err_V = np.abs(V / (4 / 3 * np.pi * R(t) ** 3) - 1).max()
     spread = max(r["radius_spread"] for r in rows)

@@ -39,7 +39,7 @@ def test_ellipsoid_volume():
 
 @pytest.mark.parametrize("h", [0.2, 0.1])
 def test_sphere_curvature_convention(h):
-    # b = -a/R, H = -1/R, G = 1/R^2 (DESIGN.md conventions); error O(h^2) from the CR normal
+    # b = -a/R, H = -1/R, G = 1/R^2 (docs/model.md §1 conventions); error O(h^2) from the CR normal
     m = sphere_mesh(h)
     geo = element_geometry(m)
     normals = nodal_normals(m)
