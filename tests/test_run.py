@@ -128,6 +128,18 @@ def test_plot_and_render(tmp_path):
         data = (out / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000
     assert main(["render", str(out), "--field", "nope"]) == 2
+    assert main(["render", str(out), "--frames", "0"]) == 2
+    assert main(["render", str(out), "--times", "0.1,0.2", "--out",
+                 str(tmp_path / "at.png")]) == 0
+
+
+def test_render_picks_frames_evenly_in_time_or_nearest_to_given_times():
+    # output steps need not be evenly spaced: frames are chosen by time, not by file index
+    from activeshell.analysis.render import pick_frames
+
+    times = np.array([0.0, 0.1, 0.2, 0.5, 1.0, 2.0])
+    assert pick_frames(times, 3).tolist() == [0, 4, 5]          # nearest to 0, 1, 2
+    assert pick_frames(times, at=[0.45, 1.9, 2.0]).tolist() == [3, 5]  # duplicates merged
 
 
 def test_run_stops_cleanly_when_it_leaves_the_thin_shell_regime(tmp_path):

@@ -3,7 +3,7 @@
     activeshell run CONFIG [--set key=value ...] [--out DIR]
     activeshell resume RUN_DIR
     activeshell plot RUN_DIR [--out FILE]
-    activeshell render RUN_DIR [--field thickness] [--frames 4] [--out FILE]
+    activeshell render RUN_DIR [--field thickness] [--frames 4 | --times 0.5,1,2] [--out FILE]
     activeshell sweep CONFIG --param KEY=V1,V2,... | --bisect KEY=LOW:HIGH [--scheduler ADDR]
     activeshell examples [NAME ...] [--to DIR]
 """
@@ -86,11 +86,21 @@ def cmd_plot(args) -> int:
     return 0
 
 
+def _float_list(text: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected numbers separated by commas, got {text!r}"
+                                         ) from None
+
+
 def cmd_render(args) -> int:
     from activeshell.analysis.render import render_run
 
+    if args.frames < 1:
+        raise ActiveShellError(f"--frames must be at least 1 (got {args.frames})")
     try:
-        out = render_run(args.run_dir, args.field, args.frames, args.out)
+        out = render_run(args.run_dir, args.field, args.frames, args.out, args.times)
     except (FileNotFoundError, KeyError) as exc:
         raise ActiveShellError(str(exc).strip("'\"")) from None
     print(f"wrote {out}")
@@ -150,7 +160,10 @@ def build_parser() -> argparse.ArgumentParser:
     ren = sub.add_parser("render", help="off-screen render of field frames to PNG")
     ren.add_argument("run_dir")
     ren.add_argument("--field", default="thickness", help="node field to colour by")
-    ren.add_argument("--frames", type=int, default=4, help="number of frames side by side")
+    ren.add_argument("--frames", type=int, default=4,
+                     help="number of frames side by side, evenly spaced in time")
+    ren.add_argument("--times", type=_float_list, default=None,
+                     help="comma-separated times: render the frames nearest to them")
     ren.add_argument("--out", help="PNG file (default RUN_DIR/render_<field>.png)")
     ren.set_defaults(func=cmd_render)
     ex = sub.add_parser("examples", help="list the bundled configs, or copy some")

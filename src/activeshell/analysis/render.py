@@ -77,14 +77,35 @@ def render_frames(frames: list[dict], field: str, out: str | Path,
     return out
 
 
+def frame_times(files: list[Path]) -> np.ndarray:
+    """The simulated time of each ``fields_*.h5`` frame (read from its attributes only)."""
+    import h5py
+
+    times = []
+    for path in files:
+        with h5py.File(path, "r") as f:
+            times.append(float(f.attrs["time"]))
+    return np.asarray(times)
+
+
+def pick_frames(times: np.ndarray, count: int = 4,
+                at: list[float] | tuple[float, ...] | None = None) -> np.ndarray:
+    """Indices of the frames nearest to the times ``at`` or, by default, to ``count`` times
+    evenly spaced over the run (not evenly in file index: output steps need not be)."""
+    if at is None:
+        at = np.linspace(times.min(), times.max(), max(count, 1))
+    nearest = [int(np.argmin(np.abs(times - t))) for t in at]
+    return np.asarray(list(dict.fromkeys(nearest)))  # unique, in the order asked
+
+
 def render_run(run_dir: str | Path, field: str = "thickness", count: int = 4,
-               out: str | Path | None = None) -> Path:
-    """Render ``count`` frames of a run spread over its duration."""
+               out: str | Path | None = None, times: list[float] | None = None) -> Path:
+    """Render ``count`` frames spread evenly in time over the run, or those nearest to
+    ``times``."""
     files = sorted(Path(run_dir).glob("fields_*.h5"))
     if not files:
         raise FileNotFoundError(f"{run_dir} has no field frames (fields_*.h5)")
-    pick = np.unique(np.linspace(0, len(files) - 1, min(count, len(files))).round().astype(int))
-    frames = [load_frame(files[i]) for i in pick]
+    frames = [load_frame(files[i]) for i in pick_frames(frame_times(files), count, times)]
     if field not in frames[0]["node"]:
         raise KeyError(f"no node field {field!r}; available: {sorted(frames[0]['node'])}")
     out = Path(out) if out else Path(run_dir) / f"render_{field}.png"

@@ -141,7 +141,10 @@ class Terms:
     @property
     def dissipative_limit(self) -> float:
         """T·κ_max up to which the passive laws are dissipative (docs/model.md §7.1): 3/4 with
-        the symmetrised coupling, else 3/2 (a cross-curvature cap keeps them dissipative)."""
+        the symmetrised coupling, else 3/2 (also with a cross-curvature cap, which keeps the laws
+        dissipative but not the shell theory valid); without the cross term, at any curvature."""
+        if not self.cross:
+            return math.inf
         if self.cross_coupling == "symmetric" and self.cross_curvature_limit is None:
             return 0.75
         return 1.5

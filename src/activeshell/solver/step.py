@@ -47,7 +47,8 @@ class StepResult:
     ``theta (n_edges, 2)`` (ω in the edge frames), ``pressure``, ``volume_rate`` (whole cell),
     ``strain_rates (ne, nq, 8)`` (Mandel Δ, Ω, γ), ``totals`` (integrals over the simulated
     surface: dissipations ``D_*``, powers ``P_*``), ``densities`` (per-element means),
-    ``residual`` (relative residual of the discrete force balance), ``solver``, ``timings``, ``n_dofs``.
+    ``residual`` (relative residual of the discrete force balance), ``solver``, ``timings``,
+    ``n_dofs``.
     """
 
     velocity: np.ndarray
