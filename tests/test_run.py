@@ -38,6 +38,7 @@ def test_run_directory_contents(tmp_path):
     assert manifest["status"] == "completed" and manifest["steps"] == 20
     assert manifest["versions"]["numpy"] and manifest["solver"] in ("pardiso", "scipy")
     assert manifest["timings"]["factor"] > 0
+    assert manifest["formulation"] == "rayleighian"  # the default force balance, recorded
     rows = _rows(out)
     required = ("time, dt, volume, area, pressure, thickness_mean, thickness_min, thickness_max, "
                 "D_stretch, D_bend, D_shear, P_turnover, P_contractile, P_active_bending, "
@@ -47,6 +48,7 @@ def test_run_directory_contents(tmp_path):
     assert rows[-1]["time"] == pytest.approx(1.0)
     text = (out / "config.toml").read_text()
     assert 'shape = "eighth_sphere"' in text and "shear_penalty = 100.0" in text
+    assert '[model]\nformulation = "rayleighian"' in text
     xdmf = (out / "fields.xdmf").read_text()
     assert xdmf.count("<Grid Name=\"step") == 5  # steps 0, 5, 10, 15, 20
     import h5py
