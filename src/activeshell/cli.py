@@ -37,7 +37,10 @@ def cmd_run(args) -> int:
 
     sim = Simulation.from_file(args.config, args.set)
     out = Path(args.out) if args.out else Path("runs") / Path(args.config).stem
-    summary = sim.run(out, progress=False if args.quiet else None)
+    args.run_dir = out  # named by the interrupt message
+    metadata = {"command": ["activeshell", *args.argv], "overrides": list(args.set)}
+    summary = sim.run(out, progress=False if args.quiet else None, overwrite=args.overwrite,
+                      metadata=metadata)
     print(f"run finished: {summary.steps} steps to t = {summary.time:g} in "
           f"{summary.wall_time:.1f} s ({_REASONS[summary.stop_reason]}) -> {summary.directory}")
     return 0
@@ -49,8 +52,13 @@ _REASONS = {"t_end": "reached t_end", "furrow_radius_below": "furrow closed",
 
 
 def cmd_resume(args) -> int:
-    from activeshell.simulation import resume
+    from activeshell.io.run import read_manifest
+    from activeshell.simulation import FINISHED, resume
 
+    status = read_manifest(args.run_dir).get("status")
+    if status in FINISHED:
+        print(f"{args.run_dir} has already finished (status {status!r}); nothing to resume")
+        return 0
     summary = resume(args.run_dir, progress=False if args.quiet else None)
     print(f"run finished: {summary.steps} steps to t = {summary.time:g} "
           f"({_REASONS[summary.stop_reason]}) -> {summary.directory}")
@@ -79,9 +87,18 @@ def cmd_examples(args) -> int:
     return 0
 
 
+def _check_output(path: str | None) -> None:
+    """An ``--out`` file must go into a folder that exists."""
+    if path is not None and not Path(path).parent.is_dir():
+        raise ActiveShellError(f"--out {path}: the folder {Path(path).parent} does not exist")
+
+
 def cmd_plot(args) -> int:
     from activeshell.analysis.plots import plot_run
+    from activeshell.io.run import read_manifest
 
+    read_manifest(args.run_dir)
+    _check_output(args.out)
     print(f"wrote {plot_run(args.run_dir, args.out)}")
     return 0
 
@@ -96,7 +113,10 @@ def _float_list(text: str) -> list[float]:
 
 def cmd_render(args) -> int:
     from activeshell.analysis.render import render_run
+    from activeshell.io.run import read_manifest
 
+    read_manifest(args.run_dir)
+    _check_output(args.out)
     if args.frames < 1:
         raise ActiveShellError(f"--frames must be at least 1 (got {args.frames})")
     try:
@@ -125,6 +145,7 @@ def cmd_sweep(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="activeshell",
                                      description="Thin viscous active shell simulations.")
+    parser.add_argument("--version", action="version", version=f"activeshell {_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run a simulation from a TOML config")
     run.add_argument("config")
@@ -132,6 +153,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="override a setting, e.g. --set time.t_end=0.5 (repeatable)")
     run.add_argument("--out", help="run directory (default runs/<config name>)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument("--overwrite", action="store_true",
+                     help="replace a run already in the --out directory")
     run.set_defaults(func=cmd_run)
     res = sub.add_parser("resume", help="continue an interrupted run from its checkpoint")
     res.add_argument("run_dir")
@@ -173,17 +196,29 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _version() -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version("activeshell")
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.argv = argv
     try:
         return args.func(args)
     except ActiveShellError as exc:
         print(f"activeshell: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("activeshell: interrupted; the run can be continued with 'activeshell resume'",
-              file=sys.stderr)
+        where = getattr(args, "run_dir", None)
+        hint = f"'activeshell resume {where}'" if where else "'activeshell resume RUN_DIR'"
+        print(f"activeshell: interrupted; continue the run with {hint}", file=sys.stderr)
         return 130
 
 

@@ -15,3 +15,7 @@ class ParameterError(ActiveShellError, ValueError):
 
 class SolverError(ActiveShellError):
     """The linear solve failed or produced a non-finite solution."""
+
+
+class RunDirectoryError(ActiveShellError):
+    """A run directory is missing, is not a run, or already holds a run that would be lost."""

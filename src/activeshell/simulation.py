@@ -18,7 +18,7 @@ import numpy as np
 
 from activeshell.activity import make_activity
 from activeshell.analysis.shape import furrow_measures
-from activeshell.errors import ParameterError
+from activeshell.errors import ParameterError, RunDirectoryError
 from activeshell.geometry import eighth_sphere, ellipsoid, load_mesh, sphere
 from activeshell.geometry.generate import flat_patch
 from activeshell.geometry.normals import nodal_normals
@@ -26,7 +26,7 @@ from activeshell.geometry.remesh import curvature_sizes, element_quality, remesh
 from activeshell.geometry.symmetry import SymmetryPlane
 from activeshell.io.config import Config, load_config
 from activeshell.io.formula import Formula
-from activeshell.io.run import RunDirectory, load_checkpoint
+from activeshell.io.run import RunDirectory, load_checkpoint, read_manifest
 from activeshell.model.parameters import Material, Terms
 from activeshell.solver.evolution import Evolution, State, StepRecord, TimeControl
 from activeshell.solver.step import ShellSolver
@@ -213,12 +213,17 @@ class Simulation:
     # -- the loop -----------------------------------------------------------------------------
     def run(self, out: str | Path | None = None, callbacks: tuple[Callback, ...] = (),
             state: State | None = None, run_dir: RunDirectory | None = None,
-            progress: bool | None = None) -> RunSummary:
-        """Run to ``t_end``; with ``out`` everything is written to a run directory."""
+            progress: bool | None = None, overwrite: bool = False,
+            metadata: dict | None = None) -> RunSummary:
+        """Run to ``t_end``; with ``out`` everything is written to a run directory.
+
+        ``overwrite`` replaces a run already in ``out``; ``metadata`` (e.g. the command line)
+        goes into the manifest. The initial state is built first, so a mistake in the mesh or
+        the initial thickness leaves no run directory behind."""
+        state = state or self.initial_state()
         if run_dir is None and out is not None:
             run_dir = RunDirectory(out)
-            run_dir.create(self.config.to_toml())
-        state = state or self.initial_state()
+            run_dir.create(self.config.to_toml(), overwrite, metadata)
         out_cfg = self.config.output
         show = out_cfg.progress if progress is None else progress
         bar = _Progress(self.control.t_end, state.time, show)
@@ -286,6 +291,9 @@ class Simulation:
             if run_dir is not None:
                 run_dir.save_checkpoint(state)
                 run_dir.manifest["status"] = "interrupted"
+                run_dir.manifest["steps"] = state.step
+                run_dir.manifest["wall_time"] = (run_dir.manifest.get("wall_time", 0.0)
+                                                 + time.perf_counter() - start)
                 run_dir.write_manifest()
             raise
         except Exception as exc:
@@ -314,8 +322,14 @@ class Simulation:
                           stop_reason)
 
 
+FINISHED = ("completed", "left_thin_shell_regime")
+
+
 def resume(path: str | Path, progress: bool | None = None) -> RunSummary:
     """Continue a run from its newest checkpoint (the time series is cut back to it)."""
+    status = read_manifest(path).get("status")
+    if status in FINISHED:
+        raise RunDirectoryError(f"{path} has finished (status {status!r}); nothing to resume")
     run_dir = RunDirectory(path)
     config = load_config(run_dir.path / "config.toml")
     ckpt = run_dir.latest_checkpoint()

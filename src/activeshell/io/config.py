@@ -279,8 +279,12 @@ def read_config_data(path: str | Path, overrides: list[str] | None = None) -> di
     path = Path(path)
     if not path.exists():
         raise ConfigError(f"configuration file not found: {path}")
+    if not path.is_file():
+        raise ConfigError(f"{path} is a directory, not a configuration file")
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path} is not a text file (expected a TOML configuration)") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path} is not valid TOML: {exc}") from None
     for item in overrides or []:

@@ -21,10 +21,15 @@ from pathlib import Path
 
 import numpy as np
 
+from activeshell.errors import RunDirectoryError
 from activeshell.geometry.mesh import SurfaceMesh
 from activeshell.geometry.symmetry import SymmetryPlane
 from activeshell.io.atomic import atomic_write, atomic_write_text
 from activeshell.io.fields import FieldWriter
+
+#: the files a run writes (patterns relative to the run directory)
+RUN_FILES = ("manifest.json", "config.toml", "timeseries.csv", "fields.xdmf", "fields_*.h5",
+             "checkpoints/step_*.npz")
 
 PACKAGES = ("activeshell", "numpy", "scipy", "gmsh", "meshio", "h5py", "pydantic", "pypardiso",
             "mkl", "tqdm")
@@ -40,6 +45,23 @@ def package_versions() -> dict[str, str]:
     return out
 
 
+def read_manifest(path: str | Path) -> dict:
+    """The manifest of the run directory ``path``; a clear error if it is not a run."""
+    path = Path(path)
+    if not path.is_dir():
+        raise RunDirectoryError(f"{path} is not a directory")
+    manifest = path / "manifest.json"
+    if not manifest.exists():
+        hint = (" (it has a config.toml but no manifest: start it with 'activeshell run "
+                f"{path / 'config.toml'} --out {path}')"
+                if (path / "config.toml").exists() else "")
+        raise RunDirectoryError(f"{path} is not a run directory: no manifest.json{hint}")
+    try:
+        return json.loads(manifest.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise RunDirectoryError(f"{manifest} is unreadable: {exc}") from None
+
+
 class RunDirectory:
     """Everything a run writes; every file is replaced atomically."""
 
@@ -52,22 +74,34 @@ class RunDirectory:
         self.manifest: dict = {}
 
     # -- creation and resume ------------------------------------------------------------------
-    def create(self, config_toml: str) -> None:
+    def create(self, config_toml: str, overwrite: bool = False,
+               metadata: dict | None = None) -> None:
+        """Start a new run here. An existing run is kept unless ``overwrite``, or unless it
+        failed before completing a step (then nothing of value is lost and it is replaced)."""
         if (self.path / "manifest.json").exists():
-            from activeshell.io.config import ConfigError
-
-            raise ConfigError(f"{self.path} already holds a run; use 'activeshell resume "
-                              f"{self.path}' or choose another --out")
+            old = read_manifest(self.path)
+            reusable = old.get("status") == "failed" and not old.get("steps")
+            if not (overwrite or reusable):
+                raise RunDirectoryError(
+                    f"{self.path} already holds a run (status {old.get('status', 'unknown')!r});"
+                    f" use 'activeshell resume {self.path}', --overwrite, or another --out")
+            self.clear()
         self.path.mkdir(parents=True, exist_ok=True)
         atomic_write_text(self.path / "config.toml", config_toml)
         self.manifest = {"status": "running", "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
                          "versions": package_versions(), "platform": platform.platform(),
-                         "timings": {}, "steps": 0}
+                         **(metadata or {}), "timings": {}, "steps": 0}
         self.write_manifest()
+
+    def clear(self) -> None:
+        """Delete the files a run writes (and nothing else) from the directory."""
+        for pattern in RUN_FILES:
+            for path in self.path.glob(pattern):
+                path.unlink()
 
     def reopen(self, step: int) -> None:
         """Load the existing files and drop everything recorded at or after ``step``."""
-        self.manifest = json.loads((self.path / "manifest.json").read_text())
+        self.manifest = read_manifest(self.path)
         self.manifest["status"] = "running"
         self.manifest.setdefault("resumed", []).append(
             {"at_step": step, "when": time.strftime("%Y-%m-%dT%H:%M:%S")})

@@ -43,7 +43,14 @@ def make_volume_program(mode: str, formula: str | None = None) -> VolumeProgram:
     f = Formula(formula, ("t",)) if formula is not None else None
 
     def value(t: float) -> float:
-        return float(f(t=t))
+        try:
+            v = float(f(t=t))
+        except (ArithmeticError, ValueError) as exc:
+            raise ParameterError(f"volume.formula {formula!r} fails at t = {t:g}: {exc}") from None
+        if not math.isfinite(v):
+            raise ParameterError(f"volume.formula {formula!r} is not finite at t = {t:g} "
+                                 f"(value {v})")
+        return v
 
     def integral(t0: float, t1: float) -> float:
         return quad(value, t0, t1, epsabs=1e-14, epsrel=1e-12)[0]

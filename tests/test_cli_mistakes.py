@@ -1,0 +1,120 @@
+"""User mistakes in every command: one line naming the problem, no traceback, nothing left
+behind where nothing should be; a run that failed at its start can simply be run again."""
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from activeshell.cli import main
+
+SMALL = ['geometry.shape="eighth_sphere"', "geometry.h=0.3", "time.t_end=0.1", "time.dt=0.05",
+         "output.fields_every=1", "output.checkpoint_every=1"]
+
+
+def _run(out: Path, *extra: str, flags: tuple[str, ...] = ()) -> int:
+    args = ["run", "examples/hypo_osmotic.toml", "--out", str(out), "--quiet", *flags]
+    for s in (*SMALL, *extra):
+        args += ["--set", s]
+    return main(args)
+
+
+def _error(capsys) -> str:
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert lines and lines[0].startswith("activeshell: error:"), err
+    return err
+
+
+def test_a_run_that_fails_at_its_start_leaves_nothing_and_can_be_rerun(tmp_path, capsys):
+    out = tmp_path / "run"
+    # a negative initial thickness somewhere on the cell: rejected when the state is built
+    assert _run(out, 'material.initial_thickness="0.02 - 0.05*z"') == 2
+    assert "initial_thickness must be positive" in _error(capsys)
+    assert not out.exists()
+    assert _run(out) == 0  # the same command with the mistake fixed
+    assert json.loads((out / "manifest.json").read_text())["status"] == "completed"
+
+
+def test_a_run_that_failed_before_its_first_step_is_replaced(tmp_path, capsys):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "manifest.json").write_text(json.dumps({"status": "failed", "steps": 0}))
+    (out / "notes.txt").write_text("mine")
+    assert _run(out) == 0
+    assert (out / "notes.txt").read_text() == "mine"  # only the run's own files are replaced
+    assert json.loads((out / "manifest.json").read_text())["status"] == "completed"
+
+
+def test_overwrite_replaces_a_finished_run_and_is_needed_to(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert _run(out) == 0
+    assert _run(out, "time.t_end=0.05") == 2
+    assert "already holds a run (status 'completed')" in _error(capsys)
+    assert _run(out, "time.t_end=0.05", flags=("--overwrite",)) == 0
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["steps"] == 1
+    # the manifest records the command line and every --set
+    assert manifest["command"][:2] == ["activeshell", "run"]
+    assert "time.t_end=0.05" in manifest["overrides"]
+    assert sorted(p.name for p in (out / "checkpoints").iterdir()) == ["step_000001.npz"]
+
+
+def test_resume_of_a_finished_run_says_so_and_changes_nothing(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert _run(out) == 0
+    before = (out / "timeseries.csv").read_text(), (out / "manifest.json").read_text()
+    capsys.readouterr()
+    assert main(["resume", str(out), "--quiet"]) == 0
+    assert "has already finished (status 'completed')" in capsys.readouterr().out
+    assert ((out / "timeseries.csv").read_text(), (out / "manifest.json").read_text()) == before
+
+
+@pytest.mark.parametrize("command", ["plot", "render", "resume"])
+def test_commands_on_a_missing_or_foreign_directory(tmp_path, capsys, command):
+    assert main([command, str(tmp_path / "nowhere")]) == 2
+    assert "is not a directory" in _error(capsys)
+    assert main([command, str(tmp_path)]) == 2
+    assert "is not a run directory: no manifest.json" in _error(capsys)
+    (tmp_path / "config.toml").write_text("[time]\nt_end = 1.0\n")
+    assert main([command, str(tmp_path)]) == 2
+    assert "has a config.toml but no manifest" in _error(capsys)
+
+
+def test_output_into_a_missing_folder(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert _run(out) == 0
+    for command in ("plot", "render"):
+        assert main([command, str(out), "--out", str(tmp_path / "no" / "x.png")]) == 2
+        assert "does not exist" in _error(capsys)
+    assert not (tmp_path / "no").exists()
+
+
+def test_config_path_that_is_a_directory_or_not_text(tmp_path, capsys):
+    assert main(["run", str(tmp_path), "--out", str(tmp_path / "r")]) == 2
+    assert "is a directory, not a configuration file" in _error(capsys)
+    binary = tmp_path / "cell.toml"
+    binary.write_bytes(b"\x89PNG\r\n\x1a\n\xff\xfe\x00")
+    assert main(["run", str(binary), "--out", str(tmp_path / "r")]) == 2
+    assert "is not a text file" in _error(capsys)
+    assert not (tmp_path / "r").exists()
+
+
+def test_a_volume_formula_that_turns_non_finite_while_running(tmp_path, capsys):
+    out = tmp_path / "run"
+    code = _run(out, 'volume.mode="rate"', 'volume.formula="0.1*log(0.07 - t)"')
+    assert code == 2
+    err = _error(capsys)
+    # log of a negative number past t = 0.07, met inside the second step's integral
+    assert re.search(r"volume\.formula '0\.1\*log\(0\.07 - t\)' is not finite at "
+                     r"t = 0\.0[7-9]\d*", err), err
+    assert json.loads((out / "manifest.json").read_text())["status"] == "failed"
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["--version"])
+    assert info.value.code == 0
+    assert capsys.readouterr().out.startswith("activeshell ")
