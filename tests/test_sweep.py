@@ -5,7 +5,7 @@ import math
 import pytest
 
 from activeshell.cli import main
-from activeshell.sweep import read_table
+from activeshell.sweep import bisect, read_table
 
 # a tiny division-like setting: "division completes" = furrow radius below 0.95 by t = 0.2.
 # These tests check the sweep engine (table, outcomes, bisection), not the physics; their
@@ -49,32 +49,53 @@ def test_sweep_table_plot_and_failed_row(tiny, tmp_path):
     rows = read_table(out / "sweep.csv")
     assert len(rows) == 6 and (out / "bifurcation.png").stat().st_size > 5000
     radius = [float(r["final_furrow_radius"]) for r in rows]
-    completed = [r["completed"] == "true" for r in rows]
-    assert completed == [False, False, True, True, True, True]
-    assert [r["outcome"] for r in rows] == ["stalled"] * 2 + ["divided"] * 4
+    divided = [r["divided"] == "true" for r in rows]
+    assert divided == [False, False, True, True, True, True]
+    assert [r["outcome"] for r in rows] == ["open_at_t_end"] * 2 + ["divided"] * 4
     # no division: the furrow stays open, more so for weaker over-activity
     assert radius[0] > radius[1] > 0.95
     assert all(0.9 < r < 0.95 for r in radius[2:])
-    assert all(math.isnan(float(r["completion_time"])) for r in rows[:2])
-    assert float(rows[-1]["completion_time"]) < float(rows[2]["completion_time"])
+    assert all(math.isnan(float(r["division_time"])) for r in rows[:2])
+    assert float(rows[-1]["division_time"]) < float(rows[2]["division_time"])
+
+
+def test_sweep_checks_every_variant_before_it_starts(tiny, tmp_path, capsys):
+    # a bad value or a misspelled key stops the sweep before Dask starts, naming the variant
     bad = tmp_path / "bad"
     assert main(["sweep", str(tiny), "--param", "activity.width=0.15,-1", "--out",
-                 str(bad)]) == 0
-    rows = read_table(bad / "sweep.csv")
-    assert rows[0]["error"].startswith("ConfigError") and "activity.width" in rows[0]["error"]
-    assert rows[1]["error"] == ""
+                 str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "variant run_001 (activity.width=-1)" in err and "activity.width" in err
+    assert main(["sweep", str(tiny), "--param", "activity.overactivty=2,5", "--out",
+                 str(bad)]) == 2
+    assert "activity.overactivty: unknown key" in capsys.readouterr().err
+    assert main(["sweep", str(tiny), "--param", "activity.overactivity=2,5", "--set",
+                 "time.dtt=0.1", "--out", str(bad)]) == 2
+    assert "with --set time.dtt=0.1" in capsys.readouterr().err
+    assert not bad.exists()
+
+
+def test_sweep_exits_non_zero_and_says_why_when_runs_fail(tiny, tmp_path, capsys):
+    # the volume formula turns non-finite at t = 0.1: every run fails at run time
+    out = tmp_path / "failing"
+    code = main(["sweep", str(tiny), "--param", "activity.overactivity=2,5", "--out", str(out),
+                 "--set", 'volume.mode="rate"', "--set", 'volume.formula="log(0.1 - t)"'])
+    assert code == 1
+    captured = capsys.readouterr()
+    assert "2 of 2 runs failed" in captured.err and "is not finite at t = " in captured.err
+    assert "run_000 (activity.overactivity = 2): FAILED" in captured.out + captured.err
+    rows = read_table(out / "sweep.csv")
+    assert all(r["error"].startswith("ParameterError") for r in rows)
 
 
 def test_bisection_finds_the_threshold(tiny, tmp_path, capsys):
     out = tmp_path / "bisect"
-    assert main(["sweep", str(tiny), "--bisect", "activity.overactivity=2:20", "--tol", "0.5",
-                 "--out", str(out)]) == 0
-    message = capsys.readouterr().out
-    low, high = (float(v) for v in message.split("between ")[1].split(" (")[0].split(" and "))
+    low, high, returned = bisect(tiny, "activity.overactivity=2:20", out, tol=0.5)
     assert high - low <= 0.5
     rows = read_table(out / "sweep.csv")
-    below = [float(r["activity.overactivity"]) for r in rows if r["completed"] == "false"]
-    above = [float(r["activity.overactivity"]) for r in rows if r["completed"] == "true"]
+    assert len(rows) == len(returned)
+    below = [float(r["activity.overactivity"]) for r in rows if r["divided"] == "false"]
+    above = [float(r["activity.overactivity"]) for r in rows if r["divided"] == "true"]
     assert max(below) == pytest.approx(low) and min(above) == pytest.approx(high)
     assert len(rows) <= 12
 
@@ -89,24 +110,23 @@ def test_sweep_on_an_existing_scheduler(tiny, tmp_path):
         assert main(["sweep", str(tiny), "--param", "activity.overactivity=2,25",
                      "--scheduler", cluster.scheduler_address, "--out", str(out)]) == 0
     rows = read_table(out / "sweep.csv")
-    assert [r["completed"] for r in rows] == ["false", "true"]
+    assert [r["divided"] for r in rows] == ["false", "true"]
 
 
-def test_creased_runs_and_the_not_stalled_bisection(tiny, tmp_path, capsys):
+def test_thin_shell_limit_runs_and_the_stopped_early_bisection(tiny, tmp_path, capsys):
     # T κ in this setting rises from 0.0203 to at most 0.0223 (δζ = 2) and 0.0263 (δζ = 5) by
-    # t = 0.2, and past 0.0275 for δζ >= 8: with that stop threshold the strong bands "crease"
-    # and the weak ones stall; the not_stalled bisection brackets the change between 5 and 8
+    # t = 0.2, and past 0.0275 for δζ >= 8: with that stop threshold the strong bands reach the
+    # "thin-shell limit" and the weak ones stay open at t_end; the stopped_early bisection
+    # brackets the change between 5 and 8
     sets = ["--set", "stop.thickness_curvature_above=0.0275", "--set",
             "stop.furrow_radius_below=0.1"]
     out = tmp_path / "crease"
     assert main(["sweep", str(tiny), "--param", "activity.overactivity=2,5,8,20", "--out",
                  str(out), *sets]) == 0
     rows = read_table(out / "sweep.csv")
-    assert [r["outcome"] for r in rows] == ["stalled", "stalled", "creased", "creased"]
-    assert [r["completed"] for r in rows] == ["false"] * 4
+    assert [r["outcome"] for r in rows] == ["open_at_t_end"] * 2 + ["thin_shell_limit"] * 2
+    assert [r["divided"] for r in rows] == ["false"] * 4
     assert all(float(r["final_time"]) < 0.2 for r in rows[2:])
-    assert main(["sweep", str(tiny), "--bisect", "activity.overactivity=2:20", "--tol", "1.0",
-                 "--criterion", "not_stalled", "--out", str(tmp_path / "b"), *sets]) == 0
-    message = capsys.readouterr().out
-    low, high = (float(v) for v in message.split("between ")[1].split(" (")[0].split(" and "))
+    low, high, _ = bisect(tiny, "activity.overactivity=2:20", tmp_path / "b", sets[1::2], 1.0,
+                          criterion="stopped_early")
     assert 5.0 <= low < high <= 8.0 and high - low <= 1.0

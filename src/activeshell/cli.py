@@ -137,8 +137,13 @@ def cmd_sweep(args) -> int:
         print(f"threshold between {low:g} and {high:g} ({len(rows)} runs) -> {out}")
         return 0
     rows = sweep(args.config, args.param, out, args.set, args.scheduler, args.workers)
-    failed = sum(1 for r in rows if r["error"])
-    print(f"{len(rows)} runs ({failed} failed) -> {out / 'sweep.csv'}")
+    failed = [r for r in rows if r["error"]]
+    print(f"{len(rows)} runs ({len(failed)} failed) -> {out / 'sweep.csv'}")
+    if failed:
+        for r in failed:
+            print(f"  {r['run']}: {r['error']}", file=sys.stderr)
+        print(f"activeshell: error: {len(failed)} of {len(rows)} runs failed", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -167,9 +172,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--bisect", metavar="KEY=LOW:HIGH",
                     help="locate the value above which division completes")
     sw.add_argument("--tol", type=float, default=0.5, help="bisection tolerance")
-    sw.add_argument("--criterion", choices=("divided", "not_stalled"), default="divided",
-                    help="bisection outcome: division completes (default), or the furrow does "
-                    "not stall (divides or creases)")
+    sw.add_argument("--criterion", choices=("divided", "stopped_early"), default="divided",
+                    help="bisection outcome: division completes (default), or the run stops "
+                    "before t_end (it divides or reaches the thin-shell limit)")
     sw.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a setting of every run")
     sw.add_argument("--out", help="sweep directory (default sweeps/<config name>)")

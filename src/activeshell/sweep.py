@@ -19,15 +19,17 @@ import numpy as np
 from activeshell.errors import ActiveShellError
 from activeshell.io.config import ConfigError, apply_override, parse_config, read_config_data
 
-TABLE_COLUMNS = ["run", "final_furrow_radius", "completed", "outcome", "completion_time",
+TABLE_COLUMNS = ["run", "final_furrow_radius", "divided", "outcome", "division_time",
                  "final_time", "stop_reason", "steps", "wall_time", "run_dir", "error"]
 
-#: how a run ended: the furrow closed (division completed), the furrow creased (the cortex left
-#: the thin-shell regime, stop.thickness_curvature_above, before closing), or it reached t_end
-OUTCOMES = {"furrow_radius_below": "divided", "left_thin_shell_regime": "creased",
-            "t_end": "stalled"}
+#: how a run ended (docs/running.md): ``divided`` — the furrow radius fell below
+#: stop.furrow_radius_below; ``thin_shell_limit`` — the run stopped first because the cortex
+#: left the thin-shell regime (stop.thickness_curvature_above); ``open_at_t_end`` — it reached
+#: t_end with the furrow still open (whether or not it was still ingressing)
+OUTCOMES = {"furrow_radius_below": "divided", "left_thin_shell_regime": "thin_shell_limit",
+            "t_end": "open_at_t_end"}
 #: bisection criteria: which outcomes count as "above the threshold"
-CRITERIA = {"divided": ("divided",), "not_stalled": ("divided", "creased")}
+CRITERIA = {"divided": ("divided",), "stopped_early": ("divided", "thin_shell_limit")}
 
 
 def parse_values(spec: str) -> tuple[str, list[float]]:
@@ -49,36 +51,51 @@ def parse_values(spec: str) -> tuple[str, list[float]]:
     return key.strip(), values
 
 
-def run_variant(config_data: dict, overrides: dict[str, float], out_dir: str) -> dict:
-    """Run one variant to its end; always returns a row (with ``error`` set on failure)."""
+def variant_config(config_data: dict, overrides: dict[str, float], name: str):
+    """The validated configuration of one variant (ConfigError names the variant)."""
     import copy
 
+    data = copy.deepcopy(config_data)
+    for key, value in overrides.items():
+        apply_override(data, f"{key}={value!r}")
+    data.setdefault("output", {})["progress"] = False
+    settings = ", ".join(f"{k}={v:g}" for k, v in overrides.items())
+    return parse_config(data, source=f"variant {name} ({settings})")
+
+
+def run_variant(config_data: dict, overrides: dict[str, float], out_dir: str) -> dict:
+    """Run one variant to its end; always returns a row (with ``error`` set on failure)."""
     from activeshell.simulation import Simulation
 
     row = {"run": Path(out_dir).name, "run_dir": out_dir, **overrides,
-           "final_furrow_radius": float("nan"), "completed": False,
-           "outcome": "", "completion_time": float("nan"), "final_time": float("nan"),
+           "final_furrow_radius": float("nan"), "divided": False,
+           "outcome": "", "division_time": float("nan"), "final_time": float("nan"),
            "stop_reason": "",
            "steps": 0, "wall_time": 0.0, "error": ""}
     start = time.perf_counter()
     try:
-        data = copy.deepcopy(config_data)
-        for key, value in overrides.items():
-            apply_override(data, f"{key}={value!r}")
-        data.setdefault("output", {})["progress"] = False
-        config = parse_config(data, source=Path(out_dir).name)
-        summary = Simulation(config).run(out_dir, progress=False)
+        config = variant_config(config_data, overrides, Path(out_dir).name)
+        summary = Simulation(config).run(out_dir, progress=False, overwrite=True)
         last = summary.rows[-1]
-        threshold = config.stop.furrow_radius_below
-        completed = threshold is not None and last["furrow_radius"] < threshold
-        row.update(final_furrow_radius=last["furrow_radius"], completed=completed,
-                   completion_time=last["time"] if completed else float("nan"),
+        outcome = OUTCOMES[summary.stop_reason]
+        divided = outcome == "divided"
+        row.update(final_furrow_radius=last["furrow_radius"], divided=divided,
+                   division_time=last["time"] if divided else float("nan"),
                    final_time=last["time"], stop_reason=summary.stop_reason,
-                   outcome=OUTCOMES[summary.stop_reason], steps=summary.steps)
+                   outcome=outcome, steps=summary.steps)
     except Exception as exc:  # a failed run is a row, not a crashed sweep
         row["error"] = f"{type(exc).__name__}: {exc}".replace("\n", " ")
     row["wall_time"] = time.perf_counter() - start
     return row
+
+
+def describe_row(row: dict, keys: list[str]) -> str:
+    """One line for a finished run, as printed while the sweep goes on."""
+    settings = ", ".join(f"{k} = {row[k]:g}" for k in keys)
+    if row["error"]:
+        return f"{row['run']} ({settings}): FAILED: {row['error']}"
+    return (f"{row['run']} ({settings}): {row['outcome']} at t = {row['final_time']:.4g}, "
+            f"furrow radius {row['final_furrow_radius']:.4f}, {row['wall_time']:.0f} s")
 
 
 @dataclass
@@ -101,9 +118,24 @@ class Engine:
             self.client = Client(self.cluster)
         return self
 
-    def map(self, jobs: list[tuple[dict, dict, str]]) -> list[dict]:
+    def map(self, jobs: list[tuple[dict, dict, str]], keys: list[str] | None = None,
+            progress: bool = True) -> list[dict]:
+        """Run the jobs; each row is printed as it completes, under a bar over runs.
+        Returns the rows in the order of ``jobs``."""
+        from distributed import as_completed
+        from tqdm import tqdm
+
         futures = [self.client.submit(run_variant, *job, pure=False) for job in jobs]
-        return self.client.gather(futures)
+        order = {f.key: i for i, f in enumerate(futures)}
+        rows: list[dict | None] = [None] * len(futures)
+        keys = keys if keys is not None else []
+        with tqdm(total=len(futures), unit="run", disable=not progress) as bar:
+            for future in as_completed(futures):
+                row = future.result()
+                rows[order[future.key]] = row
+                bar.write(describe_row(row, keys or list(jobs[order[future.key]][1])))
+                bar.update(1)
+        return rows
 
     def __exit__(self, *exc) -> None:
         self.client.close()
@@ -112,14 +144,23 @@ class Engine:
 
 
 def _load(config_path: str | Path, sets: list[str]) -> dict:
-    """Base configuration data of every variant, validated once up front."""
+    """Base configuration data of every variant, validated once up front (a mistake in a
+    --set is blamed on --set)."""
     data = read_config_data(config_path, sets)
-    parse_config(data, str(config_path))  # fail early on a bad base configuration
+    parse_config(data, f"{config_path} with --set {' '.join(sets)}" if sets else
+                 str(config_path))
     return data
 
 
+def _check_variants(jobs: list[tuple[dict, dict, str]]) -> None:
+    """Validate every variant before Dask starts: a misspelled key or a bad value stops the
+    sweep with the variant's name instead of failing every run."""
+    for data, overrides, out_dir in jobs:
+        variant_config(data, overrides, Path(out_dir).name)
+
+
 def sweep(config_path: str | Path, params: list[str], out: str | Path, sets: list[str] = (),
-          scheduler: str | None = None, workers: int = 2) -> list[dict]:
+          scheduler: str | None = None, workers: int = 2, progress: bool = True) -> list[dict]:
     """Run the Cartesian product of ``params`` values; writes sweep.csv and bifurcation.png."""
     data = _load(config_path, list(sets))
     grid = [parse_values(p) for p in params]
@@ -127,12 +168,13 @@ def sweep(config_path: str | Path, params: list[str], out: str | Path, sets: lis
         raise ConfigError("sweep needs at least one --param")
     keys = [k for k, _ in grid]
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     jobs = []
     for i, combo in enumerate(itertools.product(*(v for _, v in grid))):
         jobs.append((data, dict(zip(keys, combo, strict=True)), str(out / f"run_{i:03d}")))
+    _check_variants(jobs)
+    out.mkdir(parents=True, exist_ok=True)
     with Engine(scheduler, workers) as engine:
-        rows = engine.map(jobs)
+        rows = engine.map(jobs, keys, progress)
     write_table(out / "sweep.csv", rows, keys)
     if len(keys) == 1:
         plot_bifurcation(out / "bifurcation.png", rows, keys[0], data)
@@ -143,8 +185,8 @@ def bisect(config_path: str | Path, param: str, out: str | Path, sets: list[str]
            tol: float = 0.5, scheduler: str | None = None, workers: int = 2,
            criterion: str = "divided") -> tuple[float, float, list[dict]]:
     """Locate the value of ``param`` (given as ``key=low:high``) above which division completes
-    (``criterion="divided"``) or the furrow no longer stalls (``"not_stalled"``: it divides or
-    creases).
+    (``criterion="divided"``) or the run stops before t_end (``"stopped_early"``: it divides or
+    reaches the thin-shell limit).
 
     Each round evaluates ``workers`` interior points in parallel and keeps the bracket between
     the last value below and the first value above. Returns ``(low, high, rows)`` with
@@ -161,11 +203,13 @@ def bisect(config_path: str | Path, param: str, out: str | Path, sets: list[str]
     except ValueError:
         raise ConfigError(f"--bisect {param!r} must look like section.key=low:high") from None
     out = Path(out)
+    ends_jobs = [(data, {key: low}, str(out / "run_000")),
+                 (data, {key: high}, str(out / "run_001"))]
+    _check_variants(ends_jobs)
     out.mkdir(parents=True, exist_ok=True)
     rows: list[dict] = []
     with Engine(scheduler, workers) as engine:
-        ends = engine.map([(data, {key: low}, str(out / "run_000")),
-                           (data, {key: high}, str(out / "run_001"))])
+        ends = engine.map(ends_jobs, [key])
         rows += ends
         if ends[0]["outcome"] in above or ends[1]["outcome"] not in above:
             write_table(out / "sweep.csv", rows, [key])
@@ -178,7 +222,7 @@ def bisect(config_path: str | Path, param: str, out: str | Path, sets: list[str]
             start = len(rows)
             jobs = [(data, {key: float(p)}, str(out / f"run_{start + i:03d}"))
                     for i, p in enumerate(points)]
-            results = engine.map(jobs)
+            results = engine.map(jobs, [key])
             rows += results
             for p, r in zip(points, results, strict=True):
                 if r["error"]:
@@ -231,8 +275,8 @@ def plot_bifurcation(path: Path, rows: list[dict], key: str, data: dict) -> None
     y = np.array([r["final_furrow_radius"] for r in ok])
     outcome = np.array([r["outcome"] for r in ok])
     fig, ax = plt.subplots(figsize=(5, 3.5))
-    for name, marker, label in (("stalled", "o", "furrow stalls (t_end)"),
-                                ("creased", "^", "furrow creases (T·κ stop)"),
+    for name, marker, label in (("open_at_t_end", "o", "furrow open at t_end"),
+                                ("thin_shell_limit", "^", "stopped at the thin-shell limit"),
                                 ("divided", "s", "division completed")):
         sel = outcome == name
         if sel.any():
