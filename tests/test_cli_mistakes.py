@@ -118,3 +118,29 @@ def test_version(capsys):
         main(["--version"])
     assert info.value.code == 0
     assert capsys.readouterr().out.startswith("activeshell ")
+
+
+def test_output_files_respect_the_umask(tmp_path):
+    import os
+
+    old = os.umask(0o022)
+    try:
+        out = tmp_path / "run"
+        assert _run(out) == 0
+    finally:
+        os.umask(old)
+    for name in ("manifest.json", "timeseries.csv", "config.toml", "fields.xdmf"):
+        assert (out / name).stat().st_mode & 0o777 == 0o644, name
+    assert next((out / "checkpoints").iterdir()).stat().st_mode & 0o777 == 0o644
+
+
+def test_examples_to_refuses_to_overwrite_an_edited_copy(tmp_path, capsys):
+    assert main(["examples", "hypo_osmotic", "--to", str(tmp_path)]) == 0
+    assert main(["examples", "hypo_osmotic", "--to", str(tmp_path)]) == 0  # unchanged: fine
+    copy = tmp_path / "hypo_osmotic.toml"
+    copy.write_text(copy.read_text() + "\n# my edit\n")
+    assert main(["examples", "hypo_osmotic", "--to", str(tmp_path)]) == 2
+    assert "differs from the bundled example" in _error(capsys)
+    assert "# my edit" in copy.read_text()
+    assert main(["examples", "hypo_osmotic", "--to", str(tmp_path), "--force"]) == 0
+    assert "# my edit" not in copy.read_text()

@@ -29,9 +29,12 @@ def test_override_parses_toml_values():
 
 MISTAKES = [
     ({"time": {"dt": -0.1}}, r"time\.dt: must be greater than 0 \(got -0.1\)"),
-    ({"tiem": {"dt": 0.1}}, r"tiem: unknown key"),
-    ({"time": {"dtt": 0.1}}, r"time\.dtt: unknown key"),
-    ({"time": {"dt": "fast"}}, r"time\.dt: .*valid number"),
+    ({"tiem": {"dt": 0.1}}, r"tiem: unknown section; did you mean 'time'\?"),
+    ({"time": {"dtt": 0.1}}, r"time\.dtt: unknown key; did you mean 'dt'\?"),
+    ({"time": {"dt": "fast"}}, r"time\.dt: must be a number, not the string 'fast'"),
+    # strict types: a quoted number is a string in TOML, and it is refused as such
+    ({"time": {"dt": "0.05"}}, r"time\.dt: must be a number, not the string '0\.05'"),
+    ({"activity": {"axis": ["0", "1", "0"]}}, r"activity\.axis: must be a list of numbers"),
     ({"material": {"viscosity": 0.0}}, r"material\.viscosity: must be greater than 0"),
     ({"material": {"viscosity": -1.0}}, r"material\.viscosity: must be greater than 0"),
     ({"material": {"initial_thickness": 1.5}}, r"initial_thickness = 1.5 must be smaller than "
@@ -67,11 +70,42 @@ def test_each_mistake_is_named(data, message):
         parse_config(data)
 
 
+def test_messages_name_the_source_once_and_plainly(tmp_path):
+    cfg = tmp_path / "cell.toml"
+    cfg.write_text("[time]\ndt = 0.01\nt_end = 1.0\n")
+    # a value given with --set is blamed on --set, not on the file
+    with pytest.raises(ConfigError) as info:
+        load_config(cfg, ["time.dt=-1"])
+    assert "(--set time.dt=-1)" in str(info.value) and str(cfg) not in str(info.value)
+    assert str(info.value).count("(got") == 1
+    # the file's own mistake is blamed on the file
+    cfg.write_text("[time]\ndt = -0.01\n")
+    with pytest.raises(ConfigError, match=f"invalid configuration \\({cfg}\\)"):
+        load_config(cfg, ["time.t_end=2"])
+    # a comma list without brackets gets the TOML form as a hint
+    with pytest.raises(ConfigError, match=r"write a list in TOML brackets, "
+                                          r"activity\.axis=\[0,1,0\]"):
+        apply_override({}, "activity.axis=0,1,0")
+    # a string with commas that is not a list of numbers stays a string
+    data = {}
+    apply_override(data, "volume.formula=maximum(t,1)")
+    assert data["volume"]["formula"] == "maximum(t,1)"
+
+
+def test_relative_mesh_path_is_taken_from_the_config_folder(tmp_path, monkeypatch):
+    folder = tmp_path / "case"
+    folder.mkdir()
+    (folder / "cell.toml").write_text('[geometry]\nshape = "file"\npath = "meshes/cell.vtu"\n')
+    monkeypatch.chdir(tmp_path)
+    cfg = load_config(folder / "cell.toml")
+    assert cfg.geometry.path == str((folder / "meshes" / "cell.vtu").resolve())
+
+
 def test_several_mistakes_are_all_reported():
     with pytest.raises(ConfigError) as info:
         parse_config({"time": {"dt": -1, "t_end": -2}, "bogus": {}})
     text = str(info.value)
-    assert "time.dt" in text and "time.t_end" in text and "bogus: unknown key" in text
+    assert "time.dt" in text and "time.t_end" in text and "bogus: unknown section" in text
 
 
 def test_file_errors(tmp_path):

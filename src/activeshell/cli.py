@@ -82,8 +82,12 @@ def cmd_examples(args) -> int:
         if stem not in available:
             raise ActiveShellError(f"unknown example {name!r}; available: "
                                    f"{', '.join(available)}")
-        shutil.copy(_examples_dir() / f"{stem}.toml", target / f"{stem}.toml")
-        print(f"copied {stem}.toml -> {target / (stem + '.toml')}")
+        source, dest = _examples_dir() / f"{stem}.toml", target / f"{stem}.toml"
+        if dest.exists() and dest.read_bytes() != source.read_bytes() and not args.force:
+            raise ActiveShellError(f"{dest} exists and differs from the bundled example "
+                                   "(edited?); use --force to overwrite it")
+        shutil.copy(source, dest)
+        print(f"copied {stem}.toml -> {dest}")
     return 0
 
 
@@ -197,6 +201,8 @@ def build_parser() -> argparse.ArgumentParser:
     ex = sub.add_parser("examples", help="list the bundled configs, or copy some")
     ex.add_argument("names", nargs="*")
     ex.add_argument("--to", help="directory to copy into (default: current)")
+    ex.add_argument("--force", action="store_true",
+                    help="overwrite copies that differ from the bundled examples")
     ex.set_defaults(func=cmd_examples)
     return parser
 

@@ -30,6 +30,47 @@ class ConfigError(ActiveShellError, ValueError):
 class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=True)
 
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_numbers_as_strings(cls, value, info):
+        """Strict types: ``dt = "0.05"`` is a string, not a number (TOML says so)."""
+        field = cls.model_fields[info.field_name]
+        if isinstance(value, str) and not _accepts_str(field.annotation):
+            raise ValueError(f"must be a number, not the string {value!r} (write it without "
+                             "quotes)")
+        if isinstance(value, (list, tuple)) and any(isinstance(v, str) for v in value) and \
+                not _accepts_str(field.annotation, items=True):
+            raise ValueError(f"must be a list of numbers, got {list(value)!r} (write the "
+                             "numbers without quotes)")
+        return value
+
+
+def _accepts_str(annotation, items: bool = False) -> bool:
+    """Whether a type admits strings (str, a Literal of strings, or a union with one); with
+    ``items``, whether the items of a list or tuple type do."""
+    import types
+    import typing
+
+    def admits(tp) -> bool:
+        origin = typing.get_origin(tp)
+        if items and origin in (list, tuple):
+            return any(admits_scalar(a) for a in typing.get_args(tp))
+        if origin in (typing.Union, types.UnionType):
+            return any(admits(a) for a in typing.get_args(tp))
+        return not items and admits_scalar(tp)
+
+    def admits_scalar(tp) -> bool:
+        if tp is str:
+            return True
+        origin = typing.get_origin(tp)
+        if origin is Literal:
+            return any(isinstance(a, str) for a in typing.get_args(tp))
+        if origin in (typing.Union, types.UnionType):
+            return any(admits_scalar(a) for a in typing.get_args(tp))
+        return False
+
+    return admits(annotation)
+
 
 class ModelConfig(_Section):
     formulation: Literal["rayleighian", "virtual_power"] = Field(
@@ -252,18 +293,41 @@ class Config(_Section):
 def _format_errors(exc: ValidationError) -> str:
     lines = []
     for err in exc.errors():
-        loc = ".".join(str(p) for p in err["loc"] if not str(p).startswith("function-after"))
+        parts = [str(p) for p in err["loc"] if not str(p).startswith("function-after")]
+        loc = ".".join(parts)
         msg = err["msg"].removeprefix("Value error, ")
         if err["type"] == "extra_forbidden":
-            msg = "unknown key"
+            msg = ("unknown section" if len(parts) == 1 else "unknown key") + _suggest(parts)
         elif err["type"] in ("greater_than", "greater_than_equal", "less_than",
                              "less_than_equal"):
             msg = msg.replace("Input should be", "must be")
-        if "input" in err and err["type"] not in ("extra_forbidden",) and not isinstance(
-                err["input"], dict):
-            msg += f" (got {err['input']!r})"
+        if ("input" in err and err["type"] != "extra_forbidden" and "(got" not in msg
+                and not isinstance(err["input"], dict) and "not the string" not in msg):
+            msg += f" (got {_plain(err['input'])})"
         lines.append(f"{loc or 'config'}: {msg}")
     return "\n".join(lines)
+
+
+def _plain(value) -> str:
+    """A value as the user wrote it (no numpy reprs such as np.int64(0))."""
+    if hasattr(value, "item") and not isinstance(value, (list, tuple, dict, str)):
+        value = value.item()
+    return repr(value)
+
+
+def _suggest(parts: list[str]) -> str:
+    """``; did you mean 'x'?`` for a misspelled section or key, else nothing."""
+    import difflib
+
+    if len(parts) == 1:
+        names = list(Config.model_fields)
+    else:
+        section = Config.model_fields.get(parts[0])
+        if section is None or len(parts) != 2:
+            return ""
+        names = list(section.annotation.model_fields)
+    close = difflib.get_close_matches(parts[-1], names, n=1)
+    return f"; did you mean {close[0]!r}?" if close else ""
 
 
 def parse_config(data: dict, source: str = "config") -> Config:
@@ -287,14 +351,33 @@ def read_config_data(path: str | Path, overrides: list[str] | None = None) -> di
         raise ConfigError(f"{path} is not a text file (expected a TOML configuration)") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path} is not valid TOML: {exc}") from None
+    _resolve_paths(data, path.parent)
     for item in overrides or []:
         apply_override(data, item)
+    _resolve_paths(data, Path.cwd())
     return data
 
 
 def load_config(path: str | Path, overrides: list[str] | None = None) -> Config:
-    """Read a TOML file, apply ``key=value`` overrides (``time.t_end=0.5``), validate."""
-    return parse_config(read_config_data(path, overrides), str(path))
+    """Read a TOML file, apply ``key=value`` overrides (``time.t_end=0.5``), validate.
+
+    The file is validated on its own first, so a mistake is blamed on the file or on the
+    ``--set`` that introduced it. A relative ``geometry.path`` is taken relative to the
+    file's folder."""
+    config = parse_config(read_config_data(path), str(path))
+    if overrides:
+        config = parse_config(read_config_data(path, overrides),
+                              f"--set {' '.join(overrides)}")
+    return config
+
+
+def _resolve_paths(data: dict, base: Path) -> None:
+    """Make a relative ``geometry.path`` absolute against ``base``."""
+    geometry = data.get("geometry")
+    if isinstance(geometry, dict) and isinstance(geometry.get("path"), str):
+        path = Path(geometry["path"]).expanduser()
+        if not path.is_absolute():
+            geometry["path"] = str((base / path).resolve())
 
 
 def apply_override(data: dict, item: str) -> None:
@@ -307,10 +390,21 @@ def apply_override(data: dict, item: str) -> None:
         value = tomllib.loads(f"v = {raw.strip()}")["v"]
     except tomllib.TOMLDecodeError:
         value = raw.strip()
+        if "," in value and _all_numbers(value.split(",")):
+            raise ConfigError(f"--set {item!r}: write a list in TOML brackets, "
+                              f"{key.strip()}=[{value}]") from None
     section = data.setdefault(parts[0], {})
     if not isinstance(section, dict):
         raise ConfigError(f"override {item!r}: {parts[0]!r} is not a section")
     section[parts[1]] = value
+
+
+def _all_numbers(items: list[str]) -> bool:
+    try:
+        [float(x) for x in items]
+    except ValueError:
+        return False
+    return True
 
 
 def _toml_value(v) -> str:
