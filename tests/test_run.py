@@ -41,7 +41,7 @@ def test_run_directory_contents(tmp_path):
     assert manifest["formulation"] == "rayleighian"  # the default force balance, recorded
     rows = _rows(out)
     required = ("time, dt, volume, area, pressure, thickness_mean, thickness_min, thickness_max, "
-                "D_stretch, D_bend, D_shear, P_turnover, P_contractile, P_active_bending, "
+                "D_stretch, D_bend, D_shear, P_turnover, P_contractility, P_active_bending, "
                 "max_speed").split(", ")
     assert all(c in rows[0] for c in required)
     assert [r["step"] for r in rows] == list(range(21))
@@ -158,3 +158,41 @@ def test_run_stops_cleanly_when_it_leaves_the_thin_shell_regime(tmp_path):
     assert rows[-1]["thickness_curvature_max"] > 0.03
     assert all(r["thickness_curvature_max"] <= 0.03 for r in rows[:-1])
     assert 1 < len(rows) < 21
+
+
+def test_read_run_round_trips_the_time_series_and_each_frames_geometry(tmp_path):
+    import activeshell as ash
+    from activeshell.io.config import load_config
+    from activeshell.simulation import Simulation
+
+    cfg = load_config("examples/cytokinesis_eighth.toml",
+                      ["geometry.h=0.25", "time.t_end=0.06", "time.adaptive=false",
+                       "time.dt=0.02", "output.fields_every=1", "remeshing.every=2",
+                       "output.progress=false"])
+    meshes = {}
+
+    def keep(rec, row):
+        meshes[rec.state.step] = rec.state.mesh.nodes.copy()
+
+    Simulation(cfg).run(tmp_path / "run", callbacks=(keep,), progress=False)
+    run = ash.read_run(tmp_path / "run")
+    assert run.config.activity.kind == "gaussian_band" and run.manifest["status"] == "completed"
+    with (tmp_path / "run" / "timeseries.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    table = run.timeseries
+    for column in ("time", "furrow_radius", "P_contractility"):
+        # the CSV holds repr(float): read back bit for bit
+        assert np.array_equal(np.asarray(table[column], dtype=float),
+                              [float(r[column]) for r in rows])
+    assert [fr.step for fr in run.frames] == sorted(meshes) == [0, 1, 2, 3]
+    for frame in run.frames:  # remeshed at step 2: the geometry follows the mesh of the time
+        assert np.array_equal(frame.nodes, meshes[frame.step])
+        assert frame.time == pytest.approx(0.02 * frame.step, abs=1e-12)
+    whole = run.frames[-1].mirrored()
+    assert whole.nodes.shape[0] == 8 * run.frames[-1].nodes.shape[0]
+    assert whole.triangles.shape[0] == 8 * run.frames[-1].triangles.shape[0]
+    # the reflected copies cover the whole cell; vector fields flip along each plane normal
+    assert np.allclose(whole.nodes.mean(axis=0), 0.0, atol=1e-12)
+    u = whole.node["velocity"]  # the images cancel exactly; the sum carries round-off only
+    assert np.abs(u.sum(axis=0)).max() < 1e-14 * len(u) * np.abs(u).max()
+    assert "RunResults(" in repr(run) and "Frame(step=" in repr(run.frames[0])

@@ -16,6 +16,7 @@ from activeshell.geometry import (
     sphere,
 )
 from activeshell.io.config import ConfigError, load_config
+from activeshell.io.results import RunResults, read_run
 from activeshell.model.parameters import Material, Terms
 from activeshell.simulation import Simulation, resume
 from activeshell.solver.step import ShellSolver, StepResult, solve_step
@@ -28,6 +29,7 @@ __all__ = [
     "Material",
     "MeshError",
     "ParameterError",
+    "RunResults",
     "ShellSolver",
     "Simulation",
     "SolverError",
@@ -42,6 +44,7 @@ __all__ = [
     "load_mesh",
     "make_activity",
     "mirror",
+    "read_run",
     "resume",
     "solve_step",
     "sphere",

@@ -27,6 +27,7 @@ from activeshell.geometry.symmetry import SymmetryPlane
 from activeshell.io.config import Config, load_config
 from activeshell.io.formula import Formula
 from activeshell.io.run import RunDirectory, load_checkpoint, read_manifest
+from activeshell.model.operator import ACTIVE_TERMS
 from activeshell.model.parameters import Material, Terms
 from activeshell.solver.evolution import Evolution, State, StepRecord, TimeControl
 from activeshell.solver.step import ShellSolver
@@ -135,8 +136,7 @@ class Simulation:
         area_sim = float(geo.weights.sum())
         t = res.totals
         d_total = t["D_stretch"] + t["D_bend"]
-        active_in = sum(t[k] for k in t if k.startswith("P_") and k not in (
-            "P_pressure", "P_turnover", "P_contractile", "P_active_bending"))
+        active_in = sum(t.get("P_" + name, 0.0) for name in ACTIVE_TERMS)  # per term, once
         corners = mesh.nodes[: mesh.n_vertices]
         centre = (geo.points * geo.weights[..., None]).sum(axis=(0, 1)) / area_sim
         for plane in mesh.symmetry_planes:
@@ -153,7 +153,7 @@ class Simulation:
             "cortex_volume": float((Tq * geo.weights).sum()) * mesh.multiplicity,
             "D_stretch": t["D_stretch"], "D_bend": t["D_bend"], "D_cross": t["D_cross"],
             "D_shear": t["D_shear"],
-            "P_turnover": t["P_turnover"], "P_contractile": t["P_contractile"],
+            "P_turnover": t["P_turnover"], "P_contractility": t.get("P_contractility", 0.0),
             "P_active_bending": t["P_active_bending"],
             "P_turnover_tension": t.get("P_turnover_tension", 0.0),
             "P_turnover_curvature_tension": t.get("P_turnover_curvature_tension", 0.0),

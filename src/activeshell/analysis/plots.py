@@ -13,7 +13,7 @@ PANELS = [
     (("thickness_mean", "thickness_min", "thickness_max"), "thickness T"),
     (("D_stretch", "D_bend", "D_shear"), "dissipation"),
     ("bending_dissipation_share", "D_b / (D_s + D_b)"),
-    (("P_contractile", "P_turnover", "P_active_bending"), "power input"),
+    (("P_contractility", "P_turnover", "P_active_bending"), "power input"),
 ]
 
 

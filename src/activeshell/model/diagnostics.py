@@ -45,7 +45,6 @@ def dissipation_and_power(E: np.ndarray, pm: PointModel, weights: np.ndarray
     totals["P_turnover"] = sum(totals.get("P_" + k, 0.0) for k in
                                ("turnover_tension", "turnover_curvature_tension",
                                 "turnover_moment"))
-    totals["P_contractile"] = totals.get("P_contractility", 0.0)
     totals["P_active_bending"] = (totals.get("P_active_moment", 0.0)
                                   + totals.get("P_active_curvature_tension", 0.0))
     return totals, densities
