@@ -196,3 +196,34 @@ def test_read_run_round_trips_the_time_series_and_each_frames_geometry(tmp_path)
     u = whole.node["velocity"]  # the images cancel exactly; the sum carries round-off only
     assert np.abs(u.sum(axis=0)).max() < 1e-14 * len(u) * np.abs(u).max()
     assert "RunResults(" in repr(run) and "Frame(step=" in repr(run.frames[0])
+
+
+def test_band_follows_a_cell_that_is_moved_and_turned(tmp_path):
+    # the band's plane goes through the initial cell's centroid by default, so the same mesh
+    # translated and rotated (with the band axis turned alike) gives the same time series
+    import meshio
+    from scipy.spatial.transform import Rotation
+
+    import activeshell as ash
+    from activeshell.io.config import parse_config
+    from activeshell.simulation import Simulation
+
+    mesh = ash.sphere(1.0, 0.25)
+    turn = Rotation.from_rotvec([0.3, -0.5, 0.8])
+    shift = np.array([2.0, -1.0, 0.5])
+    inv = np.argsort([0, 1, 2, 4, 5, 3])  # ours -> meshio's triangle6 order
+    series = []
+    for name, nodes, axis in (("here", mesh.nodes, [0.0, 0.0, 1.0]),
+                              ("moved", turn.apply(mesh.nodes) + shift,
+                               turn.apply([0.0, 0.0, 1.0]).tolist())):
+        path = tmp_path / f"{name}.vtu"
+        meshio.write(path, meshio.Mesh(nodes, [("triangle6", mesh.triangles[:, inv])]))
+        cfg = parse_config({"geometry": {"shape": "file", "path": str(path), "h": 0.25},
+                            "material": {"initial_thickness": 0.02},
+                            "activity": {"kind": "gaussian_band", "axis": axis},
+                            "time": {"dt": 0.02, "t_end": 0.06}, "output": {"progress": False}})
+        series.append(Simulation(cfg).run(None, progress=False).rows)
+    for a, b in zip(*series, strict=True):
+        for key in ("pressure", "furrow_radius", "D_stretch", "P_contractility", "max_speed"):
+            # same discrete problem in moved coordinates: equal to round-off
+            assert a[key] == pytest.approx(b[key], rel=1e-8, abs=1e-12), key

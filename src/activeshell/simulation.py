@@ -21,6 +21,7 @@ from activeshell.analysis.shape import furrow_measures
 from activeshell.errors import ParameterError, RunDirectoryError
 from activeshell.geometry import eighth_sphere, ellipsoid, load_mesh, sphere
 from activeshell.geometry.generate import flat_patch
+from activeshell.geometry.measures import surface_centroid
 from activeshell.geometry.normals import nodal_normals
 from activeshell.geometry.remesh import curvature_sizes, element_quality, remesh
 from activeshell.geometry.symmetry import SymmetryPlane
@@ -108,7 +109,15 @@ class Simulation:
         return cls(load_config(path, overrides))
 
     def initial_state(self) -> State:
+        """The state at t = 0. With no ``activity.center`` the band (and the furrow measures)
+        are centred on the initial cell's centroid; that centre is written into the
+        configuration, so that a resumed run (whose mesh has moved) keeps the same band."""
         mesh = build_mesh(self.config)
+        if self.config.activity.center is None:
+            self.config.activity.center = tuple(float(c) for c in surface_centroid(mesh))
+            self.activity = make_activity(self.config.activity.kind,
+                                          **self.config.activity.settings())
+            self.evolution.activity = self.activity
         T0 = self.config.material.initial_thickness
         if T0 is None:
             if self.config.geometry.shape in ("sphere", "eighth_sphere"):
@@ -137,11 +146,7 @@ class Simulation:
         t = res.totals
         d_total = t["D_stretch"] + t["D_bend"]
         active_in = sum(t.get("P_" + name, 0.0) for name in ACTIVE_TERMS)  # per term, once
-        corners = mesh.nodes[: mesh.n_vertices]
-        centre = (geo.points * geo.weights[..., None]).sum(axis=(0, 1)) / area_sim
-        for plane in mesh.symmetry_planes:
-            centre[plane.axis] = plane.offset
-        radii = np.linalg.norm(corners - centre, axis=1)
+        radii = np.linalg.norm(mesh.nodes[: mesh.n_vertices] - surface_centroid(mesh), axis=1)
         row = {
             "time": state.time, "step": state.step, "dt": rec.dt,
             "volume": rec.volume, "area": rec.area, "pressure": res.pressure,

@@ -39,3 +39,14 @@ def enclosed_volume(mesh, nodes: np.ndarray | None = None) -> float:
     points, nda = _area_vectors(mesh, nodes)
     p = reference_point(mesh.symmetry_planes)
     return float(mesh.multiplicity * np.einsum("eqi,eqi->", points - p, nda) / 3.0)
+
+
+def surface_centroid(mesh, nodes: np.ndarray | None = None) -> np.ndarray:
+    """Area-weighted centroid of the whole cell: of the surface, with the coordinates normal to
+    each mirror plane put on the plane (where the mirror images' centroid lies)."""
+    points, nda = _area_vectors(mesh, nodes)
+    da = np.linalg.norm(nda, axis=-1)
+    centre = (points * da[..., None]).sum(axis=(0, 1)) / da.sum()
+    for plane in mesh.symmetry_planes:
+        centre[plane.axis] = plane.offset
+    return centre

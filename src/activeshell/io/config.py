@@ -132,8 +132,8 @@ class ActivityConfig(_Section):
     overactivity: float = Field(20.0, description="δζ, peak of the band")
     width: float = Field(0.15, gt=0, description="w, band width")
     axis: tuple[float, float, float] = Field((0.0, 0.0, 1.0), description="band-plane normal")
-    center: tuple[float, float, float] = Field((0.0, 0.0, 0.0),
-                                               description="point of the band plane")
+    center: tuple[float, float, float] | None = Field(
+        None, description="a point of the band plane (None: the initial cell's centroid)")
 
     @field_validator("kind")
     @classmethod
@@ -158,7 +158,7 @@ class ActivityConfig(_Section):
         if self.kind == "uniform":
             return {"basal": self.basal}
         return {"basal": self.basal, "overactivity": self.overactivity, "width": self.width,
-                "axis": self.axis, "center": self.center}
+                "axis": self.axis, "center": self.center or (0.0, 0.0, 0.0)}
 
 
 class VolumeConfig(_Section):
