@@ -144,3 +144,15 @@ def test_examples_to_refuses_to_overwrite_an_edited_copy(tmp_path, capsys):
     assert "# my edit" in copy.read_text()
     assert main(["examples", "hypo_osmotic", "--to", str(tmp_path), "--force"]) == 0
     assert "# my edit" not in copy.read_text()
+
+
+def test_short_reprs_and_the_example_estimates(capsys):
+    import activeshell as ash
+    from activeshell.simulation import RunSummary
+
+    assert repr(ash.eighth_sphere(1.0, 0.3)).startswith("SurfaceMesh(")
+    assert "mirror planes xyz" in repr(ash.eighth_sphere(1.0, 0.3))
+    assert len(repr(RunSummary(None, 3, 0.1, 2.0, [{"x": 1.0}] * 1000))) < 120
+    assert main(["examples"]) == 0
+    listing = capsys.readouterr().out
+    assert listing.count("[") >= 6 and "cytokinesis_eighth" in listing  # every estimate shown

@@ -23,13 +23,29 @@ def _examples_dir() -> Path:
     return Path(str(resources.files("activeshell") / "examples"))
 
 
+ESTIMATE = "# Estimated wall time"
+
+
 def list_examples() -> dict[str, str]:
-    """Bundled example configs: name -> first comment line."""
+    """Bundled example configs: name -> first comment line (and the estimated wall time)."""
     out = {}
     for path in sorted(_examples_dir().glob("*.toml")):
         first = path.read_text().splitlines()[0].lstrip("# ").strip()
-        out[path.stem] = first
+        estimate = wall_time_estimate(path)
+        out[path.stem] = f"{first} [{estimate}]" if estimate else first
     return out
+
+
+def wall_time_estimate(path: str | Path) -> str | None:
+    """The ``# Estimated wall time ...: X`` comment of a config file, if it has one."""
+    try:
+        lines = Path(path).read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError):
+        return None
+    for line in lines:
+        if line.startswith(ESTIMATE):
+            return line.split(":", 1)[-1].strip().rstrip(".")
+    return None
 
 
 def cmd_run(args) -> int:
@@ -37,6 +53,9 @@ def cmd_run(args) -> int:
 
     sim = Simulation.from_file(args.config, args.set)
     out = Path(args.out) if args.out else Path("runs") / Path(args.config).stem
+    estimate = wall_time_estimate(args.config)
+    if estimate and not args.quiet:
+        print(f"estimated wall time at the file's mesh: {estimate}")
     args.run_dir = out  # named by the interrupt message
     metadata = {"command": ["activeshell", *args.argv], "overrides": list(args.set)}
     summary = sim.run(out, progress=False if args.quiet else None, overwrite=args.overwrite,

@@ -46,6 +46,11 @@ class RunSummary:
     rows: list[dict]
     stop_reason: str = "t_end"  # or furrow_radius_below, left_thin_shell_regime
 
+    def __repr__(self) -> str:
+        return (f"RunSummary(directory={str(self.directory) if self.directory else None!r}, "
+                f"steps={self.steps}, time={self.time:g}, wall_time={self.wall_time:.1f}, "
+                f"stop_reason={self.stop_reason!r})")
+
 
 def build_mesh(config: Config):
     """The initial surface of ``config.geometry`` (with its optional random noise)."""

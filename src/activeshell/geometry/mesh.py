@@ -49,6 +49,11 @@ class SurfaceMesh:
     edge_elements: np.ndarray
     symmetry_planes: tuple[SymmetryPlane, ...] = field(default=())
 
+    def __repr__(self) -> str:
+        planes = "".join("xyz"[p.axis] for p in self.symmetry_planes)
+        return (f"SurfaceMesh({self.n_elements} P2 triangles, {self.n_nodes} nodes"
+                + (f", mirror planes {planes}" if planes else "") + ")")
+
     @property
     def n_nodes(self) -> int:
         return self.nodes.shape[0]
