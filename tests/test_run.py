@@ -131,8 +131,22 @@ def test_plot_and_render(tmp_path):
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000
     assert main(["render", str(out), "--field", "nope"]) == 2
     assert main(["render", str(out), "--frames", "0"]) == 2
+    assert main(["render", str(out), "--field", "velocity"]) == 0  # a vector: its magnitude
+    for fmt, magic in (("pdf", b"%PDF"), ("svg", b"<?xml")):
+        assert main(["plot", str(out), "--format", fmt]) == 0
+        assert (out / f"timeseries.{fmt}").read_bytes()[:5].startswith(magic)
     assert main(["render", str(out), "--times", "0.1,0.2", "--out",
                  str(tmp_path / "at.png")]) == 0
+
+
+@pytest.mark.parametrize("lo,hi", [(0.027, 0.0337), (0.0299, 0.0301), (0.0, 5.06),
+                                   (1e-5, 3e-5), (12000.0, 12000.5), (-0.2, 0.3)])
+def test_colour_bar_labels_never_repeat(lo, hi):
+    from activeshell.analysis.render import _label_format
+
+    fmt = _label_format(lo, hi)
+    labels = [fmt % v for v in np.linspace(lo, hi, 5)]
+    assert len(set(labels)) == 5, labels
 
 
 def test_render_picks_frames_evenly_in_time_or_nearest_to_given_times():

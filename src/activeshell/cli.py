@@ -122,7 +122,7 @@ def cmd_plot(args) -> int:
 
     read_manifest(args.run_dir)
     _check_output(args.out)
-    print(f"wrote {plot_run(args.run_dir, args.out)}")
+    print(f"wrote {plot_run(args.run_dir, args.out, args.format)}")
     return 0
 
 
@@ -206,7 +206,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.set_defaults(func=cmd_sweep)
     plot = sub.add_parser("plot", help="plot a run's time series to PNG")
     plot.add_argument("run_dir")
-    plot.add_argument("--out", help="PNG file (default RUN_DIR/timeseries.png)")
+    plot.add_argument("--out", help="figure file (default RUN_DIR/timeseries.<format>)")
+    plot.add_argument("--format", choices=("png", "pdf", "svg"), default="png",
+                      help="figure format (pdf and svg are vector graphics)")
     plot.set_defaults(func=cmd_plot)
     ren = sub.add_parser("render", help="off-screen render of field frames to PNG")
     ren.add_argument("run_dir")

@@ -7,14 +7,23 @@ from pathlib import Path
 
 import numpy as np
 
+#: (columns, axis label, legend labels) of the standard panels
 PANELS = [
-    ("volume", "volume V"),
-    ("pressure", "pressure P"),
-    (("thickness_mean", "thickness_min", "thickness_max"), "thickness T"),
-    (("D_stretch", "D_bend", "D_shear"), "dissipation"),
-    ("bending_dissipation_share", "D_b / (D_s + D_b)"),
-    (("P_contractility", "P_turnover", "P_active_bending"), "power input"),
+    (("volume",), "volume $V$", None),
+    (("pressure",), "pressure $P$", None),
+    (("thickness_mean", "thickness_min", "thickness_max"), "thickness $T$",
+     ("mean", "min", "max")),
+    (("D_stretch", "D_bend", "D_shear"), "dissipation", ("$D_s$", "$D_b$", "shear")),
+    (("bending_dissipation_share",), "$D_b/(D_s + D_b)$", None),
+    (("P_contractility", "P_turnover", "P_active_bending"), "power input",
+     ("contractility", "turnover", "active bending")),
 ]
+#: panels that mean something only for a band of over-activity (a division)
+DIVISION_PANELS = [
+    (("furrow_radius",), "furrow radius", None),
+    (("turnover_power_share",), "$P_t/(P_t + P_c)$", None),
+]
+FORMATS = ("png", "pdf", "svg")
 
 
 def read_timeseries(run_dir: str | Path) -> dict[str, np.ndarray]:
@@ -27,35 +36,74 @@ def read_timeseries(run_dir: str | Path) -> dict[str, np.ndarray]:
     return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
 
 
-def plot_run(run_dir: str | Path, out: str | Path | None = None) -> Path:
-    """Draw the standard panels of a run into a PNG (default ``RUN_DIR/timeseries.png``)."""
+def _title(run_dir: Path) -> str:
+    """The run's name and its key parameters, from its resolved config."""
+    from activeshell.io.config import load_config
+
+    try:
+        cfg = load_config(run_dir / "config.toml")
+    except Exception:  # noqa: BLE001 - a title is not worth failing a plot for
+        return run_dir.name
+    act = cfg.activity
+    parts = [f"{cfg.model.formulation}", f"{cfg.geometry.shape} h = {cfg.geometry.h:g}",
+             f"ζ₀ = {act.basal:g}"]
+    if act.kind == "gaussian_band":
+        parts += [f"δζ = {act.overactivity:g}", f"w = {act.width:g}"]
+    parts.append(f"volume {cfg.volume.mode}")
+    return f"{run_dir.name}: " + ", ".join(parts)
+
+
+def _is_band(run_dir: Path) -> bool:
+    text = (run_dir / "config.toml").read_text() if (run_dir / "config.toml").exists() else ""
+    return 'kind = "gaussian_band"' in text
+
+
+def plot_run(run_dir: str | Path, out: str | Path | None = None, fmt: str = "png") -> Path:
+    """Draw the standard panels of a run (default ``RUN_DIR/timeseries.<fmt>``; png, pdf or
+    svg). The furrow panels appear only for a band of over-activity; a conserved volume is
+    drawn flat with a readable axis."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import ScalarFormatter
 
+    if fmt not in FORMATS:
+        raise ValueError(f"unknown format {fmt!r}; choose one of {', '.join(FORMATS)}")
+    run_dir = Path(run_dir)
     data = read_timeseries(run_dir)
     t = data["time"]
-    panels = [p for p in PANELS if all(k in data for k in np.atleast_1d(p[0]))]
-    extra = [k for k in ("furrow_radius", "turnover_power_share") if k in data]
-    panels += [(k, k.replace("_", " ")) for k in extra]
+    panels = [p for p in PANELS + (DIVISION_PANELS if _is_band(run_dir) else [])
+              if all(k in data for k in p[0])]
     ncols = 2
     nrows = (len(panels) + 1) // ncols
-    fig, axes = plt.subplots(nrows, ncols, figsize=(10, 2.8 * nrows), sharex=True)
-    for ax, (keys, label) in zip(axes.ravel(), panels, strict=False):
-        for key in np.atleast_1d(keys):
-            ax.plot(t, data[key], label=key)
-        ax.set_ylabel(label)
-        if np.ndim(keys):
-            ax.legend(fontsize=7)
-        ax.grid(alpha=0.3)
-    for ax in axes.ravel()[len(panels):]:
-        ax.set_visible(False)
-    for ax in axes.ravel()[-ncols:]:
-        ax.set_xlabel("time")
-    fig.suptitle(str(Path(run_dir).name))
-    fig.tight_layout()
-    out = Path(out) if out else Path(run_dir) / "timeseries.png"
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
+    with plt.rc_context({"font.size": 12, "axes.labelsize": 13, "legend.fontsize": 10}):
+        fig, axes = plt.subplots(nrows, ncols, figsize=(11, 3.0 * nrows), sharex=True,
+                                 squeeze=False)
+        for ax, (keys, label, legend) in zip(axes.ravel(), panels, strict=False):
+            for i, key in enumerate(keys):
+                ax.plot(t, data[key], label=legend[i] if legend else None)
+            values = np.concatenate([data[k] for k in keys])
+            span = float(np.ptp(values))
+            if span <= 1e-9 * max(float(np.abs(values).max()), 1e-300):
+                # a conserved quantity: a flat line at its value, no 1e-12 offset axis
+                centre = float(values.mean())
+                pad = 0.05 * abs(centre) if centre else 1.0
+                ax.set_ylim(centre - pad, centre + pad)
+            formatter = ScalarFormatter(useOffset=False)
+            formatter.set_powerlimits((-3, 4))
+            ax.yaxis.set_major_formatter(formatter)
+            ax.set_ylabel(label)
+            if legend:
+                ax.legend()
+            ax.grid(alpha=0.3)
+        for ax in axes.ravel()[len(panels):]:
+            ax.set_visible(False)
+        for ax in axes.ravel()[-ncols:]:
+            ax.set_xlabel("time $t$")
+        fig.suptitle(_title(run_dir))
+        fig.tight_layout()
+        out = Path(out) if out else run_dir / f"timeseries.{fmt}"
+        fig.savefig(out, dpi=150, format=fmt)
+        plt.close(fig)
     return out

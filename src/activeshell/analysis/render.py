@@ -6,6 +6,8 @@ their symmetry planes so the whole cell is shown.
 
 from __future__ import annotations
 
+import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -43,16 +45,45 @@ def _mirror_for_display(nodes, tri, values, planes):
     return nodes, tri, values
 
 
+def _label_format(lo: float, hi: float, ticks: int = 5) -> str:
+    """A printf format whose labels of ``ticks`` evenly spaced values from lo to hi differ."""
+    step = (hi - lo) / max(ticks - 1, 1)
+    big = max(abs(lo), abs(hi))
+    if step <= 0 or big == 0:
+        return "%.3g"
+    if big >= 1e4 or big < 1e-3:
+        digits = max(1, int(math.ceil(math.log10(big / step))) + 1)
+        return f"%.{min(digits, 8)}e"
+    return f"%.{max(0, int(math.ceil(-math.log10(step))) + 1)}f"
+
+
+def _scalars(values: np.ndarray) -> np.ndarray:
+    """A node field as one value per node: vectors (velocity, director) by their magnitude."""
+    values = np.asarray(values)
+    return np.linalg.norm(values, axis=1) if values.ndim == 2 else values
+
+
+def _headless_vtk() -> None:
+    """Without a display, render through EGL directly instead of trying X first (which prints
+    a 'bad X server connection' warning)."""
+    if not os.environ.get("DISPLAY"):
+        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+
+
 def render_frames(frames: list[dict], field: str, out: str | Path,
                   window: tuple[int, int] = (1600, 500), clim=None) -> Path:
-    """Render several frames side by side, coloured by a node field, into a PNG."""
+    """Render several frames side by side, coloured by a node field, into a PNG. A vector
+    field is coloured by its magnitude, with limits and colour bar from that magnitude."""
+    _headless_vtk()
     import pyvista as pv
 
     pv.OFF_SCREEN = True
     n = len(frames)
     plotter = pv.Plotter(off_screen=True, shape=(1, n), window_size=(window[0], window[1]),
                          border=False)
-    values_all = [np.asarray(fr["node"][field]) for fr in frames]
+    values_all = [_scalars(fr["node"][field]) for fr in frames]
+    vector = np.asarray(frames[0]["node"][field]).ndim == 2
+    title = f"{field} magnitude" if vector else field
     if clim is None:
         clim = (min(v.min() for v in values_all), max(v.max() for v in values_all))
     for i, (fr, values) in enumerate(zip(frames, values_all, strict=True)):
@@ -60,16 +91,17 @@ def render_frames(frames: list[dict], field: str, out: str | Path,
         nodes, tri, values = _mirror_for_display(nodes, tri, values, fr["planes"])
         faces = np.column_stack([np.full(len(tri), 3), tri]).ravel()
         mesh = pv.PolyData(nodes, faces)
-        mesh.point_data[field] = values
+        mesh.point_data[title] = values
         plotter.subplot(0, i)
-        plotter.add_mesh(mesh, scalars=field, clim=clim, cmap="viridis", smooth_shading=True,
+        plotter.add_mesh(mesh, scalars=title, clim=clim, cmap="viridis", smooth_shading=True,
                          show_scalar_bar=(i == n - 1),
-                         scalar_bar_args={"title": field, "vertical": False, "fmt": "%.3g",
+                         scalar_bar_args={"title": title, "vertical": False,
+                                          "fmt": _label_format(*clim),
                                           "position_x": 0.1, "position_y": 0.02,
                                           "width": 0.8, "height": 0.08})
-        plotter.add_text(f"t = {fr['time']:.3g}", font_size=12)
+        plotter.add_text(f"t = {fr['time']:.3g}", position="upper_edge", font_size=12)
         plotter.view_isometric()
-        plotter.camera.zoom(1.2)
+        plotter.camera.zoom(1.1)
     plotter.link_views()
     out = Path(out)
     plotter.screenshot(str(out))
