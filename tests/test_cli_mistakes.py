@@ -156,3 +156,48 @@ def test_short_reprs_and_the_example_estimates(capsys):
     assert main(["examples"]) == 0
     listing = capsys.readouterr().out
     assert listing.count("[") >= 6 and "cytokinesis_eighth" in listing  # every estimate shown
+
+
+def test_config_mistakes_on_the_command_line(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert _run(out, "time.dtt=0.1") == 2
+    err = _error(capsys)
+    assert "(--set " in err and "time.dtt: unknown key; did you mean 'dt'?" in err
+    assert "examples/hypo_osmotic.toml)" not in err  # the file is not blamed
+    assert _run(out, "activity.axis=0,1,0") == 2
+    assert "activity.axis=[0,1,0]" in _error(capsys)
+    assert _run(out, 'time.dt="0.05"') == 2
+    assert "must be a number, not the string '0.05'" in _error(capsys)
+    assert not out.exists()
+
+
+def test_the_interrupt_message_names_the_run_directory(tmp_path, capsys, monkeypatch):
+    from activeshell.simulation import Simulation
+
+    def interrupted(self, *args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(Simulation, "run", interrupted)
+    out = tmp_path / "run"
+    assert _run(out) == 130
+    assert f"continue the run with 'activeshell resume {out}'" in capsys.readouterr().err
+
+
+def test_wall_time_adds_up_across_an_interrupt_and_a_resume(tmp_path):
+    from activeshell.io.config import load_config
+    from activeshell.simulation import Simulation, resume
+
+    cfg = load_config("examples/hypo_osmotic.toml", [*SMALL, "time.t_end=0.2"])
+    out = tmp_path / "run"
+
+    def stop(rec, row):
+        if rec.state.step == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        Simulation(cfg).run(out, callbacks=(stop,), progress=False)
+    first = json.loads((out / "manifest.json").read_text())
+    assert first["status"] == "interrupted" and first["wall_time"] > 0
+    resume(out, progress=False)
+    second = json.loads((out / "manifest.json").read_text())
+    assert second["status"] == "completed" and second["wall_time"] > first["wall_time"]

@@ -362,7 +362,7 @@ class _Progress:
 
             self.bar = tqdm(total=t_end, initial=t0, unit="t", unit_scale=False,
                             bar_format="{l_bar}{bar}| t={n:.3f}/{total:.3f} [{elapsed}<"
-                                       "{remaining}] {postfix}")
+                                       "{remaining}]{postfix}")  # tqdm puts ", " before it
 
     def update(self, dt: float, row: dict) -> None:
         if self.bar is not None:

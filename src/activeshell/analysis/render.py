@@ -100,8 +100,8 @@ def render_frames(frames: list[dict], field: str, out: str | Path,
                                           "position_x": 0.1, "position_y": 0.02,
                                           "width": 0.8, "height": 0.08})
         plotter.add_text(f"t = {fr['time']:.3g}", position="upper_edge", font_size=12)
-        plotter.view_isometric()
-        plotter.camera.zoom(1.1)
+        plotter.view_vector((1.0, 0.8, 0.35), viewup=(0.0, 0.0, 1.0))  # from the side, a
+        plotter.camera.zoom(1.1)                                      # little above
     plotter.link_views()
     out = Path(out)
     plotter.screenshot(str(out))
