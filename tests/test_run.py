@@ -241,3 +241,33 @@ def test_band_follows_a_cell_that_is_moved_and_turned(tmp_path):
         for key in ("pressure", "furrow_radius", "D_stretch", "P_contractility", "max_speed"):
             # same discrete problem in moved coordinates: equal to round-off
             assert a[key] == pytest.approx(b[key], rel=1e-8, abs=1e-12), key
+
+
+def test_resume_with_adaptive_steps_and_remeshing_is_exact(tmp_path):
+    # interrupted mid-way (right after a remesh and its checkpoint), then resumed: every column
+    # but the wall time equals the uninterrupted run. Before the fix the first-step check on Δt
+    # fired again at each resume, and the remeshing columns of the resumed row were lost
+    from activeshell.io.config import load_config
+    from activeshell.simulation import Simulation, resume
+
+    sets = ["geometry.h=0.25", "time.t_end=0.08", "remeshing.every=3",
+            "output.checkpoint_every=3", "output.fields_every=0", "output.progress=false"]
+    ref = Simulation(load_config("examples/cytokinesis_eighth.toml", sets)).run(
+        tmp_path / "ref", progress=False).rows
+    assert len(ref) > 10 and ref[9]["remeshed"] == 1.0  # step 9 starts from a new mesh
+
+    def interrupt(rec, row):
+        if rec.state.step == 9:
+            raise KeyboardInterrupt
+
+    out = tmp_path / "cut"
+    with pytest.raises(KeyboardInterrupt):
+        Simulation(load_config("examples/cytokinesis_eighth.toml", sets)).run(
+            out, callbacks=(interrupt,), progress=False)
+    resume(out, progress=False)
+    cut = _rows(out)
+    assert len(cut) == len(ref)
+    for a, b in zip(ref, cut, strict=True):
+        for key in a:
+            if key != "wall_time":
+                assert b[key] == pytest.approx(a[key], rel=1e-10, abs=1e-14), (a["step"], key)

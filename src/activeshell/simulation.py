@@ -199,7 +199,7 @@ class Simulation:
             return True
         return bool(r.min_quality) and float(element_quality(state.mesh).min()) < r.min_quality
 
-    def remesh(self, state: State, max_curvature: np.ndarray) -> tuple[State, dict]:
+    def remesh(self, state: State, max_curvature: np.ndarray) -> State:
         """New mesh for ``state`` with the thickness carried over (see geometry.remesh)."""
         r = self.config.remeshing
         hsiz = r.hsiz or self.config.geometry.h
@@ -210,7 +210,7 @@ class Simulation:
         out = remesh(state.mesh, {"thickness": state.thickness}, r.hausd, hsiz, r.hgrad, sizes)
         info = {"remeshed": 1.0, "remesh_volume_error": out.volume_error,
                 "remesh_cortex_error": out.integral_errors.get("thickness", 0.0)}
-        return State(state.step, state.time, out.mesh, out.fields["thickness"], state.dt), info
+        return State(state.step, state.time, out.mesh, out.fields["thickness"], state.dt, info)
 
     def write_fields(self, run: RunDirectory, rec: StepRecord) -> None:
         mesh, res = rec.state.mesh, rec.result
@@ -239,7 +239,6 @@ class Simulation:
         bar = _Progress(self.control.t_end, state.time, show)
         rows: list[dict] = []
         start = time.perf_counter()
-        pending: dict = {}
         rec: StepRecord | None = None
         written: set[int] = set()
         stop_radius = self.config.stop.furrow_radius_below
@@ -255,15 +254,14 @@ class Simulation:
                 last = dt <= 1e-12 * self.control.dt
                 t0 = time.perf_counter()
                 rec = self.evolution.snapshot(state, 0.0 if last else dt)
-                if self.control.adaptive and not rows and not last:
+                if self.control.adaptive and state.step == 0 and not last:
                     # the first step of a run has no previous solve to size it: check it
                     safe = self.evolution.next_dt(rec, dt)
                     if safe < dt:
                         dt = safe
                         rec = self.evolution.snapshot(state, dt)
                 row = self.record_row(rec, time.perf_counter() - t0)
-                row.update(pending)
-                pending = {}
+                row.update(state.remeshed)
                 if stop_radius is not None and row["furrow_radius"] < stop_radius:
                     last = True
                     row["dt"] = 0.0
@@ -288,7 +286,7 @@ class Simulation:
                 state = self.evolution.update(rec)
                 if self.remesh_due(state):
                     t0 = time.perf_counter()
-                    state, pending = self.remesh(state, kappa_nodes)
+                    state = self.remesh(state, kappa_nodes)
                     if run_dir is not None:
                         run_dir.add_timings({"remesh": time.perf_counter() - t0})
                 bar.update(dt, row)

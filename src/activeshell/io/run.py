@@ -154,6 +154,7 @@ class RunDirectory:
             "n_vertices": np.array(mesh.n_vertices), "edges": mesh.edges,
             "element_edges": mesh.element_edges, "edge_elements": mesh.edge_elements,
             "planes": np.array([[p.axis, p.offset] for p in mesh.symmetry_planes]).reshape(-1, 2),
+            "remeshed": np.array(json.dumps(state.remeshed)),
         }
 
         def write(tmp: Path) -> None:
@@ -178,5 +179,6 @@ def load_checkpoint(path: Path):
         planes = tuple(SymmetryPlane(int(a), float(o)) for a, o in d["planes"])
         mesh = SurfaceMesh(d["nodes"], d["triangles"], int(d["n_vertices"]), d["edges"],
                            d["element_edges"], d["edge_elements"], planes)
+        remeshed = json.loads(str(d["remeshed"])) if "remeshed" in d else {}
         return State(int(d["step"]), float(d["time"]), mesh, d["thickness"].copy(),
-                     float(d["dt"]))
+                     float(d["dt"]), remeshed)

@@ -22,7 +22,7 @@ and growing by at most 1.5× per step.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -61,13 +61,15 @@ THICKNESS_SCHEMES = ("semi_implicit", "exponential")
 
 @dataclass(frozen=True, eq=False)
 class State:
-    """Everything needed to continue a run: time, geometry, thickness, next step size."""
+    """Everything needed to continue a run: time, geometry, thickness, next step size, and the
+    remeshing diagnostics of how this state was reached (reported in its time-series row)."""
 
     step: int
     time: float
     mesh: SurfaceMesh
     thickness: np.ndarray
     dt: float
+    remeshed: dict = field(default_factory=dict)
 
 
 @dataclass(eq=False)
@@ -140,7 +142,7 @@ class Evolution:
         thickness = self.new_thickness(record)
         mesh = state.mesh.with_nodes(state.mesh.nodes + dt * record.result.velocity)
         return replace(state, step=state.step + 1, time=state.time + dt, mesh=mesh,
-                       thickness=thickness, dt=self.next_dt(record, dt))
+                       thickness=thickness, dt=self.next_dt(record, dt), remeshed={})
 
     def new_thickness(self, record: StepRecord) -> np.ndarray:
         """``T_{n+1}``: the local update, then the optional diffusion step."""
