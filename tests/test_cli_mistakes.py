@@ -201,3 +201,28 @@ def test_wall_time_adds_up_across_an_interrupt_and_a_resume(tmp_path):
     resume(out, progress=False)
     second = json.loads((out / "manifest.json").read_text())
     assert second["status"] == "completed" and second["wall_time"] > first["wall_time"]
+
+
+def test_plot_shows_only_meaningful_panels_and_names_the_run(tmp_path):
+    from activeshell.analysis.plots import _title, panels_for, read_timeseries
+
+    out = tmp_path / "hypo"
+    assert _run(out) == 0
+    names = [p[0][0] for p in panels_for(out, read_timeseries(out))]
+    assert "volume" in names and "furrow_radius" not in names  # a uniform activity: no furrow
+    title = _title(out)
+    assert title.startswith("hypo: rayleighian, eighth_sphere h = 0.3") and "ζ₀ = 1" in title
+
+
+def test_the_readme_python_snippet_runs_from_any_folder(tmp_path, monkeypatch):
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    snippet = readme.split("```python\n", 1)[1].split("```", 1)[0]
+    monkeypatch.chdir(tmp_path)
+    exec(compile(snippet, "README.md", "exec"), {})
+
+
+def test_debug_shows_the_traceback(tmp_path):
+    from activeshell.errors import RunDirectoryError
+
+    with pytest.raises(RunDirectoryError, match="is not a directory"):
+        main(["--debug", "plot", str(tmp_path / "nowhere")])

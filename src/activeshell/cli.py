@@ -174,6 +174,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="activeshell",
                                      description="Thin viscous active shell simulations.")
     parser.add_argument("--version", action="version", version=f"activeshell {_version()}")
+    parser.add_argument("--debug", action="store_true",
+                        help="show the full traceback of an error instead of one line")
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run a simulation from a TOML config")
     run.add_argument("config")
@@ -245,6 +247,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.func(args)
     except ActiveShellError as exc:
+        if args.debug:
+            raise
         print(f"activeshell: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

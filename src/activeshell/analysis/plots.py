@@ -58,6 +58,12 @@ def _is_band(run_dir: Path) -> bool:
     return 'kind = "gaussian_band"' in text
 
 
+def panels_for(run_dir: Path, data: dict[str, np.ndarray]) -> list[tuple]:
+    """The panels that mean something for this run (the furrow ones only for a band)."""
+    return [p for p in PANELS + (DIVISION_PANELS if _is_band(run_dir) else [])
+            if all(k in data for k in p[0])]
+
+
 def plot_run(run_dir: str | Path, out: str | Path | None = None, fmt: str = "png") -> Path:
     """Draw the standard panels of a run (default ``RUN_DIR/timeseries.<fmt>``; png, pdf or
     svg). The furrow panels appear only for a band of over-activity; a conserved volume is
@@ -73,8 +79,7 @@ def plot_run(run_dir: str | Path, out: str | Path | None = None, fmt: str = "png
     run_dir = Path(run_dir)
     data = read_timeseries(run_dir)
     t = data["time"]
-    panels = [p for p in PANELS + (DIVISION_PANELS if _is_band(run_dir) else [])
-              if all(k in data for k in p[0])]
+    panels = panels_for(run_dir, data)
     ncols = 2
     nrows = (len(panels) + 1) // ncols
     with plt.rc_context({"font.size": 12, "axes.labelsize": 13, "legend.fontsize": 10}):
