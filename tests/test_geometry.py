@@ -128,3 +128,31 @@ def test_bow_tie_vertex_is_rejected():
     t2 = remap[t][:, [0, 2, 1]]  # mirrored copy with its orientation restored
     with pytest.raises(MeshError, match="non-manifold surface: 1 vertex"):
         from_linear(verts, np.vstack([t, t2]), closed=True)
+
+
+def test_seed_noise_is_the_same_field_on_the_eighth_and_the_full_sphere():
+    # the seed's wavelengths and amplitude scale with the whole cell's size, so a reduced
+    # domain gets the restriction of the full cell's field (up to the node sampling of its
+    # mean and RMS, a few per cent at h = 0.05)
+    from activeshell.simulation import cell_half_size, perturb
+
+    full, eighth = sphere_mesh(0.05), ash.eighth_sphere(1.0, 0.05)
+    assert cell_half_size(full) == pytest.approx(1.0, abs=1e-3)
+    assert cell_half_size(eighth) == pytest.approx(1.0, abs=1e-3)
+
+    def displacement(mesh):
+        moved = perturb(mesh, 0.002, seed=3)
+        return np.linalg.norm(moved.nodes - mesh.nodes, axis=1), mesh.nodes
+
+    d_full, x_full = displacement(full)
+    d_eighth, x_eighth = displacement(eighth)
+    assert np.sqrt(np.mean(d_eighth**2)) == pytest.approx(0.002, rel=1e-9)
+    # the same point of the surface moves by the same amount on both meshes
+    octant = np.all(x_full > 0.05, axis=1)
+    from scipy.spatial import cKDTree
+
+    dist, nearest = cKDTree(x_eighth).query(x_full[octant])
+    close = dist < 0.01
+    assert close.sum() > 50
+    err = np.abs(d_full[octant][close] - d_eighth[nearest[close]]).max()
+    assert err < 0.15 * 0.002, err
