@@ -5,7 +5,7 @@ import tomllib
 import pytest
 
 from activeshell.errors import ParameterError
-from activeshell.io.config import Config, ConfigError, apply_override, load_config, parse_config
+from activeshell.io.config import ConfigError, apply_override, load_config, parse_config
 from activeshell.io.formula import Formula
 
 
@@ -133,4 +133,3 @@ def test_formula_is_safe_and_vectorised():
         with pytest.raises(ParameterError, match=f"'{token}'".replace("[", r"\[")
                            .replace("]", r"\]").replace("(", r"\(").replace(")", r"\)")):
             Formula(bad)
-    assert isinstance(Config(), Config)

@@ -44,8 +44,7 @@ def test_uniform_sphere_at_rest_pressure_all_terms(formulation):
     res = ash.solve_step(mesh, T0, ZETA, material=PAPER, volume_rate=0.0,
                          terms=ash.Terms(formulation=formulation))
     expected = sum(STEADY_TERMS.values())
-    # tolerance 0.5 % (issue); measured ~1e-5, the O(h^2) curvature error of the director
-    assert res.pressure == pytest.approx(expected, rel=5e-3)
+    # measured ~1e-5: the O(h^2) curvature error of the director; 1e-4 leaves a margin of 10
     assert res.pressure == pytest.approx(expected, rel=1e-4)
     # U = 0 exactly for the continuum; discretely it is driven by the O(h^2) curvature error
     # of the director field: bounded by 1e-4 of the membrane velocity scale ζ R / μ
