@@ -12,20 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-_FROM_VTK = [0, 1, 2, 4, 5, 3]  # stored (VTK order) -> ours (v0 v1 v2 m12 m20 m01)
-
-
-def load_frame(path: str | Path) -> dict:
-    """Geometry, P2 connectivity (our order) and fields of one ``fields_*.h5`` frame."""
-    import h5py
-
-    with h5py.File(path, "r") as f:
-        frame = {"nodes": f["geometry"][...], "triangles": f["topology"][...][:, _FROM_VTK],
-                 "time": float(f.attrs["time"]), "step": int(f.attrs["step"]),
-                 "planes": np.asarray(f.attrs.get("symmetry_planes", np.zeros((0, 2))))}
-        frame["node"] = {k: f[f"node/{k}"][...] for k in f.get("node", {})}
-        frame["cell"] = {k: f[f"cell/{k}"][...] for k in f.get("cell", {})}
-    return frame
+from activeshell.io.fields import read_frame as load_frame
 
 
 def _flat_triangles(tri6: np.ndarray) -> np.ndarray:

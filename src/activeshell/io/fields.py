@@ -14,6 +14,20 @@ import numpy as np
 from activeshell.io.atomic import atomic_write, atomic_write_text
 
 _TO_VTK = [0, 1, 2, 5, 3, 4]  # ours (v0 v1 v2 m12 m20 m01) -> XDMF/VTK (v0 v1 v2 m01 m12 m20)
+_FROM_VTK = [0, 1, 2, 4, 5, 3]  # the inverse: stored (VTK order) -> ours
+
+
+def read_frame(path: str | Path) -> dict:
+    """Geometry, P2 connectivity (our order), time, step, mirror planes ``(axis, offset)`` and
+    the node and cell fields of one ``fields_*.h5`` frame."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        return {"nodes": f["geometry"][...], "triangles": f["topology"][...][:, _FROM_VTK],
+                "time": float(f.attrs["time"]), "step": int(f.attrs["step"]),
+                "planes": np.asarray(f.attrs.get("symmetry_planes", np.zeros((0, 2)))),
+                "node": {k: f[f"node/{k}"][...] for k in f.get("node", {})},
+                "cell": {k: f[f"cell/{k}"][...] for k in f.get("cell", {})}}
 
 
 class FieldWriter:

@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 
 from activeshell.io.config import Config, load_config
+from activeshell.io.fields import read_frame
 from activeshell.io.run import read_manifest
 
-_FROM_VTK = [0, 1, 2, 4, 5, 3]    # stored (VTK order) -> ours (v0 v1 v2 m12 m20 m01)
 _REVERSED = [0, 2, 1, 3, 5, 4]    # the same P2 triangle with the opposite orientation
 
 
@@ -35,13 +35,7 @@ class Frame:
 
     @cached_property
     def _data(self) -> dict:
-        import h5py
-
-        with h5py.File(self.path, "r") as f:
-            return {"nodes": f["geometry"][...], "triangles": f["topology"][...][:, _FROM_VTK],
-                    "planes": np.asarray(f.attrs.get("symmetry_planes", np.zeros((0, 2)))),
-                    "node": {k: f[f"node/{k}"][...] for k in f.get("node", {})},
-                    "cell": {k: f[f"cell/{k}"][...] for k in f.get("cell", {})}}
+        return read_frame(self.path)
 
     @property
     def nodes(self) -> np.ndarray:
