@@ -1,8 +1,16 @@
 """Regenerate docs/configuration.md from the configuration models (defaults and constraints)."""
 
+from enum import Enum
 from pathlib import Path
 
+from activeshell.activity import ACTIVITY_KINDS
 from activeshell.io.config import Config
+
+ACTIVITY = """## [activity]
+
+One of the registered activity kinds, chosen by `kind` (default `"uniform"`); each kind has its
+own keys, and a key of another kind is refused with the kind it belongs to.
+"""
 
 HEADER = """# Configuration reference
 
@@ -23,20 +31,35 @@ def _constraint(m) -> str:
     return str(m)
 
 
+def _table(title: str, model) -> list[str]:
+    lines = [f"{title}\n\n| key | default | constraint / meaning |\n|---|---|---|"]
+    for key, f in model.model_fields.items():
+        default = f.get_default(call_default_factory=True)
+        if isinstance(default, Enum):
+            default = default.value
+        notes = [_constraint(m) for m in f.metadata]
+        ann = f.annotation
+        if isinstance(ann, type) and issubclass(ann, Enum):
+            ann = " or ".join(repr(e.value) for e in ann)
+        else:
+            ann = (getattr(ann, "__name__", None) if isinstance(ann, type) else str(ann))
+            ann = ann.replace("typing.", "").replace("|", "or")
+            ann = ann.replace("activeshell.enums.", "")
+        if f.description:
+            notes.append(f.description)
+        lines.append(f"| `{key}` | `{default!r}` | {ann}; {'; '.join(notes)} |")
+    return [*lines, ""]
+
+
 def main() -> None:
     lines = [HEADER]
     for section, field in Config.model_fields.items():
-        model = field.annotation
-        lines.append(f"## [{section}]\n\n| key | default | constraint / meaning |\n|---|---|---|")
-        for key, f in model.model_fields.items():
-            default = f.get_default(call_default_factory=True)
-            notes = [_constraint(m) for m in f.metadata]
-            ann = (getattr(f.annotation, "__name__", None) if isinstance(f.annotation, type)
-                   else str(f.annotation)).replace("typing.", "").replace("|", "or")
-            if f.description:
-                notes.append(f.description)
-            lines.append(f"| `{key}` | `{default!r}` | {ann}; {'; '.join(notes)} |")
-        lines.append("")
+        if section == "activity":
+            lines.append(ACTIVITY)
+            for kind, cls in ACTIVITY_KINDS.items():
+                lines += _table(f"### kind = \"{kind}\"", cls)
+            continue
+        lines += _table(f"## [{section}]", field.annotation)
     Path("docs/configuration.md").write_text("\n".join(lines))
 
 

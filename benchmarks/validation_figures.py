@@ -8,8 +8,8 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 import activeshell as ash
+from activeshell.fem.element_geometry import element_geometry
 from activeshell.fem.forms import stiffness_and_mass
-from activeshell.fem.geometry import element_geometry
 from activeshell.geometry.closest_point import evaluate_p2, locate
 
 sys.path.insert(0, "tests")

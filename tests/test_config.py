@@ -5,8 +5,8 @@ import tomllib
 import pytest
 
 from activeshell.errors import ParameterError
+from activeshell.formula import Formula
 from activeshell.io.config import ConfigError, apply_override, load_config, parse_config
-from activeshell.io.formula import Formula
 
 
 def test_defaults_are_complete_and_roundtrip():
@@ -34,7 +34,8 @@ MISTAKES = [
     ({"time": {"dt": "fast"}}, r"time\.dt: must be a number, not the string 'fast'"),
     # strict types: a quoted number is a string in TOML, and it is refused as such
     ({"time": {"dt": "0.05"}}, r"time\.dt: must be a number, not the string '0\.05'"),
-    ({"activity": {"axis": ["0", "1", "0"]}}, r"activity\.axis: must be a list of numbers"),
+    ({"activity": {"kind": "gaussian_band", "axis": ["0", "1", "0"]}},
+     r"activity\.axis: must be a list of numbers"),
     ({"material": {"viscosity": 0.0}}, r"material\.viscosity: must be greater than 0"),
     ({"material": {"viscosity": -1.0}}, r"material\.viscosity: must be greater than 0"),
     ({"material": {"initial_thickness": 1.5}}, r"initial_thickness = 1.5 must be smaller than "
@@ -56,7 +57,11 @@ MISTAKES = [
     ({"numerics": {"terms_off": ["bendng"]}}, r"unknown term\(s\) \['bendng'\]"),
     ({"output": {"fields_every": -1}}, r"output\.fields_every: must be greater than or equal"),
     ({"geometry": {"shape": "flat_patch"}}, r"flat patch encloses no volume"),
-    ({"activity": {"axis": [0, 0, 0]}}, r"activity\.axis: must be a non-zero vector"),
+    ({"activity": {"kind": "gaussian_band", "axis": [0, 0, 0]}},
+     r"activity\.axis: must be a non-zero vector"),
+    # each activity kind has its own keys: a band's key on a uniform activity says where it goes
+    ({"activity": {"width": 0.2}}, r"activity\.width: not a setting of kind 'uniform' \(it "
+                                   r"belongs to kind 'gaussian_band'"),
     ({"model": {"formulation": "weak"}}, r"model\.formulation: Input should be 'rayleighian' "
                                          r"or 'virtual_power'"),
     ({"numerics": {"coupling": "symmetric"}}, r"numerics\.coupling has no meaning under "

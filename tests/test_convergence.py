@@ -5,7 +5,7 @@ import pytest
 from conftest import PAPER, eighth_mesh, sphere_mesh
 
 import activeshell as ash
-from activeshell.fem.geometry import element_geometry
+from activeshell.fem.element_geometry import element_geometry
 from activeshell.geometry.closest_point import evaluate_p2, locate
 
 BAND = ash.make_activity("gaussian_band", basal=1.0, overactivity=20.0, width=0.15,

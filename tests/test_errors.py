@@ -49,7 +49,7 @@ def test_unknown_activity_setting():
 def test_bad_band_width_and_axis():
     with pytest.raises(ParameterError, match="activity.width must be > 0"):
         ash.make_activity("gaussian_band", width=0.0)
-    with pytest.raises(ParameterError, match="activity.axis must be a non-zero 3-vector"):
+    with pytest.raises(ParameterError, match="activity.axis must be a non-zero vector"):
         ash.make_activity("gaussian_band", axis=(0, 0, 0))
 
 

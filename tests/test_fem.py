@@ -5,8 +5,8 @@ import pytest
 import scipy.sparse.linalg as spla
 from conftest import sphere_mesh
 
+from activeshell.fem.element_geometry import element_geometry
 from activeshell.fem.forms import stiffness_and_mass
-from activeshell.fem.geometry import element_geometry
 from activeshell.fem.quadrature import triangle_rule
 
 EXACT = np.array([0.0] + [2.0] * 3 + [6.0] * 5)

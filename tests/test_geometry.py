@@ -6,7 +6,7 @@ from conftest import eighth_mesh, sphere_mesh
 
 import activeshell as ash
 from activeshell.errors import MeshError
-from activeshell.fem.geometry import element_geometry
+from activeshell.fem.element_geometry import element_geometry
 from activeshell.geometry.measures import enclosed_volume, surface_area
 from activeshell.geometry.mesh import from_linear
 from activeshell.geometry.normals import edge_frames, nodal_normals

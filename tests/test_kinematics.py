@@ -5,7 +5,7 @@ import pytest
 from conftest import PAPER, sphere_mesh
 
 import activeshell as ash
-from activeshell.fem.geometry import element_geometry
+from activeshell.fem.element_geometry import element_geometry
 from activeshell.geometry.normals import edge_frames, nodal_normals
 from activeshell.model.kinematics import build_kinematics
 from activeshell.model.operator import element_matrices, point_model

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from conftest import eighth_mesh, sphere_mesh
 
-from activeshell.analysis.shape import furrow_measures
+from activeshell.geometry.furrow import furrow_measures
 from activeshell.geometry.measures import enclosed_volume
 from activeshell.geometry.remesh import element_quality, remesh
 

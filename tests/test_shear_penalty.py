@@ -10,7 +10,7 @@ import numpy as np
 from conftest import PAPER, eighth_mesh
 
 import activeshell as ash
-from activeshell.fem.geometry import element_geometry
+from activeshell.fem.element_geometry import element_geometry
 
 BAND = ash.make_activity("gaussian_band", basal=1.0, overactivity=20.0, width=0.15,
                          axis=(0.0, 1.0, 0.0))
@@ -22,7 +22,7 @@ def test_shear_rate_falls_and_velocity_converges_with_penalty():
     ks = (1.0, 10.0, 100.0)
     gammas, velocities = [], []
     for k in ks:
-        mat = ash.Material(PAPER.viscosity, PAPER.depolymerization, PAPER.polymerization, k)
+        mat = ash.Material(**{**PAPER.model_dump(), "shear_penalty": k})
         res = ash.solve_step(mesh, 0.02, BAND, material=mat)
         g = res.strain_rates[..., 6:8]
         gammas.append(np.sqrt(((g**2).sum(-1) * geo.weights).sum()))

@@ -61,13 +61,8 @@ def cmd_run(args) -> int:
     summary = sim.run(out, progress=False if args.quiet else None, overwrite=args.overwrite,
                       metadata=metadata)
     print(f"run finished: {summary.steps} steps to t = {summary.time:g} in "
-          f"{summary.wall_time:.1f} s ({_REASONS[summary.stop_reason]}) -> {summary.directory}")
+          f"{summary.wall_time:.1f} s ({summary.stop_reason.description}) -> {summary.directory}")
     return 0
-
-
-_REASONS = {"t_end": "reached t_end", "furrow_radius_below": "furrow closed",
-            "left_thin_shell_regime": "stopped: T·κ exceeded stop.thickness_curvature_above, "
-            "the cortex is thicker than the shell theory allows"}
 
 
 def cmd_resume(args) -> int:
@@ -80,7 +75,7 @@ def cmd_resume(args) -> int:
         return 0
     summary = resume(args.run_dir, progress=False if args.quiet else None)
     print(f"run finished: {summary.steps} steps to t = {summary.time:g} "
-          f"({_REASONS[summary.stop_reason]}) -> {summary.directory}")
+          f"({summary.stop_reason.description}) -> {summary.directory}")
     return 0
 
 
@@ -177,6 +172,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true",
                         help="show the full traceback of an error instead of one line")
     sub = parser.add_subparsers(dest="command", required=True)
+    _add_run_commands(sub)
+    _add_sweep_command(sub)
+    _add_output_commands(sub)
+    return parser
+
+
+def _add_run_commands(sub) -> None:
     run = sub.add_parser("run", help="run a simulation from a TOML config")
     run.add_argument("config")
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
@@ -190,6 +192,9 @@ def build_parser() -> argparse.ArgumentParser:
     res.add_argument("run_dir")
     res.add_argument("--quiet", action="store_true")
     res.set_defaults(func=cmd_resume)
+
+
+def _add_sweep_command(sub) -> None:
     sw = sub.add_parser("sweep", help="run parameter variants on Dask (local or a cluster)")
     sw.add_argument("config")
     sw.add_argument("--param", action="append", default=[], metavar="KEY=V1,V2|START:STOP:N",
@@ -206,6 +211,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--scheduler", help="address of an existing Dask scheduler")
     sw.add_argument("--workers", type=int, default=2, help="local workers (default 2)")
     sw.set_defaults(func=cmd_sweep)
+
+
+def _add_output_commands(sub) -> None:
     plot = sub.add_parser("plot", help="plot a run's time series to PNG")
     plot.add_argument("run_dir")
     plot.add_argument("--out", help="figure file (default RUN_DIR/timeseries.<format>)")
@@ -227,7 +235,6 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--force", action="store_true",
                     help="overwrite copies that differ from the bundled examples")
     ex.set_defaults(func=cmd_examples)
-    return parser
 
 
 def _version() -> str:

@@ -8,6 +8,7 @@ radius against the swept parameter).
 
 from __future__ import annotations
 
+import copy
 import csv
 import itertools
 import time
@@ -16,20 +17,19 @@ from pathlib import Path
 
 import numpy as np
 
+from activeshell.enums import Outcome
 from activeshell.errors import ActiveShellError
+from activeshell.io.atomic import atomic_write_text
 from activeshell.io.config import ConfigError, apply_override, parse_config, read_config_data
+from activeshell.simulation import Simulation
 
 TABLE_COLUMNS = ["run", "final_furrow_radius", "divided", "outcome", "division_time",
                  "final_time", "stop_reason", "steps", "wall_time", "run_dir", "error"]
 
-#: how a run ended (docs/running.md): ``divided`` — the furrow radius fell below
-#: stop.furrow_radius_below; ``thin_shell_limit`` — the run stopped first because the cortex
-#: left the thin-shell regime (stop.thickness_curvature_above); ``open_at_t_end`` — it reached
-#: t_end with the furrow still open (whether or not it was still ingressing)
-OUTCOMES = {"furrow_radius_below": "divided", "left_thin_shell_regime": "thin_shell_limit",
-            "t_end": "open_at_t_end"}
-#: bisection criteria: which outcomes count as "above the threshold"
-CRITERIA = {"divided": ("divided",), "stopped_early": ("divided", "thin_shell_limit")}
+#: bisection criteria: which outcomes (:class:`Outcome`, from each run's StopReason) count
+#: as "above the threshold"
+CRITERIA = {"divided": (Outcome.DIVIDED,),
+            "stopped_early": (Outcome.DIVIDED, Outcome.THIN_SHELL_LIMIT)}
 
 
 def parse_values(spec: str) -> tuple[str, list[float]]:
@@ -53,8 +53,6 @@ def parse_values(spec: str) -> tuple[str, list[float]]:
 
 def variant_config(config_data: dict, overrides: dict[str, float], name: str):
     """The validated configuration of one variant (ConfigError names the variant)."""
-    import copy
-
     data = copy.deepcopy(config_data)
     for key, value in overrides.items():
         apply_override(data, f"{key}={value!r}")
@@ -65,8 +63,6 @@ def variant_config(config_data: dict, overrides: dict[str, float], name: str):
 
 def run_variant(config_data: dict, overrides: dict[str, float], out_dir: str) -> dict:
     """Run one variant to its end; always returns a row (with ``error`` set on failure)."""
-    from activeshell.simulation import Simulation
-
     row = {"run": Path(out_dir).name, "run_dir": out_dir, **overrides,
            "final_furrow_radius": float("nan"), "divided": False,
            "outcome": "", "division_time": float("nan"), "final_time": float("nan"),
@@ -77,12 +73,12 @@ def run_variant(config_data: dict, overrides: dict[str, float], out_dir: str) ->
         config = variant_config(config_data, overrides, Path(out_dir).name)
         summary = Simulation(config).run(out_dir, progress=False, overwrite=True)
         last = summary.rows[-1]
-        outcome = OUTCOMES[summary.stop_reason]
-        divided = outcome == "divided"
+        outcome = summary.stop_reason.outcome
+        divided = outcome is Outcome.DIVIDED
         row.update(final_furrow_radius=last["furrow_radius"], divided=divided,
                    division_time=last["time"] if divided else float("nan"),
-                   final_time=last["time"], stop_reason=summary.stop_reason,
-                   outcome=outcome, steps=summary.steps)
+                   final_time=last["time"], stop_reason=str(summary.stop_reason),
+                   outcome=str(outcome), steps=summary.steps)
     except Exception as exc:  # a failed run is a row, not a crashed sweep
         row["error"] = f"{type(exc).__name__}: {exc}".replace("\n", " ")
     row["wall_time"] = time.perf_counter() - start
@@ -218,28 +214,32 @@ def bisect(config_path: str | Path, param: str, out: str | Path, sets: list[str]
                 f"criterion {criterion!r} (outcomes: {ends[0]['outcome'] or ends[0]['error']}, "
                 f"{ends[1]['outcome'] or ends[1]['error']})")
         while high - low > tol:
-            points = np.linspace(low, high, workers + 2)[1:-1]
-            start = len(rows)
-            jobs = [(data, {key: float(p)}, str(out / f"run_{start + i:03d}"))
-                    for i, p in enumerate(points)]
-            results = engine.map(jobs, [key])
-            rows += results
-            for p, r in zip(points, results, strict=True):
-                if r["error"]:
-                    raise ActiveShellError(f"run at {key} = {p} failed: {r['error']}")
-            done = [p for p, r in zip(points, results, strict=True) if r["outcome"] in above]
-            fail = [p for p, r in zip(points, results, strict=True)
-                    if r["outcome"] not in above]
-            high = min(done, default=high)
-            low = max([f for f in fail if f < high], default=low)
+            low, high = _bisection_round(engine, data, key, low, high, workers, out, rows,
+                                         above)
     write_table(out / "sweep.csv", rows, [key])
     plot_bifurcation(out / "bifurcation.png", rows, key, data)
     return low, high, rows
 
 
-def write_table(path: Path, rows: list[dict], keys: list[str]) -> None:
-    from activeshell.io.atomic import atomic_write_text
+def _bisection_round(engine: Engine, data: dict, key: str, low: float, high: float,
+                     workers: int, out: Path, rows: list[dict], above) -> tuple[float, float]:
+    """Run ``workers`` points inside (low, high); the narrower bracket. Appends the rows."""
+    points = np.linspace(low, high, workers + 2)[1:-1]
+    start = len(rows)
+    jobs = [(data, {key: float(p)}, str(out / f"run_{start + i:03d}"))
+            for i, p in enumerate(points)]
+    results = engine.map(jobs, [key])
+    rows += results
+    for p, r in zip(points, results, strict=True):
+        if r["error"]:
+            raise ActiveShellError(f"run at {key} = {p} failed: {r['error']}")
+    done = [p for p, r in zip(points, results, strict=True) if r["outcome"] in above]
+    fail = [p for p, r in zip(points, results, strict=True) if r["outcome"] not in above]
+    high = min(done, default=high)
+    return max([f for f in fail if f < high], default=low), high
 
+
+def write_table(path: Path, rows: list[dict], keys: list[str]) -> None:
     columns = [*keys, *TABLE_COLUMNS]
     lines = [",".join(columns)]
     for r in sorted(rows, key=lambda r: tuple(r.get(k, 0.0) for k in keys)):
@@ -275,15 +275,16 @@ def plot_bifurcation(path: Path, rows: list[dict], key: str, data: dict) -> None
     y = np.array([r["final_furrow_radius"] for r in ok])
     outcome = np.array([r["outcome"] for r in ok])
     fig, ax = plt.subplots(figsize=(5, 3.5))
-    for name, marker, label in (("open_at_t_end", "o", "furrow open at t_end"),
-                                ("thin_shell_limit", "^", "stopped at the thin-shell limit"),
-                                ("divided", "s", "division completed")):
+    for name, marker, label in ((Outcome.OPEN_AT_T_END, "o", "furrow open at t_end"),
+                                (Outcome.THIN_SHELL_LIMIT, "^", "stopped at the thin-shell limit"),
+                                (Outcome.DIVIDED, "s", "division completed")):
         sel = outcome == name
         if sel.any():
             ax.plot(x[sel], y[sel], marker, label=label)
     ax.set_xlabel("δζ/ζ0" if scale != 1.0 or key == "activity.overactivity" else key)
     ax.set_ylabel("final furrow radius")
-    ax.legend()
+    if ok:
+        ax.legend()
     ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -1,5 +1,13 @@
 """Spatial patterns of the active tension ζ, registered by kind."""
 
-from activeshell.activity.patterns import ACTIVITY_KINDS, Activity, make_activity
+from activeshell.activity.patterns import (
+    ACTIVITY_KINDS,
+    ActivityPattern,
+    GaussianBand,
+    Uniform,
+    make_activity,
+    register,
+)
 
-__all__ = ["ACTIVITY_KINDS", "Activity", "make_activity"]
+__all__ = ["ACTIVITY_KINDS", "ActivityPattern", "GaussianBand", "Uniform", "make_activity",
+           "register"]

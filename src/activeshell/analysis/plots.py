@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from activeshell.io.config import load_config
+
 #: (columns, axis label, legend labels) of the standard panels
 PANELS = [
     (("volume",), "volume $V$", None),
@@ -38,8 +40,6 @@ def read_timeseries(run_dir: str | Path) -> dict[str, np.ndarray]:
 
 def _title(run_dir: Path) -> str:
     """The run's name and its key parameters, from its resolved config."""
-    from activeshell.io.config import load_config
-
     try:
         cfg = load_config(run_dir / "config.toml")
     except Exception:  # noqa: BLE001 - a title is not worth failing a plot for

@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from activeshell.fem.assembly import MatrixPattern
+from activeshell.fem.element_geometry import ElementGeometry
 from activeshell.fem.forms import local_matrices
-from activeshell.fem.geometry import ElementGeometry
 from activeshell.fem.projection import solve_spd
 
 

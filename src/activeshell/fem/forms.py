@@ -9,7 +9,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from activeshell.fem.assembly import MatrixPattern
-from activeshell.fem.geometry import ElementGeometry
+from activeshell.fem.element_geometry import ElementGeometry
 
 
 def scalar_dofmap(mesh, space: str) -> tuple[np.ndarray, int]:

@@ -13,7 +13,7 @@ from scipy.sparse.linalg import cg
 
 from activeshell.errors import SolverError
 from activeshell.fem.assembly import MatrixPattern
-from activeshell.fem.geometry import ElementGeometry
+from activeshell.fem.element_geometry import ElementGeometry
 
 
 class P2Projector:

@@ -12,7 +12,7 @@ from contextlib import contextmanager
 import numpy as np
 
 from activeshell.errors import ParameterError
-from activeshell.geometry.mesh import SurfaceMesh, from_p2
+from activeshell.geometry.mesh import SurfaceMesh, from_linear, from_p2
 from activeshell.geometry.symmetry import SymmetryPlane
 
 # gmsh 6-node triangle: corners, then edges (0-1), (1-2), (2-0) -> ours (m12, m20, m01)
@@ -133,6 +133,4 @@ def flat_patch(size=(1.0, 1.0), h: float = 0.1) -> SurfaceMesh:
     tri = np.concatenate([t1.reshape(-1, 3), t2.reshape(-1, 3)])
     planes = (SymmetryPlane(0, 0.0), SymmetryPlane(0, lx), SymmetryPlane(1, 0.0),
               SymmetryPlane(1, ly))
-    from activeshell.geometry.mesh import from_linear
-
     return from_linear(vertices, tri, symmetry_planes=planes, closed=True)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from activeshell.fem.element_geometry import p2_jacobian
 from activeshell.fem.elements import p2_gradients, p2_values
 from activeshell.fem.quadrature import triangle_rule
 from activeshell.geometry.symmetry import reference_point
@@ -17,9 +18,8 @@ def _area_vectors(mesh, nodes: np.ndarray | None = None) -> tuple[np.ndarray, np
     """Points ``(ne, nq, 3)`` and weighted area vectors ``n dA`` ``(ne, nq, 3)``."""
     x = (mesh.nodes if nodes is None else nodes)[mesh.triangles]     # (ne, 6, 3)
     points = np.matmul(_PHI, x)                                       # (ne, nq, 3)
-    g1 = np.matmul(_DPHI[..., 0], x)
-    g2 = np.matmul(_DPHI[..., 1], x)
-    return points, 0.5 * _RULE.weights[None, :, None] * np.cross(g1, g2)
+    jac = p2_jacobian(_DPHI, x)
+    return points, 0.5 * _RULE.weights[None, :, None] * np.cross(jac[..., 0], jac[..., 1])
 
 
 def surface_area(mesh, nodes: np.ndarray | None = None) -> float:

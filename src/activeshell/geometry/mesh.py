@@ -14,7 +14,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from activeshell.errors import MeshError
-from activeshell.geometry.symmetry import SymmetryPlane
+from activeshell.geometry.measures import enclosed_volume
+from activeshell.geometry.symmetry import SymmetryPlane, plane_tolerance
 
 #: local corner pairs of the edges opposite corners 0, 1, 2
 LOCAL_EDGES = np.array([[1, 2], [2, 0], [0, 1]])
@@ -238,9 +239,9 @@ def _check_boundary(mesh: SurfaceMesh, closed: bool | None) -> None:
         return
     nodes = mesh.nodes[mesh.n_vertices + bnd]
     on_plane = np.zeros(bnd.size, dtype=bool)
-    scale = max(float(np.ptp(mesh.nodes, axis=0).max()), 1e-300)
+    tol = plane_tolerance(mesh.nodes)
     for plane in mesh.symmetry_planes:
-        on_plane |= np.abs(nodes[:, plane.axis] - plane.offset) <= 1e-8 * scale
+        on_plane |= plane.contains(nodes, tol)
     if not np.all(on_plane):
         raise MeshError(
             f"open surface: {int(np.sum(~on_plane))} boundary edge(s) do not lie on a symmetry "
@@ -267,8 +268,6 @@ def flip(mesh: SurfaceMesh) -> SurfaceMesh:
 
 def orient_outward(mesh: SurfaceMesh) -> SurfaceMesh:
     """Flip a consistently oriented surface whose normals point into the cell."""
-    from activeshell.geometry.measures import enclosed_volume
-
     if (not mesh.is_closed and not mesh.symmetry_planes) or not mesh.encloses_volume:
         return mesh  # an open or periodic patch has no inside; keep the given orientation
     return flip(mesh) if enclosed_volume(mesh) < 0 else mesh

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from activeshell.fem.elements import P2_NODES_BARY, p2_gradients
+from activeshell.geometry.symmetry import plane_tolerance
 
 
 def nodal_normals(mesh) -> np.ndarray:
@@ -23,7 +24,7 @@ def nodal_normals(mesh) -> np.ndarray:
     """
     dphi = p2_gradients(P2_NODES_BARY)                     # (6 nodes, 6 basis, 2)
     x = mesh.nodes[mesh.triangles]                         # (ne, 6, 3)
-    jac = np.einsum("nak,eai->enik", dphi, x)              # (ne, 6, 3, 2)
+    jac = np.einsum("nak,eai->enik", dphi, x)              # (ne, 6, 3, 2) at the nodes
     n = np.cross(jac[..., 0], jac[..., 1])
     n /= np.linalg.norm(n, axis=-1, keepdims=True)
     acc = np.zeros((mesh.n_nodes, 3))
@@ -33,7 +34,7 @@ def nodal_normals(mesh) -> np.ndarray:
 
 
 def _project_on_planes(mesh, vectors: np.ndarray) -> None:
-    tol = 1e-8 * max(float(np.ptp(mesh.nodes, axis=0).max()), 1e-300)
+    tol = plane_tolerance(mesh.nodes)
     for plane in mesh.symmetry_planes:
         on = plane.contains(mesh.nodes, tol)
         vectors[on, plane.axis] = 0.0
@@ -46,7 +47,7 @@ def edge_frames(mesh, edge_normals: np.ndarray) -> np.ndarray:
     axis = np.argmin(np.abs(d), axis=1)
     t1 = np.zeros_like(d)
     t1[np.arange(d.shape[0]), axis] = 1.0
-    tol = 1e-8 * max(float(np.ptp(mesh.nodes, axis=0).max()), 1e-300)
+    tol = plane_tolerance(mesh.nodes)
     mids = mesh.nodes[mesh.n_vertices:]
     for plane in mesh.symmetry_planes:
         on = plane.contains(mids, tol)

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from activeshell.errors import MeshError, ParameterError
+from activeshell.fem.element_geometry import element_geometry
 from activeshell.geometry.closest_point import evaluate_p2, locate
 from activeshell.geometry.measures import enclosed_volume, surface_area
 from activeshell.geometry.mesh import SurfaceMesh, from_linear
@@ -55,10 +56,8 @@ def curvature_sizes(mesh: SurfaceMesh, max_curvature: np.ndarray, hsiz: float,
 
 
 def _integral(mesh: SurfaceMesh, nodal: np.ndarray) -> float:
-    from activeshell.fem.geometry import element_geometry
-
     geo = element_geometry(mesh)
-    return float((np.einsum("qa,ea->eq", geo.p2, nodal[mesh.triangles]) * geo.weights).sum())
+    return geo.integrate(geo.interpolate(nodal))
 
 
 def remesh(mesh: SurfaceMesh, fields: dict[str, np.ndarray], hausd: float, hsiz: float,

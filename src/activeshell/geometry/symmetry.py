@@ -8,6 +8,14 @@ import numpy as np
 
 AXES = {"x": 0, "y": 1, "z": 2}
 
+#: a node lies on a mirror plane within this fraction of the mesh's largest extent
+ON_PLANE_TOLERANCE = 1e-8
+
+
+def plane_tolerance(nodes: np.ndarray) -> float:
+    """The distance within which a node of ``nodes`` counts as lying on a mirror plane."""
+    return ON_PLANE_TOLERANCE * max(float(np.ptp(nodes, axis=0).max()), 1e-300)
+
 
 @dataclass(frozen=True)
 class SymmetryPlane:

@@ -10,72 +10,53 @@ values and unparsable formulas are rejected with :class:`ConfigError`, one line 
 
 from __future__ import annotations
 
-import math
+import copy
+import difflib
 import tomllib
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    ConfigDict,
+    Discriminator,
+    Field,
+    Tag,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
-from activeshell.activity import ACTIVITY_KINDS
+from activeshell.activity import ACTIVITY_KINDS, Uniform
+from activeshell.enums import Coupling, Formulation, VolumeMode
 from activeshell.errors import ActiveShellError, ParameterError
-from activeshell.io.formula import Formula
-from activeshell.model.parameters import Terms
+from activeshell.formula import Formula
+from activeshell.model.parameters import Material, Terms
+from activeshell.settings import Settings
+from activeshell.solver.remeshing import RemeshPolicy
+from activeshell.solver.stepper import StopRule
+from activeshell.solver.time_control import TimeControl
+from activeshell.solver.volume import make_volume_program
 
 
 class ConfigError(ActiveShellError, ValueError):
     """The configuration is invalid; the message lists every problem by key."""
 
 
-class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+class _Section(Settings):
+    """A section of the file: like every parameter object, but its keys may be reassigned
+    (with validation)."""
 
-    @field_validator("*", mode="before")
-    @classmethod
-    def _no_numbers_as_strings(cls, value, info):
-        """Strict types: ``dt = "0.05"`` is a string, not a number (TOML says so)."""
-        field = cls.model_fields[info.field_name]
-        if isinstance(value, str) and not _accepts_str(field.annotation):
-            raise ValueError(f"must be a number, not the string {value!r} (write it without "
-                             "quotes)")
-        if isinstance(value, (list, tuple)) and any(isinstance(v, str) for v in value) and \
-                not _accepts_str(field.annotation, items=True):
-            raise ValueError(f"must be a list of numbers, got {list(value)!r} (write the "
-                             "numbers without quotes)")
-        return value
+    model_config = ConfigDict(frozen=False, validate_assignment=True)
 
 
-def _accepts_str(annotation, items: bool = False) -> bool:
-    """Whether a type admits strings (str, a Literal of strings, or a union with one); with
-    ``items``, whether the items of a list or tuple type do."""
-    import types
-    import typing
-
-    def admits(tp) -> bool:
-        origin = typing.get_origin(tp)
-        if items and origin in (list, tuple):
-            return any(admits_scalar(a) for a in typing.get_args(tp))
-        if origin in (typing.Union, types.UnionType):
-            return any(admits(a) for a in typing.get_args(tp))
-        return not items and admits_scalar(tp)
-
-    def admits_scalar(tp) -> bool:
-        if tp is str:
-            return True
-        origin = typing.get_origin(tp)
-        if origin is Literal:
-            return any(isinstance(a, str) for a in typing.get_args(tp))
-        if origin in (typing.Union, types.UnionType):
-            return any(admits_scalar(a) for a in typing.get_args(tp))
-        return False
-
-    return admits(annotation)
+def _same(model: type[Settings], name: str):
+    """The field ``name`` of a runtime parameter object (default, bounds, description), so a
+    configuration key and its Python parameter are declared once."""
+    return copy.deepcopy(model.model_fields[name])
 
 
 class ModelConfig(_Section):
-    formulation: Literal["rayleighian", "virtual_power"] = Field(
-        "rayleighian", description="force balance: minimise the Rayleighian (the paper's "
-        "summary and its figures) or the virtual-power weak form eq:weak_form; docs/model.md §2")
+    formulation: Formulation = _same(Terms, "formulation")
 
 
 class GeometryConfig(_Section):
@@ -104,12 +85,10 @@ class GeometryConfig(_Section):
 
 
 class MaterialConfig(_Section):
-    viscosity: float = Field(1.0, gt=0, description="μ, cortex shear viscosity")
-    depolymerization: float = Field(4.0, ge=0, description="k_d, bulk depolymerisation rate")
-    polymerization: float = Field(0.08, ge=0, description="v_p, polymerisation speed")
-    thickness_diffusion: float = Field(
-        0.0, ge=0, description="D, surface diffusion of the thickness (not in the paper; "
-        "gives the band's thickness instability a width ~ sqrt(D/σ), docs/model.md §7.2)")
+    viscosity: float = _same(Material, "viscosity")
+    depolymerization: float = _same(Material, "depolymerization")
+    polymerization: float = _same(Material, "polymerization")
+    thickness_diffusion: float = _same(Material, "thickness_diffusion")
     initial_thickness: float | str | None = Field(
         None, description="number, formula in x, y, z, or None for the steady thickness")
 
@@ -126,78 +105,29 @@ class MaterialConfig(_Section):
         return v
 
 
-class ActivityConfig(_Section):
-    kind: str = Field("uniform", description="uniform or gaussian_band")
-    basal: float = Field(1.0, description="ζ0, basal active tension")
-    overactivity: float = Field(20.0, description="δζ, peak of the band")
-    width: float = Field(0.15, gt=0, description="w, band width")
-    axis: tuple[float, float, float] = Field((0.0, 0.0, 1.0), description="band-plane normal")
-    center: tuple[float, float, float] | None = Field(
-        None, description="a point of the band plane (None: the initial cell's centroid)")
+def _activity_kind(value) -> str:
+    """The tag of an ``[activity]`` section: its ``kind``, ``uniform`` if not given."""
+    if isinstance(value, dict):
+        return value.get("kind", "uniform")
+    return getattr(value, "kind", "uniform")
 
-    @field_validator("kind")
-    @classmethod
-    def _kind(cls, v):
-        if v not in ACTIVITY_KINDS:
-            import difflib
 
-            close = difflib.get_close_matches(v, ACTIVITY_KINDS, n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise ValueError(f"unknown activity kind {v!r} (known: {', '.join(ACTIVITY_KINDS)})"
-                             f"{hint}")
-        return v
-
-    @field_validator("axis")
-    @classmethod
-    def _axis(cls, v):
-        if math.hypot(*v) == 0:
-            raise ValueError("must be a non-zero vector")
-        return v
-
-    def settings(self) -> dict:
-        if self.kind == "uniform":
-            return {"basal": self.basal}
-        return {"basal": self.basal, "overactivity": self.overactivity, "width": self.width,
-                "axis": self.axis, "center": self.center or (0.0, 0.0, 0.0)}
+#: the ``[activity]`` section: one of the registered patterns, told apart by ``kind``
+ActivityConfig = Annotated[
+    Union[tuple(Annotated[cls, Tag(kind)] for kind, cls in ACTIVITY_KINDS.items())],  # noqa: UP007
+    Discriminator(_activity_kind)]
 
 
 class VolumeConfig(_Section):
-    mode: Literal["conserved", "rate", "normal_velocity", "target", "none"] = "conserved"
+    mode: VolumeMode = VolumeMode.CONSERVED
     formula: str | None = Field(None, description="function of t for rate/normal_velocity/target")
 
     @model_validator(mode="after")
     def _check(self):
-        if self.mode in ("rate", "normal_velocity", "target"):
-            if self.formula is None:
-                raise ValueError(f"mode {self.mode!r} needs volume.formula (a function of t)")
-            try:
-                Formula(self.formula, ("t",))
-            except ParameterError as exc:
-                raise ValueError(str(exc)) from None
-        elif self.formula is not None:
-            raise ValueError(f"mode {self.mode!r} takes no formula")
-        return self
-
-
-class TimeConfig(_Section):
-    dt: float = Field(0.02, gt=0, description="time step (maximum step if adaptive)")
-    t_end: float = Field(1.0, gt=0)
-    adaptive: bool = Field(False, description="limit dt by cfl and max_thickness_change")
-    cfl: float = Field(0.25, gt=0, le=1.0, description="max |U_a - U_b| dt / |x_a - x_b| over "
-                       "half-edges (adaptive)")
-    tension_cfl: float = Field(1.0, gt=0, description="dt / tension relaxation time, the "
-                               "explicit surface update's stability limit (adaptive; "
-                               "docs/model.md §7.3)")
-    max_thickness_change: float = Field(0.05, gt=0, lt=1.0,
-                                        description="max relative thickness change per step")
-    dt_min: float = Field(1e-6, gt=0)
-    thickness_scheme: Literal["semi_implicit", "exponential"] = Field(
-        "semi_implicit", description="eq:thickness_discrete, or its exact exponential form")
-
-    @model_validator(mode="after")
-    def _check(self):
-        if self.dt > self.t_end:
-            raise ValueError(f"dt = {self.dt} is larger than t_end = {self.t_end}")
+        try:
+            make_volume_program(self.mode, self.formula)
+        except ParameterError as exc:
+            raise ValueError(str(exc)) from None
         return self
 
 
@@ -205,43 +135,21 @@ class OutputConfig(_Section):
     fields_every: int = Field(10, ge=0, description="write fields every N steps (0: never)")
     checkpoint_every: int = Field(10, ge=0, description="checkpoint every M steps (0: never)")
     progress: bool = Field(True, description="progress bar")
-
-
-class RemeshingConfig(_Section):
-    every: int = Field(0, ge=0, description="remesh every N steps (0: only on the quality bound)")
-    hausd: float = Field(0.002, gt=0, description="MMG Hausdorff distance")
-    hsiz: float | None = Field(None, gt=0, description="target size (default geometry.h)")
-    hgrad: float = Field(1.3, ge=1.0, description="MMG size gradation")
-    min_quality: float = Field(0.0, ge=0, lt=1.0,
-                               description="remesh when the worst triangle quality is below")
-    points_per_radius: float = Field(0.0, ge=0, description="refine where curved: size <= "
-                                     "1/(points_per_radius κ) (0: uniform size)")
-    hmin: float | None = Field(None, gt=0, description="smallest size (default hsiz/4)")
-
-
-class StopConfig(_Section):
-    furrow_radius_below: float | None = Field(None, gt=0, description="stop when the furrow "
-                                              "radius falls below this")
-    thickness_curvature_above: float | None = Field(
-        None, gt=0, description="stop (status 'left_thin_shell_regime') when max T·κ exceeds "
-        "this; None: where the passive laws stop being dissipative, T·κ = 3/2 (rayleighian, "
-        "paper coupling, or any coupling with numerics.cross_curvature_limit) or 3/4 "
-        "(virtual_power with the symmetric coupling), "
-        "docs/model.md §7.1")
+    furrow_axis: tuple[float, float, float] | None = Field(
+        None, description="normal of the plane the furrow measures are taken on (None: the "
+        "band's axis, else z)")
+    furrow_center: tuple[float, float, float] | None = Field(
+        None, description="a point of that plane (None: the band's center, else the initial "
+        "cell's centroid)")
 
 
 class NumericsConfig(_Section):
-    shear_penalty: float = Field(100.0, gt=0, description="k_pen of eq:phi")
-    coupling: Literal["paper", "symmetric"] | None = Field(
-        None, description="T³ cross term under the virtual_power formulation: the paper's "
-        "laws, or symmetrised (None: paper); not allowed under the rayleighian")
+    shear_penalty: float = _same(Material, "shear_penalty")
+    coupling: Coupling | None = _same(Terms, "coupling")
     solver: Literal["auto", "pardiso", "scipy"] = Field("auto", description="linear solver")
     quadrature_degree: Literal[4, 5] = 4
     terms_off: list[str] = Field(default_factory=list, description="constitutive terms to drop")
-    cross_curvature_limit: float | None = Field(
-        None, gt=0, description="cap on T·κ in the T³ cross modulus (None: exact laws); keeps "
-        "the passive laws dissipative where the cortex is thicker than the shell theory "
-        "allows (dissipative for T·κ < 1.5 paper / 0.75 symmetric, docs/model.md §7)")
+    cross_curvature_limit: float | None = _same(Terms, "cross_curvature_limit")
 
     @field_validator("terms_off")
     @classmethod
@@ -257,13 +165,13 @@ class Config(_Section):
     model: ModelConfig = Field(default_factory=ModelConfig)
     geometry: GeometryConfig = Field(default_factory=GeometryConfig)
     material: MaterialConfig = Field(default_factory=MaterialConfig)
-    activity: ActivityConfig = Field(default_factory=ActivityConfig)
+    activity: ActivityConfig = Field(default_factory=Uniform)
     volume: VolumeConfig = Field(default_factory=VolumeConfig)
-    time: TimeConfig = Field(default_factory=TimeConfig)
+    time: TimeControl = Field(default_factory=TimeControl)
     output: OutputConfig = Field(default_factory=OutputConfig)
     numerics: NumericsConfig = Field(default_factory=NumericsConfig)
-    remeshing: RemeshingConfig = Field(default_factory=RemeshingConfig)
-    stop: StopConfig = Field(default_factory=StopConfig)
+    remeshing: RemeshPolicy = Field(default_factory=RemeshPolicy)
+    stop: StopRule = Field(default_factory=StopRule)
 
     @model_validator(mode="after")
     def _cross_checks(self):
@@ -276,14 +184,33 @@ class Config(_Section):
         if kd > 0 and self.time.dt * kd > 1.0:
             raise ValueError(f"time.dt = {self.time.dt} is too large: it exceeds the turnover "
                              f"time 1/k_d = {1 / kd:g}")
-        if self.numerics.coupling is not None and self.model.formulation == "rayleighian":
-            raise ValueError(
-                "numerics.coupling has no meaning under model.formulation = 'rayleighian' (its "
-                "Hessian is the symmetric part of the laws, so the cross term needs no coupling "
-                "choice); remove it, or set model.formulation = 'virtual_power'")
+        try:
+            self.terms()  # the rules live in Terms; here they are worded with the file's keys
+        except ParameterError as exc:
+            if self.numerics.coupling is not None:
+                raise ValueError(
+                    "numerics.coupling has no meaning under model.formulation = 'rayleighian' "
+                    "(its Hessian is the symmetric part of the laws, so the cross term needs no "
+                    "coupling choice); remove it, or set model.formulation = 'virtual_power'"
+                ) from None
+            raise ValueError(str(exc)) from None
         if g.shape == "flat_patch" and self.volume.mode != "none":
             raise ValueError("a flat patch encloses no volume: set volume.mode = 'none'")
         return self
+
+    def material_parameters(self) -> Material:
+        """The cortex parameters of this configuration."""
+        m = self.material
+        return Material(viscosity=m.viscosity, depolymerization=m.depolymerization,
+                        polymerization=m.polymerization, thickness_diffusion=m.thickness_diffusion,
+                        shear_penalty=self.numerics.shear_penalty)
+
+    def terms(self) -> Terms:
+        """The constitutive terms and the force balance of this configuration."""
+        n = self.numerics
+        return Terms(formulation=self.model.formulation, coupling=n.coupling,
+                     cross_curvature_limit=n.cross_curvature_limit,
+                     **dict.fromkeys(n.terms_off, False))
 
     def to_toml(self) -> str:
         """The resolved configuration (every default filled in) as TOML text."""
@@ -294,9 +221,17 @@ def _format_errors(exc: ValidationError) -> str:
     lines = []
     for err in exc.errors():
         parts = [str(p) for p in err["loc"] if not str(p).startswith("function-after")]
+        kind = None
+        if parts[:1] == ["activity"] and len(parts) > 1 and parts[1] in ACTIVITY_KINDS:
+            kind = parts.pop(1)  # the tag of the activity union, not a key the user wrote
         loc = ".".join(parts)
         msg = err["msg"].removeprefix("Value error, ")
-        if err["type"] == "extra_forbidden":
+        if err["type"] == "union_tag_invalid":
+            lines.append(f"{loc}.kind: {_unknown_kind(err['ctx']['tag'])}")
+            continue
+        if err["type"] == "extra_forbidden" and kind is not None and len(parts) == 2:
+            msg = _not_a_setting_of(kind, parts[1])
+        elif err["type"] == "extra_forbidden":
             msg = ("unknown section" if len(parts) == 1 else "unknown key") + _suggest(parts)
         elif err["type"] in ("greater_than", "greater_than_equal", "less_than",
                              "less_than_equal"):
@@ -315,10 +250,25 @@ def _plain(value) -> str:
     return repr(value)
 
 
+def _not_a_setting_of(kind: str, key: str) -> str:
+    """Why ``key`` is refused in an ``[activity]`` of ``kind``, and where it belongs."""
+    owners = [k for k, cls in ACTIVITY_KINDS.items() if key in cls.model_fields]
+    if owners:
+        return (f"not a setting of kind {kind!r} (it belongs to kind "
+                f"{' / '.join(map(repr, owners))}; set activity.kind)")
+    close = difflib.get_close_matches(key, list(ACTIVITY_KINDS[kind].model_fields), n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    return f"unknown key for activity kind {kind!r}{hint}"
+
+
+def _unknown_kind(kind: str) -> str:
+    close = difflib.get_close_matches(kind, ACTIVITY_KINDS, n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    return f"unknown activity kind {kind!r} (known: {', '.join(ACTIVITY_KINDS)}){hint}"
+
+
 def _suggest(parts: list[str]) -> str:
     """``; did you mean 'x'?`` for a misspelled section or key, else nothing."""
-    import difflib
-
     if len(parts) == 1:
         names = list(Config.model_fields)
     else:

@@ -26,6 +26,7 @@ from activeshell.geometry.mesh import SurfaceMesh
 from activeshell.geometry.symmetry import SymmetryPlane
 from activeshell.io.atomic import atomic_write, atomic_write_text
 from activeshell.io.fields import FieldWriter
+from activeshell.solver.state import State
 
 #: the files a run writes (patterns relative to the run directory)
 RUN_FILES = ("manifest.json", "config.toml", "timeseries.csv", "fields.xdmf", "fields_*.h5",
@@ -144,7 +145,7 @@ class RunDirectory:
             acc[key] = acc.get(key, 0.0) + float(value)
 
     # -- checkpoints --------------------------------------------------------------------------
-    def save_checkpoint(self, state) -> Path:
+    def save_checkpoint(self, state: State) -> Path:
         mesh: SurfaceMesh = state.mesh
         path = self.checkpoints / f"step_{state.step:06d}.npz"
         arrays = {
@@ -171,10 +172,8 @@ class RunDirectory:
         return found[-1] if found else None
 
 
-def load_checkpoint(path: Path):
-    """Rebuild the :class:`~activeshell.solver.evolution.State` saved in ``path``."""
-    from activeshell.solver.evolution import State
-
+def load_checkpoint(path: Path) -> State:
+    """Rebuild the :class:`~activeshell.solver.state.State` saved in ``path``."""
     with np.load(path) as d:
         planes = tuple(SymmetryPlane(int(a), float(o)) for a, o in d["planes"])
         mesh = SurfaceMesh(d["nodes"], d["triangles"], int(d["n_vertices"]), d["edges"],

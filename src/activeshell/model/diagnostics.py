@@ -4,7 +4,8 @@
 (hyperosmotic-shock section), ``D_cross = ∫ E·D_cross E`` the passive T³ coupling and ``D_shear``
 the penalty: each is the quadratic form of the constitutive laws, the same definition in both
 formulations. ``P_term = -∫ (N_term:Δ + M_term:Ω)`` is the power an active or turnover stress
-feeds into the flow. With the real velocity as test function the force balance gives
+feeds into the flow (per term; :func:`group_powers` adds up the declared groups). With
+the real velocity as test function the force balance gives
 
     w (D_stretch + D_bend + D_cross + D_shear) = Σ_terms P_term + P V̇,
 
@@ -17,18 +18,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from activeshell.model.operator import PointModel
+from activeshell.fem.element_geometry import ElementGeometry
+from activeshell.model.operator import POWER_GROUPS, PointModel
 
 
 def _quad(E: np.ndarray, D: np.ndarray, rows: slice, cols: slice) -> np.ndarray:
     return np.einsum("eqk,eqkl,eql->eq", E[..., rows], D[..., rows, cols], E[..., cols])
 
 
-def dissipation_and_power(E: np.ndarray, pm: PointModel, weights: np.ndarray
+def dissipation_and_power(E: np.ndarray, pm: PointModel, geo: ElementGeometry
                           ) -> tuple[dict[str, float], dict[str, np.ndarray]]:
     """Integrals and per-element mean densities of each dissipation and power term.
 
-    ``E (ne, nq, 8)`` are the Mandel strain rates, ``weights (ne, nq)`` the quadrature weights.
+    ``E (ne, nq, 8)`` are the Mandel strain rates at the quadrature points of ``geo``.
     """
     s, m, g = slice(0, 3), slice(3, 6), slice(6, 8)
     dens = {
@@ -39,12 +41,13 @@ def dissipation_and_power(E: np.ndarray, pm: PointModel, weights: np.ndarray
     }
     for name, sigma in pm.active.items():
         dens["P_" + name] = -np.einsum("eqk,eqk->eq", sigma, E)
-    area = weights.sum(axis=1)
-    totals = {k: float((v * weights).sum()) for k, v in dens.items()}
-    densities = {k: (v * weights).sum(axis=1) / area for k, v in dens.items()}
-    totals["P_turnover"] = sum(totals.get("P_" + k, 0.0) for k in
-                               ("turnover_tension", "turnover_curvature_tension",
-                                "turnover_moment"))
-    totals["P_active_bending"] = (totals.get("P_active_moment", 0.0)
-                                  + totals.get("P_active_curvature_tension", 0.0))
+    totals = {k: geo.integrate(v) for k, v in dens.items()}
+    densities = {k: geo.element_means(v) for k, v in dens.items()}
     return totals, densities
+
+
+def group_powers(totals: dict[str, float]) -> dict[str, float]:
+    """``P_<group>``: the sum of each group of active terms (POWER_GROUPS); a term switched
+    off contributes 0."""
+    return {"P_" + group: sum(totals.get("P_" + name, 0.0) for name in names)
+            for group, names in POWER_GROUPS.items()}

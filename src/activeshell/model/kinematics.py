@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from activeshell.fem.geometry import ElementGeometry
+from activeshell.fem.element_geometry import ElementGeometry
 
 N_LOCAL = 24
 SQRT2 = np.sqrt(2.0)

@@ -30,6 +30,11 @@ ACTIVE_TERMS = {
     "turnover_moment": ("M", "μ T³/12 (6H a + 4b)(k_d - v_p/T)"),
     "active_moment": ("M", "T³/12 ζ D_b:Q"),
 }
+#: sums of active terms reported beside them: name -> the terms it adds up (in this order)
+POWER_GROUPS = {
+    "turnover": ("turnover_tension", "turnover_curvature_tension", "turnover_moment"),
+    "active_bending": ("active_moment", "active_curvature_tension"),
+}
 
 
 @dataclass(frozen=True, eq=False)

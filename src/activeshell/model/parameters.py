@@ -3,38 +3,30 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
 
+from pydantic import Field, model_validator
+
+from activeshell.enums import Coupling, Formulation
 from activeshell.errors import ParameterError
+from activeshell.settings import Settings
 
 
-@dataclass(frozen=True)
-class Material:
+class Material(Settings):
     """Cortex parameters, non-dimensional as in the paper's Table (appendix "Numerical values").
 
-    ``viscosity`` μ, ``depolymerization`` k_d, ``polymerization`` v_p (speed), the shear
-    penalty constant k_pen of ``eq:phi``, and ``thickness_diffusion`` D — an optional surface
-    diffusion ``D ∇²T`` added to eq:thickness (not in the paper; 0 by default). It gives the
-    thickness instability of a contractile band (ζ > 4μk_d) a finite width ~ sqrt(D/σ); see
-    docs/model.md §7.
+    ``thickness_diffusion`` D is an optional surface diffusion ``D ∇²T`` added to
+    eq:thickness (not in the paper; 0 by default). It gives the thickness instability of a
+    contractile band (ζ > 4μk_d) a finite width ~ sqrt(D/σ); see docs/model.md §7.
     """
 
-    viscosity: float = 1.0
-    depolymerization: float = 4.0
-    polymerization: float = 0.08
-    shear_penalty: float = 1.0e2  # from the k_pen study in docs/validation.md
-    thickness_diffusion: float = 0.0
-
-    def __post_init__(self) -> None:
-        for name, low, strict in (("viscosity", 0.0, True), ("depolymerization", 0.0, False),
-                                  ("polymerization", 0.0, False), ("shear_penalty", 0.0, True),
-                                  ("thickness_diffusion", 0.0, False)):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ParameterError(f"{name} must be a finite number, got {value!r}")
-            if value < low or (strict and value == low):
-                rel = ">" if strict else ">="
-                raise ParameterError(f"{name} must be {rel} {low}, got {value}")
+    viscosity: float = Field(1.0, gt=0, description="μ, cortex shear viscosity")
+    depolymerization: float = Field(4.0, ge=0, description="k_d, bulk depolymerisation rate")
+    polymerization: float = Field(0.08, ge=0, description="v_p, polymerisation speed")
+    shear_penalty: float = Field(100.0, gt=0, description="k_pen of eq:phi (from the k_pen "
+                                 "study in docs/validation.md)")
+    thickness_diffusion: float = Field(
+        0.0, ge=0, description="D, surface diffusion of the thickness (not in the paper; "
+        "gives the band's thickness instability a width ~ sqrt(D/σ), docs/model.md §7.2)")
 
     def steady_thickness(self, radius: float) -> float:
         """Steady thickness on a sphere with no flow, ``T0 = R v_p / (k_d R - v_p)`` (eq:ode_T)."""
@@ -45,12 +37,7 @@ class Material:
         return radius * self.polymerization / denom
 
 
-COUPLINGS = ("paper", "symmetric")
-FORMULATIONS = ("rayleighian", "virtual_power")
-
-
-@dataclass(frozen=True)
-class Terms:
+class Terms(Settings):
     """Which terms of the composite laws (eq:N_composite, eq:M_composite) are included, and how
     the force balance is built from them.
 
@@ -77,36 +64,31 @@ class Terms:
     active_curvature_tension: bool = True    # T³/12 ζ D_s:Q           in N
     turnover_moment: bool = True       # μ T³/12 (6H a + 4b)(k_d - v_p/T) in M
     active_moment: bool = True         # T³/12 ζ D_b:Q                 in M
-    formulation: str = "rayleighian"
-    coupling: str | None = None        # virtual_power only; None means "paper"
-    # None: the cross modulus exactly as in eq:N_composite. A number c: where T·κ_max > c the
-    # curvature entering C is scaled down to T·κ_max = c. The composite laws are asymptotic in
-    # T·κ and stop being dissipative at T·κ = 3/4 (symmetric) / 3/2 (paper, rayleighian) —
-    # docs/model.md §7.1
-    cross_curvature_limit: float | None = None
+    formulation: Formulation = Field(
+        Formulation.RAYLEIGHIAN, description="force balance: minimise the Rayleighian (the "
+        "paper's summary and its figures) or the virtual-power weak form eq:weak_form; "
+        "docs/model.md §2")
+    coupling: Coupling | None = Field(
+        None, description="T³ cross term under the virtual_power formulation: the paper's "
+        "laws, or symmetrised (None: paper); not allowed under the rayleighian")
+    cross_curvature_limit: float | None = Field(
+        None, gt=0, description="cap on T·κ in the T³ cross modulus (None: exact laws); keeps "
+        "the passive laws dissipative where the cortex is thicker than the shell theory "
+        "allows (dissipative for T·κ < 1.5 paper / 0.75 symmetric, docs/model.md §7)")
 
-    def __post_init__(self) -> None:
-        if self.formulation not in FORMULATIONS:
-            raise ParameterError(f"unknown formulation {self.formulation!r}; choose one of "
-                                 f"{', '.join(FORMULATIONS)}")
-        if self.coupling is not None:
-            if self.formulation == "rayleighian":
-                raise ParameterError(
-                    "coupling has no meaning under the rayleighian formulation: its Hessian "
-                    "is the symmetric part of the composite laws, so the cross term enters N "
-                    "and M alike; use formulation = 'virtual_power' to choose a coupling")
-            if self.coupling not in COUPLINGS:
-                raise ParameterError(
-                    f"unknown coupling {self.coupling!r}; choose one of {', '.join(COUPLINGS)}")
-        c = self.cross_curvature_limit
-        if c is not None and not (isinstance(c, (int, float)) and math.isfinite(c) and c > 0):
-            raise ParameterError(f"cross_curvature_limit must be a number > 0 or None, got {c!r}")
+    @model_validator(mode="after")
+    def _coupling_needs_virtual_power(self):
+        if self.coupling is not None and self.rayleighian:
+            raise ValueError(
+                "coupling has no meaning under the rayleighian formulation: its Hessian "
+                "is the symmetric part of the composite laws, so the cross term enters N "
+                "and M alike; use formulation = 'virtual_power' to choose a coupling")
+        return self
 
     @classmethod
     def switch_names(cls) -> tuple[str, ...]:
         """The on/off switches (every field but the formulation options)."""
-        return tuple(f.name for f in fields(cls)
-                     if f.name not in ("formulation", "coupling", "cross_curvature_limit"))
+        return tuple(name for name, f in cls.model_fields.items() if f.annotation is bool)
 
     @classmethod
     def only(cls, *names: str, **kwargs) -> Terms:
@@ -120,13 +102,13 @@ class Terms:
 
     @property
     def rayleighian(self) -> bool:
-        return self.formulation == "rayleighian"
+        return self.formulation is Formulation.RAYLEIGHIAN
 
     @property
-    def cross_coupling(self) -> str:
+    def cross_coupling(self) -> Coupling:
         """How the cross modulus enters the constitutive laws: ``"paper"`` (N only) or
         ``"symmetric"`` (N and, transposed, M)."""
-        return self.coupling or "paper"
+        return self.coupling or Coupling.PAPER
 
     @property
     def passive_weight(self) -> float:

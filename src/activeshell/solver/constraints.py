@@ -16,7 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from activeshell.fem.geometry import ElementGeometry
+from activeshell.fem.element_geometry import ElementGeometry
+from activeshell.geometry.symmetry import plane_tolerance
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,7 +50,7 @@ class DofLayout:
 def symmetry_dofs(mesh, layout: DofLayout) -> np.ndarray:
     """Dofs fixed to zero by the mirror planes: ``U·n_plane`` on plane nodes and ``θ1``
     (the rotation rate about the in-plane tangent, ``t1 = n_plane``) on plane edges."""
-    tol = 1e-8 * max(float(np.ptp(mesh.nodes, axis=0).max()), 1e-300)
+    tol = plane_tolerance(mesh.nodes)
     fixed = []
     for plane in mesh.symmetry_planes:
         on = np.flatnonzero(plane.contains(mesh.nodes, tol))

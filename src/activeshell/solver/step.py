@@ -13,15 +13,17 @@ solved with one factorisation of ``K`` and two right-hand sides (Schur complemen
 from __future__ import annotations
 
 import time
-import warnings
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from activeshell.activity import Activity
+from activeshell.activity import ActivityPattern
 from activeshell.errors import ParameterError, SolverError
 from activeshell.fem.assembly import MatrixPattern, assemble_vector
-from activeshell.fem.geometry import ElementGeometry, element_geometry
+from activeshell.fem.element_geometry import ElementGeometry, element_geometry
+from activeshell.fem.topology_cache import TopologyCache
+from activeshell.geometry.measures import enclosed_volume
 from activeshell.geometry.normals import edge_frames, nodal_normals
 from activeshell.model.constitutive import invariants, max_principal_curvature
 from activeshell.model.diagnostics import dissipation_and_power
@@ -69,6 +71,8 @@ class StepResult:
     pressure_rate: float | None = None  # P of the instantaneous constraint ∫U·n = V̇
     #: 1 / (fastest tension-driven relaxation rate of normal modes), docs/model.md §7.3
     tension_time: float = float("inf")
+    #: max T κ_max over the quadrature points: below 1 in the thin-shell regime
+    thickness_curvature_max: float = 0.0
 
 
 class _Topology:
@@ -101,6 +105,36 @@ class _Topology:
         return self.fixed, self.fixed_entries
 
 
+@dataclass(eq=False)
+class _Discretisation:
+    """The surface, its director frames and the point fields of one solve."""
+
+    mesh: object
+    topo: _Topology
+    geo: ElementGeometry
+    d_edges: np.ndarray
+    frames: np.ndarray
+    B: np.ndarray
+    T: np.ndarray
+    zeta: np.ndarray
+    curvature: np.ndarray
+    H: np.ndarray
+    G: np.ndarray
+
+
+@dataclass(eq=False)
+class _System:
+    """Element arrays and the assembled operator and right-hand sides."""
+
+    pm: object
+    K_e: np.ndarray
+    f_e: np.ndarray | None
+    g_e: np.ndarray
+    f: np.ndarray
+    g: np.ndarray
+    K: object
+
+
 class ShellSolver:
     """Reusable step solver: caches the CSR pattern and the solver's symbolic analysis while the
     mesh connectivity is unchanged (meshes made by ``mesh.with_nodes`` share it).
@@ -108,6 +142,9 @@ class ShellSolver:
     ``planar=True`` restricts a flat sheet in z = 0 to in-plane flow (U_z = 0, ω = 0). A free
     flat sheet under tension relaxes bumps at a rate ~ N/(μ T³ q²), far too stiff for the explicit
     geometry update, and at linear order its in-plane flow is decoupled from the bending anyway.
+
+    ``thin_check="error"`` rejects a thickness not smaller than the local radius of curvature;
+    ``"warn"`` (time loops) lets the solve go on and reports T·κ in the result.
     """
 
     def __init__(self, material: Material | None = None, terms: Terms | None = None,
@@ -123,19 +160,11 @@ class ShellSolver:
         if thin_check not in ("error", "warn"):
             raise ParameterError(f"thin_check must be 'error' or 'warn', got {thin_check!r}")
         self.thin_check = thin_check
-        self.thinness = 0.0  # max T κ of the last solve
-        self._thin_warned = False
-        self._topology: tuple[np.ndarray, _Topology] | None = None
+        self._cache = TopologyCache()
 
     def _topology_for(self, mesh) -> _Topology:
-        cached = self._topology
-        tri = mesh.triangles
-        if cached is None or not (cached[0] is tri or (cached[0].shape == tri.shape
-                                                       and np.array_equal(cached[0], tri))):
-            # the cache holds the connectivity array itself, so its identity cannot be reused
-            self._topology = (tri, _Topology(mesh, self.terms.symmetric, self.linear,
-                                                 self.planar))
-        return self._topology[1]
+        return self._cache.get(_Topology, mesh, lambda m: _Topology(
+            m, self.terms.symmetric, self.linear, self.planar))
 
     def solve(self, mesh, thickness, activity, volume_rate: float | None = 0.0,
               volume_target: tuple[float, float] | None = None) -> StepResult:
@@ -148,107 +177,123 @@ class ShellSolver:
         only used for ``pressure_rate``, the multiplier of the instantaneous constraint.
         """
         timings: dict[str, float] = {}
-        t0 = time.perf_counter()
+        with _timed(timings, "geometry"):
+            d = self._discretise(mesh, thickness, activity, volume_rate)
+            thinness = _check_thin(d.T, d.H, d.G, self.thin_check == "error")
+        with _timed(timings, "assemble"):
+            system = self._assemble(d)
+        with _timed(timings, "constraints"):
+            modes, fixed = self._constrain(d, system)
+        rhs = np.stack([-system.f, system.g], axis=1)
+        rhs[fixed] = 0.0
+        self.linear.factor(system.K, symmetric=self.terms.symmetric)
+        sol = self.linear.solve(rhs)
+        timings.update(self.linear.timings)
+        if not np.all(np.isfinite(sol)):
+            raise SolverError("the linear solve returned non-finite values")
+        project = rigid_projector(d.geo, mesh, d.topo.layout, modes)
+        x, pressure, pressure_rate = self._combine(d, system, project(sol[:, 0]),
+                                                   project(sol[:, 1]), volume_rate,
+                                                   volume_target)
+        with _timed(timings, "diagnostics"):
+            result = self._result(d, system, x, pressure, pressure_rate)
+        result.timings = timings
+        result.thickness_curvature_max = thinness
+        return result
+
+    def _discretise(self, mesh, thickness, activity, volume_rate) -> _Discretisation:
+        """Check the inputs; geometry, director frames, kinematics and point fields."""
         T_nodes = _nodal_field("thickness", thickness, mesh)
         zeta_nodes = _activity_field(activity, mesh)
         if np.any(T_nodes <= 0):
             raise ParameterError(f"thickness must be positive; min is {T_nodes.min():g}")
         if volume_rate is not None and not np.isfinite(volume_rate):
             raise ParameterError(f"volume_rate must be finite, got {volume_rate!r}")
-
         geo = element_geometry(mesh, self.quadrature_degree)
-        normals = nodal_normals(mesh)
-        d_edges = normals[mesh.n_vertices:]
+        d_edges = nodal_normals(mesh)[mesh.n_vertices:]
         frames = edge_frames(mesh, d_edges)
         topo = self._topology_for(mesh)
         kin = build_kinematics(geo, mesh, d_edges, frames, out=topo.B_buffer)
         topo.B_buffer = kin.B
-        T = np.einsum("qa,ea->eq", geo.p2, T_nodes[mesh.triangles])
-        zeta = np.einsum("qa,ea->eq", geo.p2, zeta_nodes[mesh.triangles])
         H, G = invariants(kin.curvature)
-        self.thinness = _check_thin(T, H, G, self.thin_check == "error")
-        if self.thinness >= 1.0 and not self._thin_warned:
-            self._thin_warned = True
-            warnings.warn(f"T·κ = {self.thinness:.3g} >= 1: the cortex is thicker than the local "
-                          "radius of curvature, outside the thin-shell regime (warned once; the "
-                          "time series reports thickness_curvature_max)", stacklevel=2)
-        timings["geometry"] = time.perf_counter() - t0
+        return _Discretisation(mesh, topo, geo, d_edges, frames, kin.B, geo.interpolate(T_nodes),
+                               geo.interpolate(zeta_nodes), kin.curvature, H, G)
 
-        t0 = time.perf_counter()
-        layout, l2g = topo.layout, topo.l2g
-        pm = point_model(T, zeta, kin.curvature, self.material, self.terms)
-        K_e = element_matrices(kin.B, geo.weights, pm.stiffness, topo.work)
-        f_e = element_loads(kin.B, geo.weights, pm.sigma_active) if pm.active else None
-        g_e = np.zeros((mesh.n_elements, 24))
+    def _assemble(self, d: _Discretisation) -> _System:
+        """Element matrices and loads of the formulation, and the volume-flux vector g."""
+        topo, geo = d.topo, d.geo
+        pm = point_model(d.T, d.zeta, d.curvature, self.material, self.terms)
+        K_e = element_matrices(d.B, geo.weights, pm.stiffness, topo.work)
+        f_e = element_loads(d.B, geo.weights, pm.sigma_active) if pm.active else None
+        g_e = np.zeros((d.mesh.n_elements, 24))
         g_e[:, :18] = np.einsum("eq,qa,eqc->eac", geo.weights, geo.p2,
                                 geo.normals).reshape(-1, 18)
-        n = layout.n_dofs
-        f = assemble_vector(l2g, f_e, n) if f_e is not None else np.zeros(n)
-        g = assemble_vector(l2g, g_e, n)
-        K = topo.pattern.assemble(K_e)
-        timings["assemble"] = time.perf_counter() - t0
+        n = topo.layout.n_dofs
+        f = assemble_vector(topo.l2g, f_e, n) if f_e is not None else np.zeros(n)
+        g = assemble_vector(topo.l2g, g_e, n)
+        return _System(pm, K_e, f_e, g_e, f, g, topo.pattern.assemble(K_e))
 
-        # constraints: mirror planes, then pins for the remaining rigid modes
-        t0 = time.perf_counter()
-        fixed_sym = topo.fixed_sym
-        modes = admissible_rigid_modes(rigid_modes(mesh, layout, d_edges, frames), fixed_sym)
+    def _constrain(self, d: _Discretisation, system: _System) -> tuple[np.ndarray, np.ndarray]:
+        """Mirror planes, then pins for the remaining rigid modes: identity rows in K."""
+        topo, K = d.topo, system.K
+        modes = admissible_rigid_modes(rigid_modes(d.mesh, topo.layout, d.d_edges, d.frames),
+                                       topo.fixed_sym)
         fixed, fixed_entries = topo.constrained(modes)
         diag_scale = float(np.abs(K.data[topo.pattern.diagonal]).mean())
         K.data[fixed_entries] = 0.0
         K.data[topo.pattern.diagonal[fixed]] = diag_scale
-        rhs = np.stack([-f, g], axis=1)
-        rhs[fixed] = 0.0
-        timings["constraints"] = time.perf_counter() - t0
+        return modes, fixed
 
-        self.linear.factor(K, symmetric=self.terms.symmetric)
-        sol = self.linear.solve(rhs)
-        timings.update(self.linear.timings)
-        if not np.all(np.isfinite(sol)):
-            raise SolverError("the linear solve returned non-finite values")
-        project = rigid_projector(geo, mesh, layout, modes)
-        x_f, x_g = project(sol[:, 0]), project(sol[:, 1])
-        multiplicity = mesh.multiplicity
+    def _combine(self, d: _Discretisation, system: _System, x_f: np.ndarray, x_g: np.ndarray,
+                 volume_rate, volume_target) -> tuple[np.ndarray, float, float | None]:
+        """``x = x_f + P x_g`` with the pressure of the volume constraint (Schur complement)."""
+        g, multiplicity = system.g, d.mesh.multiplicity
         stiffness = float(g @ x_g)
         pressure_rate = None  # multiplier of the instantaneous rate constraint g·x = V̇
         if volume_rate is not None and stiffness > 0:
             pressure_rate = (volume_rate / multiplicity - float(g @ x_f)) / stiffness
         if volume_target is not None:
-            pressure = _pressure_for_volume(mesh, layout, x_f, x_g, g, *volume_target)
-            x = x_f + pressure * x_g
+            pressure = _pressure_for_volume(d.mesh, d.topo.layout, x_f, x_g, g, *volume_target)
         elif volume_rate is None:
-            pressure = 0.0
-            x = x_f
+            return x_f, 0.0, pressure_rate
+        elif pressure_rate is None:
+            raise SolverError("volume constraint is degenerate (g·K⁻¹g <= 0)")
         else:
-            if pressure_rate is None:
-                raise SolverError("volume constraint is degenerate (g·K⁻¹g <= 0)")
             pressure = pressure_rate
-            x = x_f + pressure * x_g
+        return x_f + pressure * x_g, pressure, pressure_rate
 
-        t0 = time.perf_counter()
-        x_loc = x[l2g]
-        r_e = np.matmul(K_e, x_loc[..., None])[..., 0] - pressure * g_e
-        if f_e is not None:
-            r_e += f_e
-        residual_vec = assemble_vector(l2g, r_e, n)
-        residual_vec[fixed_sym] = 0.0
-        scale = max(np.linalg.norm(f), abs(pressure) * np.linalg.norm(g), 1e-300)
-        residual = float(np.linalg.norm(residual_vec) / scale)
-
-        E = np.matmul(kin.B, x_loc[:, None, :, None])[..., 0]   # (ne, nq, 8)
-        totals, densities = dissipation_and_power(E, pm, geo.weights)
-        vdot_domain = float(g @ x)
+    def _result(self, d: _Discretisation, system: _System, x: np.ndarray, pressure: float,
+                pressure_rate: float | None) -> StepResult:
+        """Residual of the discrete balance, strain rates, dissipation and power terms."""
+        topo, geo, mesh = d.topo, d.geo, d.mesh
+        x_loc = x[topo.l2g]
+        r_e = np.matmul(system.K_e, x_loc[..., None])[..., 0] - pressure * system.g_e
+        if system.f_e is not None:
+            r_e += system.f_e
+        residual_vec = assemble_vector(topo.l2g, r_e, topo.layout.n_dofs)
+        residual_vec[topo.fixed_sym] = 0.0
+        scale = max(np.linalg.norm(system.f), abs(pressure) * np.linalg.norm(system.g), 1e-300)
+        E = np.matmul(d.B, x_loc[:, None, :, None])[..., 0]   # (ne, nq, 8)
+        totals, densities = dissipation_and_power(E, system.pm, geo)
+        vdot_domain = float(system.g @ x)
         totals["P_pressure"] = pressure * vdot_domain
-        timings["diagnostics"] = time.perf_counter() - t0
-
-        U, theta = layout.split(x)
-        omega = np.einsum("ek,eik->ei", theta, frames)
+        U, theta = topo.layout.split(x)
+        omega = np.einsum("ek,eik->ei", theta, d.frames)
         return StepResult(U.copy(), omega, theta.copy(), float(pressure),
-                          vdot_domain * multiplicity, E, totals, densities, residual,
-                          self.linear.name, n, timings, mean_curvature=H,
-                          max_curvature=max_principal_curvature(H, G), geometry=geo,
+                          vdot_domain * mesh.multiplicity, E, totals, densities,
+                          float(np.linalg.norm(residual_vec) / scale), self.linear.name,
+                          topo.layout.n_dofs, mean_curvature=d.H,
+                          max_curvature=max_principal_curvature(d.H, d.G), geometry=geo,
                           pressure_rate=pressure_rate,
-                          tension_time=_tension_time(T, zeta, H, G, self.material,
+                          tension_time=_tension_time(d.T, d.zeta, d.H, d.G, self.material,
                                                      self.terms.passive_weight))
+
+
+@contextmanager
+def _timed(timings: dict[str, float], phase: str):
+    t0 = time.perf_counter()
+    yield
+    timings[phase] = time.perf_counter() - t0
 
 
 def solve_step(mesh, thickness, activity, material: Material | None = None,
@@ -266,8 +311,6 @@ def _pressure_for_volume(mesh, layout: DofLayout, x_f: np.ndarray, x_g: np.ndarr
     The enclosed volume of the moved P2 surface is a cubic polynomial in P: we sample it at four
     pressures, fit it exactly, and take the real root nearest to the linearised estimate.
     """
-    from activeshell.geometry.measures import enclosed_volume
-
     if not (dt > 0 and np.isfinite(target) and target > 0):
         raise ParameterError(f"volume target needs dt > 0 and a positive volume, got "
                              f"({target}, {dt})")
@@ -302,7 +345,7 @@ def _nodal_field(name: str, value, mesh) -> np.ndarray:
 
 
 def _activity_field(activity, mesh) -> np.ndarray:
-    if isinstance(activity, Activity):
+    if isinstance(activity, ActivityPattern):
         return _nodal_field("activity", activity(mesh.nodes), mesh)
     return _nodal_field("activity", activity, mesh)
 

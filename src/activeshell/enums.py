@@ -1,0 +1,98 @@
+"""The named choices shared by the solver, the configuration, run directories, sweeps and CLI.
+
+Each is a :class:`~enum.StrEnum`, so a member compares equal to its text (``"rayleighian"``)
+and is written to TOML, JSON and CSV as that text.
+"""
+
+from __future__ import annotations
+
+from enum import StrEnum
+
+
+class Formulation(StrEnum):
+    """How the force balance is built from the constitutive laws (docs/model.md §2)."""
+
+    RAYLEIGHIAN = "rayleighian"      # stationarity of R = ∫(N:Δ + M:Ω), the paper's summary
+    VIRTUAL_POWER = "virtual_power"  # eq:weak_form
+
+
+class Coupling(StrEnum):
+    """How the T³ cross term enters under the virtual-power formulation."""
+
+    PAPER = "paper"          # in N only, as in eq:N_composite
+    SYMMETRIC = "symmetric"  # and, transposed, in M
+
+
+class ThicknessScheme(StrEnum):
+    """The local thickness update of one step (eq:thickness_discrete or its exact form)."""
+
+    SEMI_IMPLICIT = "semi_implicit"
+    EXPONENTIAL = "exponential"
+
+
+class VolumeMode(StrEnum):
+    """How the cell volume is driven (eq:Lagrangian-volume-change)."""
+
+    CONSERVED = "conserved"
+    RATE = "rate"                        # dV/dt = f(t)
+    NORMAL_VELOCITY = "normal_velocity"  # dV/dt = f(t) A
+    TARGET = "target"                    # V = f(t)
+    NONE = "none"                        # no constraint, P = 0
+
+    @property
+    def needs_formula(self) -> bool:
+        return self in (VolumeMode.RATE, VolumeMode.NORMAL_VELOCITY, VolumeMode.TARGET)
+
+
+class StopReason(StrEnum):
+    """Why a run ended."""
+
+    T_END = "t_end"
+    FURROW_CLOSED = "furrow_radius_below"
+    THIN_SHELL_LIMIT = "left_thin_shell_regime"
+
+    @property
+    def status(self) -> RunStatus:
+        """The run-directory status a run ending this way gets."""
+        if self is StopReason.THIN_SHELL_LIMIT:
+            return RunStatus.LEFT_THIN_SHELL_REGIME
+        return RunStatus.COMPLETED
+
+    @property
+    def outcome(self) -> Outcome:
+        """The sweep outcome of a run ending this way."""
+        return {StopReason.T_END: Outcome.OPEN_AT_T_END,
+                StopReason.FURROW_CLOSED: Outcome.DIVIDED,
+                StopReason.THIN_SHELL_LIMIT: Outcome.THIN_SHELL_LIMIT}[self]
+
+    @property
+    def description(self) -> str:
+        """A few words for the command line."""
+        return {StopReason.T_END: "reached t_end",
+                StopReason.FURROW_CLOSED: "furrow closed",
+                StopReason.THIN_SHELL_LIMIT: "stopped: T·κ exceeded "
+                "stop.thickness_curvature_above, the cortex is thicker than the shell theory "
+                "allows"}[self]
+
+
+class RunStatus(StrEnum):
+    """The ``status`` of a run directory's manifest."""
+
+    RUNNING = "running"
+    COMPLETED = "completed"
+    LEFT_THIN_SHELL_REGIME = "left_thin_shell_regime"
+    INTERRUPTED = "interrupted"
+    FAILED = "failed"
+
+    @property
+    def finished(self) -> bool:
+        """A finished run has nothing left to resume."""
+        return self in (RunStatus.COMPLETED, RunStatus.LEFT_THIN_SHELL_REGIME)
+
+
+class Outcome(StrEnum):
+    """How a sweep's run ended, as the bifurcation diagram shows it (docs/running.md)."""
+
+    DIVIDED = "divided"                    # the furrow radius fell below the stop value
+    THIN_SHELL_LIMIT = "thin_shell_limit"  # stopped first: the cortex left the thin shell
+    OPEN_AT_T_END = "open_at_t_end"        # reached t_end with the furrow open

@@ -1,0 +1,144 @@
+"""Observers of the time loop (:class:`activeshell.solver.loop.Observer`): the run directory,
+the progress bar, user callbacks, the thin-shell warning and the rows of the summary."""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections.abc import Callable
+
+from activeshell.enums import RunStatus
+from activeshell.io.config import OutputConfig
+from activeshell.io.run import RunDirectory
+from activeshell.solver.loop import Observer
+from activeshell.solver.record import StepRecord
+from activeshell.solver.state import State
+
+
+class RowCollector(Observer):
+    """Keeps every row (as a dict) for the run's summary."""
+
+    def __init__(self) -> None:
+        self.rows: list[dict] = []
+
+    def recorded(self, record: StepRecord) -> None:
+        self.rows.append(record.row.as_dict())
+
+
+class Callbacks(Observer):
+    """Calls ``callback(record, row)`` after every step."""
+
+    def __init__(self, callback) -> None:
+        self.callback = callback
+
+    def recorded(self, record: StepRecord) -> None:
+        self.callback(record, record.row.as_dict())
+
+
+class ThinShellWarning(Observer):
+    """Warns once when the cortex gets as thick as the local radius of curvature (T·κ >= 1)."""
+
+    def __init__(self) -> None:
+        self.warned = False
+
+    def recorded(self, record: StepRecord) -> None:
+        ratio = record.row.thickness_curvature_max
+        if ratio >= 1.0 and not self.warned:
+            self.warned = True
+            warnings.warn(f"T·κ = {ratio:.3g} >= 1: the cortex is thicker than the local "
+                          "radius of curvature, outside the thin-shell regime (warned once; the "
+                          "time series reports thickness_curvature_max)", stacklevel=2)
+
+
+class Progress(Observer):
+    """A tqdm bar over simulated time showing Δt, volume and pressure (no-op if disabled)."""
+
+    def __init__(self, t_end: float, t0: float, enabled: bool) -> None:
+        self.bar = None
+        if enabled:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=t_end, initial=t0, unit="t", unit_scale=False,
+                            bar_format="{l_bar}{bar}| t={n:.3f}/{total:.3f} [{elapsed}<"
+                                       "{remaining}]{postfix}")  # tqdm puts ", " before it
+
+    def advanced(self, state: State, record: StepRecord) -> None:
+        if self.bar is not None:
+            row = record.row
+            self.bar.set_postfix_str(f"dt={row.dt:.3g} V={row.volume:.4f} "
+                                     f"P={row.pressure:.4g}", refresh=False)
+            self.bar.update(record.snapshot.dt)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+class RunWriter(Observer):
+    """Writes a run directory: a row per step, fields and checkpoints at their intervals, the
+    manifest at every checkpoint and on every way a run can end.
+
+    ``write_fields(run_dir, record)`` writes one frame; ``info`` goes into the manifest."""
+
+    def __init__(self, run_dir: RunDirectory, output: OutputConfig,
+                 write_fields: Callable[[RunDirectory, StepRecord], None], info: dict) -> None:
+        self.run = run_dir
+        self.output = output
+        self.write_fields = write_fields
+        self.info = info
+        self.written: set[int] = set()
+        self.start = time.perf_counter()
+
+    def started(self, state: State) -> None:
+        self.start = time.perf_counter()
+        self.run.manifest["n_dofs"] = 3 * state.mesh.n_nodes + 2 * state.mesh.n_edges
+        self.run.manifest.update(self.info)
+
+    def recorded(self, record: StepRecord) -> None:
+        self.run.append_row(record.row.as_dict())
+        self.run.add_timings(record.result.timings)
+        every, step = self.output.fields_every, record.state.step
+        if every and (step % every == 0 or record.stop is not None):
+            self._fields(record)
+
+    def timed(self, timings: dict[str, float]) -> None:
+        self.run.add_timings(timings)
+
+    def advanced(self, state: State, record: StepRecord) -> None:
+        every = self.output.checkpoint_every
+        if every and state.step % every == 0:
+            self.run.save_checkpoint(state)
+            self.run.manifest["steps"] = state.step
+            self.run.write_manifest()
+
+    def finished(self, state: State, record: StepRecord) -> None:
+        self.run.save_checkpoint(state)
+        self.run.manifest.update({"status": str(record.stop.status),
+                                  "stop_reason": str(record.stop), "steps": state.step,
+                                  "final_time": state.time})
+        self._close_manifest()
+
+    def interrupted(self, state: State) -> None:
+        self.run.save_checkpoint(state)
+        self.run.manifest["status"] = str(RunStatus.INTERRUPTED)
+        self.run.manifest["steps"] = state.step
+        self._close_manifest()
+
+    def failed(self, error: Exception, record: StepRecord | None) -> None:
+        if record is not None and record.state.step not in self.written:
+            try:  # the last solved state, to see what broke
+                self._fields(record)
+            except Exception:  # noqa: BLE001 - the original error matters more
+                pass
+        self.run.manifest["status"] = str(RunStatus.FAILED)
+        self.run.manifest["error"] = f"{type(error).__name__}: {error}"
+        self.run.write_manifest()
+
+    def _fields(self, record: StepRecord) -> None:
+        self.write_fields(self.run, record)
+        self.written.add(record.state.step)
+
+    def _close_manifest(self) -> None:
+        m = self.run.manifest
+        m["wall_time"] = m.get("wall_time", 0.0) + time.perf_counter() - self.start
+        self.run.write_manifest()

@@ -1,0 +1,103 @@
+"""Validated, keyword-only parameter objects: each default and bound is declared once, on the
+field, and shared by the Python API and the TOML configuration.
+
+A :class:`Settings` built in Python reports a bad value as a :class:`ParameterError` that names
+the field (``viscosity must be > 0, got -1.0``); inside a configuration file the same field is
+reported against its key by :mod:`activeshell.io.config`.
+"""
+
+from __future__ import annotations
+
+import re
+import types
+import typing
+from enum import Enum
+from typing import ClassVar, Literal
+
+from pydantic import BaseModel, ConfigDict, ValidationError, field_validator
+
+from activeshell.errors import ParameterError
+
+_BOUNDS = {"greater_than": (">", "gt"), "greater_than_equal": (">=", "ge"),
+           "less_than": ("<", "lt"), "less_than_equal": ("<=", "le")}
+
+
+class Settings(BaseModel):
+    """Base of every parameter object: unknown names and numbers written as strings are
+    rejected, floats must be finite, and the object is immutable."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    #: put before the field names in messages (``activity.`` for ``activity.width``)
+    error_prefix: ClassVar[str] = ""
+
+    def __init__(self, **data) -> None:
+        try:
+            super().__init__(**data)
+        except ValidationError as exc:
+            prefix = type(self).error_prefix
+            raise ParameterError("; ".join(
+                describe_error(e, prefix + ".".join(str(p) for p in e["loc"]) if e["loc"]
+                               else None) for e in exc.errors())) from None
+
+    # validation inside a larger model (a configuration section) must not go through this
+    # __init__: it would turn the section's errors into one ParameterError without their keys
+    __init__.__pydantic_base_init__ = True  # type: ignore[attr-defined]
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_numbers_as_strings(cls, value, info):
+        """Strict types: ``dt = "0.05"`` is a string, not a number (TOML says so)."""
+        annotation = cls.model_fields[info.field_name].annotation
+        if isinstance(value, str) and not accepts_str(annotation):
+            raise ValueError(f"must be a number, not the string {value!r} (write it without "
+                             "quotes)")
+        if isinstance(value, (list, tuple)) and any(isinstance(v, str) for v in value) and \
+                not accepts_str(annotation, items=True):
+            raise ValueError(f"must be a list of numbers, got {list(value)!r} (write the "
+                             "numbers without quotes)")
+        return value
+
+
+def describe_error(err: dict, name: str | None = None) -> str:
+    """One pydantic error as a sentence naming the parameter: ``width must be > 0, got 0``."""
+    name = name or ".".join(str(p) for p in err["loc"]) or "value"
+    kind, ctx, got = err["type"], err.get("ctx", {}), err.get("input")
+    if kind in _BOUNDS:
+        op, key = _BOUNDS[kind]
+        return f"{name} must be {op} {ctx[key]}, got {got!r}"
+    if kind == "finite_number":
+        return f"{name} must be a finite number, got {got!r}"
+    if kind in ("enum", "literal_error"):
+        choices = ", ".join(re.findall(r"'([^']*)'", str(ctx.get("expected", ""))))
+        return f"unknown {name} {got!r}; choose one of {choices}"
+    if kind == "extra_forbidden":
+        return f"unknown setting {name!r}"
+    message = err["msg"].removeprefix("Value error, ")
+    if kind == "value_error":
+        return f"{name} {message}" if err["loc"] else message
+    return f"{name}: {message}"
+
+
+def accepts_str(annotation, items: bool = False) -> bool:
+    """Whether a type admits strings (str, an enumeration or Literal of strings, or a union
+    with one); with ``items``, whether the items of a list or tuple type do."""
+
+    def admits(tp) -> bool:
+        origin = typing.get_origin(tp)
+        if items and origin in (list, tuple):
+            return any(admits_scalar(a) for a in typing.get_args(tp))
+        if origin in (typing.Union, types.UnionType):
+            return any(admits(a) for a in typing.get_args(tp))
+        return not items and admits_scalar(tp)
+
+    def admits_scalar(tp) -> bool:
+        if tp is str or (isinstance(tp, type) and issubclass(tp, Enum)):
+            return True
+        origin = typing.get_origin(tp)
+        if origin is Literal:
+            return any(isinstance(a, str) for a in typing.get_args(tp))
+        if origin in (typing.Union, types.UnionType):
+            return any(admits_scalar(a) for a in typing.get_args(tp))
+        return False
+
+    return admits(annotation)

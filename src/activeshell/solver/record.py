@@ -1,0 +1,154 @@
+"""What one step reports: the solve at a state (:class:`Snapshot`) and its time-series row.
+
+:class:`StepRow` is the declared schema of ``timeseries.csv``: its fields are the columns, in
+order, and every row is built by :func:`measure`. A diagnostic the row does not declare cannot
+be written, and one it declares cannot be left out.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+
+import numpy as np
+
+from activeshell.enums import StopReason
+from activeshell.geometry.furrow import furrow_measures
+from activeshell.geometry.measures import surface_centroid
+from activeshell.geometry.remesh import element_quality
+from activeshell.model.diagnostics import group_powers
+from activeshell.model.operator import ACTIVE_TERMS
+from activeshell.solver.state import State
+from activeshell.solver.step import StepResult
+
+
+@dataclass(eq=False)
+class Snapshot:
+    """The solve at ``state.time`` (before the update) for a step of size ``dt``, with the
+    nodal fields the update needs."""
+
+    state: State
+    result: StepResult
+    dt: float
+    volume: float
+    area: float
+    divergence: np.ndarray      # a:Δ at the nodes
+    mean_curvature: np.ndarray  # H at the nodes
+    max_curvature: np.ndarray   # κ_max, the largest principal curvature in magnitude, at nodes
+
+
+@dataclass(frozen=True)
+class StepRow:
+    """One row of ``timeseries.csv`` (docs/running.md describes each column)."""
+
+    time: float
+    step: int
+    dt: float
+    volume: float
+    area: float
+    pressure: float
+    volume_rate: float
+    pressure_rate: float
+    thickness_mean: float
+    thickness_min: float
+    thickness_max: float
+    cortex_volume: float
+    D_stretch: float
+    D_bend: float
+    D_cross: float
+    D_shear: float
+    P_turnover: float
+    P_contractility: float
+    P_active_bending: float
+    P_turnover_tension: float
+    P_turnover_curvature_tension: float
+    P_turnover_moment: float
+    P_active_curvature_tension: float
+    P_active_moment: float
+    P_pressure: float
+    bending_dissipation_share: float
+    active_bending_share: float
+    max_speed: float
+    radius_mean: float
+    radius_spread: float
+    thickness_curvature_max: float
+    residual: float
+    wall_time: float
+    furrow_radius: float
+    length: float
+    furrow_thickness: float
+    turnover_power_share: float
+    min_quality: float
+    remeshed: float = 0.0
+    remesh_volume_error: float = 0.0
+    remesh_cortex_error: float = 0.0
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+#: the time-series columns, in order
+COLUMNS = tuple(f.name for f in fields(StepRow))
+
+
+@dataclass(eq=False)
+class StepRecord:
+    """What a step reports: the snapshot it solved, its row, and why the run stops after it
+    (None: it goes on)."""
+
+    snapshot: Snapshot
+    row: StepRow
+    stop: StopReason | None = None
+
+    @property
+    def state(self) -> State:
+        return self.snapshot.state
+
+    @property
+    def result(self) -> StepResult:
+        return self.snapshot.result
+
+
+def measure(snap: Snapshot, furrow_axis, furrow_center, wall_time: float) -> StepRow:
+    """The time-series row of ``snap``: integrals, shares, extremes and the furrow measures
+    about the plane ``(furrow_axis, furrow_center)``."""
+    state, res, mesh = snap.state, snap.result, snap.state.mesh
+    geo = res.geometry
+    t = res.totals
+    powers = {f"P_{name}": t.get(f"P_{name}", 0.0) for name in ACTIVE_TERMS}
+    powers.update(group_powers(t))
+    Tq = geo.interpolate(state.thickness)
+    cortex = geo.integrate(Tq)
+    radii = np.linalg.norm(mesh.nodes[: mesh.n_vertices] - surface_centroid(mesh), axis=1)
+    furrow = furrow_measures(mesh, state.thickness, furrow_axis, furrow_center)
+    return StepRow(
+        time=state.time, step=state.step, dt=snap.dt, volume=snap.volume, area=snap.area,
+        pressure=res.pressure, volume_rate=res.volume_rate,
+        pressure_rate=res.pressure if res.pressure_rate is None else res.pressure_rate,
+        thickness_mean=cortex / float(geo.weights.sum()),
+        thickness_min=float(state.thickness.min()),
+        thickness_max=float(state.thickness.max()),
+        cortex_volume=cortex * mesh.multiplicity,
+        D_stretch=t["D_stretch"], D_bend=t["D_bend"], D_cross=t["D_cross"],
+        D_shear=t["D_shear"], P_pressure=t["P_pressure"], **powers,
+        bending_dissipation_share=_share(t["D_bend"], t["D_stretch"] + t["D_bend"]),
+        active_bending_share=_share(powers["P_active_bending"],
+                                    sum(t.get("P_" + name, 0.0) for name in ACTIVE_TERMS)),
+        max_speed=float(np.linalg.norm(res.velocity, axis=1).max()),
+        radius_mean=float(radii.mean()),
+        radius_spread=float((radii.max() - radii.min()) / radii.mean()),
+        thickness_curvature_max=res.thickness_curvature_max,
+        residual=res.residual, wall_time=wall_time,
+        furrow_radius=furrow.radius, length=furrow.length, furrow_thickness=furrow.thickness,
+        turnover_power_share=_turnover_share(powers["P_turnover_tension"],
+                                             powers["P_contractility"]),
+        min_quality=float(element_quality(mesh).min()),
+        **state.remeshed)
+
+
+def _share(part: float, total: float) -> float:
+    return part / total if total != 0 else 0.0
+
+
+def _turnover_share(pt: float, pc: float) -> float:
+    """The paper's P_t / (P_t + P_c) ("Cell division")."""
+    return pt / (pt + pc) if abs(pt + pc) > 1e-300 else 0.0

@@ -1,0 +1,56 @@
+"""When and how a run remeshes: a transform of the state between two steps."""
+
+from __future__ import annotations
+
+from pydantic import Field
+
+from activeshell.geometry.remesh import curvature_sizes, element_quality, remesh
+from activeshell.settings import Settings
+from activeshell.solver.record import StepRecord
+from activeshell.solver.state import State
+
+
+class RemeshPolicy(Settings):
+    """Remesh every ``every`` steps and whenever the worst triangle quality falls below
+    ``min_quality``; sizes from the principal curvatures when ``points_per_radius > 0``."""
+
+    every: int = Field(0, ge=0, description="remesh every N steps (0: only on the quality bound)")
+    hausd: float = Field(0.002, gt=0, description="MMG Hausdorff distance")
+    hsiz: float | None = Field(None, gt=0, description="target size (default geometry.h)")
+    hgrad: float = Field(1.3, ge=1.0, description="MMG size gradation")
+    min_quality: float = Field(0.0, ge=0, lt=1.0,
+                               description="remesh when the worst triangle quality is below")
+    points_per_radius: float = Field(0.0, ge=0, description="refine where curved: size <= "
+                                     "1/(points_per_radius κ) (0: uniform size)")
+    hmin: float | None = Field(None, gt=0, description="smallest size (default hsiz/4)")
+
+
+class Remesher:
+    """Applies a :class:`RemeshPolicy` to the state after each step; ``size`` is the target
+    size when the policy gives none (the initial mesh's)."""
+
+    name = "remesh"
+
+    def __init__(self, policy: RemeshPolicy, size: float) -> None:
+        self.policy = policy
+        self.size = policy.hsiz or size
+
+    def due(self, state: State) -> bool:
+        p = self.policy
+        if p.every and state.step % p.every == 0:
+            return True
+        return bool(p.min_quality) and float(element_quality(state.mesh).min()) < p.min_quality
+
+    def apply(self, state: State, record: StepRecord) -> State:
+        """A new mesh for ``state``, sized by the curvature of the step just taken, with the
+        thickness carried over (see geometry.remesh)."""
+        p = self.policy
+        sizes = None
+        if p.points_per_radius > 0:
+            sizes = curvature_sizes(state.mesh, record.snapshot.max_curvature, self.size,
+                                    p.hmin or self.size / 4, p.points_per_radius)
+        out = remesh(state.mesh, {"thickness": state.thickness}, p.hausd, self.size, p.hgrad,
+                     sizes)
+        info = {"remeshed": 1.0, "remesh_volume_error": out.volume_error,
+                "remesh_cortex_error": out.integral_errors.get("thickness", 0.0)}
+        return State(state.step, state.time, out.mesh, out.fields["thickness"], state.dt, info)

@@ -1,0 +1,204 @@
+"""One time step as a function ``state -> (next state, record)`` (section "System evolution").
+
+One step from ``t_n`` to ``t_{n+1} = t_n + Δt``:
+
+1. solve ``(U, ω, P)`` on ``x_n`` with ``T_n`` (the pressure is chosen so that the moved
+   surface encloses the volume the program prescribes at ``t_{n+1}``);
+2. thickness, semi-implicit ``eq:thickness_discrete``:
+   ``(T_{n+1} - T_n)/Δt = -T_{n+1} a:Δ_{n+1} - T_{n+1} k_d + v_p (1 - H_n T_{n+1})``,
+   with a:Δ and H projected onto the P2 nodes (the nodes move with the material, so this is
+   the material derivative); with ``thickness_diffusion`` D > 0 a backward-Euler diffusion
+   step ``(M + ΔtDK) T_{n+1} = M T*`` follows on the surface ``x_n`` (Lie splitting);
+3. geometry ``x_{n+1} = x_n + Δt U`` (``eq:geometry-update``); the director is reset to the new
+   normal, which the next solve recomputes from the geometry.
+
+The step size comes from :class:`~activeshell.solver.time_control.TimeControl`; the stop rules
+(furrow closed, cortex out of the thin-shell regime) from :class:`StopRule`. Everything the next
+step needs is in the :class:`~activeshell.solver.state.State`, so a run resumed from a
+checkpoint takes the same steps as one that was never interrupted.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+from pydantic import Field
+
+from activeshell.activity import ActivityPattern
+from activeshell.enums import StopReason, ThicknessScheme
+from activeshell.errors import ParameterError
+from activeshell.fem.diffusion import SurfaceDiffusion
+from activeshell.fem.projection import P2Projector
+from activeshell.fem.topology_cache import TopologyCache
+from activeshell.geometry.measures import enclosed_volume, surface_area
+from activeshell.geometry.mesh import SurfaceMesh
+from activeshell.model.parameters import Material
+from activeshell.settings import Settings
+from activeshell.solver.record import Snapshot, StepRecord, StepRow, measure
+from activeshell.solver.state import State
+from activeshell.solver.step import ShellSolver
+from activeshell.solver.time_control import TimeControl
+from activeshell.solver.volume import VolumeProgram
+
+
+class StopRule(Settings):
+    """When a run ends before ``t_end``."""
+
+    furrow_radius_below: float | None = Field(None, gt=0, description="stop when the furrow "
+                                              "radius falls below this")
+    thickness_curvature_above: float | None = Field(
+        None, gt=0, description="stop (status 'left_thin_shell_regime') when max T·κ exceeds "
+        "this; None: where the passive laws stop being dissipative, T·κ = 3/2 (rayleighian, "
+        "paper coupling, or any coupling with numerics.cross_curvature_limit) or 3/4 "
+        "(virtual_power with the symmetric coupling), docs/model.md §7.1")
+
+    def reason(self, row: StepRow, dissipative_limit: float) -> StopReason | None:
+        """Why the run stops at ``row`` (None: it goes on)."""
+        reason = None
+        if self.furrow_radius_below is not None and row.furrow_radius < self.furrow_radius_below:
+            reason = StopReason.FURROW_CLOSED
+        limit = self.thickness_curvature_above or dissipative_limit
+        if row.thickness_curvature_max > limit:
+            reason = StopReason.THIN_SHELL_LIMIT
+        return reason
+
+
+class Stepper:
+    """Advances a :class:`State` by one step: ``step(state) -> (next state, record)``.
+
+    ``furrow_plane = (axis, center)`` is the plane the furrow measures of the record are taken
+    on. The stepper holds only caches of the mesh connectivity, never run state."""
+
+    def __init__(self, solver: ShellSolver, activity: ActivityPattern, volume: VolumeProgram,
+                 control: TimeControl, stop: StopRule | None = None,
+                 furrow_plane=((0.0, 0.0, 1.0), (0.0, 0.0, 0.0))) -> None:
+        self.solver = solver
+        self.activity = activity
+        self.volume = volume
+        self.control = control
+        self.stop = stop or StopRule()
+        self.furrow_plane = furrow_plane
+        self._cache = TopologyCache()
+
+    @property
+    def material(self) -> Material:
+        return self.solver.material
+
+    def step(self, state: State) -> tuple[State, StepRecord]:
+        """Solve at ``state``, record it, and (unless the run stops here) update it.
+
+        At ``t_end`` the snapshot is solved with Δt = 0 (the instantaneous rates) and the
+        record says ``StopReason.T_END``; a record that stops the run has ``dt = 0`` and the
+        state is returned unchanged."""
+        t0 = time.perf_counter()
+        dt = self.control.step_size(state.time, state.dt)
+        final = self.control.is_final(dt)
+        snap = self.snapshot(state, 0.0 if final else dt)
+        if self.control.adaptive and state.step == 0 and not final:
+            # the first step of a run has no previous solve to size it: check it
+            safe = self.next_dt(snap, dt)
+            if safe < dt:
+                snap = self.snapshot(state, safe)
+        row = measure(snap, *self.furrow_plane, time.perf_counter() - t0)
+        reason = StopReason.T_END if final else self.stop.reason(
+            row, self.solver.terms.dissipative_limit)
+        if reason is not None:
+            return state, StepRecord(snap, replace(row, dt=0.0), reason)
+        return self.update(snap), StepRecord(snap, row)
+
+    def _operator(self, kind: type, mesh):
+        """The ``kind`` (P2Projector, SurfaceDiffusion) of ``mesh``'s topology, built once."""
+        return self._cache.get(kind, mesh, kind)
+
+    def snapshot(self, state: State, dt: float) -> Snapshot:
+        """Solve at ``state`` for a step of size ``dt`` (``dt = 0``: rate constraint only)."""
+        mesh = state.mesh
+        volume = enclosed_volume(mesh)
+        area = surface_area(mesh) * mesh.multiplicity
+        t1 = state.time + dt
+        if dt > 0:
+            target = self.volume.target(state.time, t1, volume, area)
+            rate = self.volume.rate(state.time, volume, area)
+            res = self.solver.solve(mesh, state.thickness, self.activity, volume_rate=rate,
+                                    volume_target=None if target is None else (target, dt))
+        else:
+            # final snapshot: the instantaneous rate the program prescribes
+            rate = self.volume.rate(state.time, volume, area)
+            res = self.solver.solve(mesh, state.thickness, self.activity, volume_rate=rate)
+        geo = res.geometry
+        div_q = res.strain_rates[..., 0] + res.strain_rates[..., 1]
+        nodal = self._operator(P2Projector, mesh)(
+            geo, np.stack([div_q, res.mean_curvature, res.max_curvature], axis=-1))
+        return Snapshot(state, res, dt, volume, area, nodal[:, 0], nodal[:, 1], nodal[:, 2])
+
+    def thickness_rate(self, snap: Snapshot) -> np.ndarray:
+        """``Ṫ = -T a:Δ - T k_d + v_p (1 - H T)`` at the nodes (eq:thickness)."""
+        T = snap.state.thickness
+        m = self.material
+        return (-T * snap.divergence - T * m.depolymerization
+                + m.polymerization * (1.0 - snap.mean_curvature * T))
+
+    def update(self, snap: Snapshot) -> State:
+        """Apply the thickness and geometry updates of the snapshot's step."""
+        state, dt = snap.state, snap.dt
+        thickness = self.new_thickness(snap)
+        mesh = state.mesh.with_nodes(state.mesh.nodes + dt * snap.result.velocity)
+        return replace(state, step=state.step + 1, time=state.time + dt, mesh=mesh,
+                       thickness=thickness, dt=self.next_dt(snap, dt), remeshed={})
+
+    def new_thickness(self, snap: Snapshot) -> np.ndarray:
+        """``T_{n+1}``: the local update, then the optional diffusion step."""
+        thickness = self.local_thickness(snap)
+        diffusivity = self.material.thickness_diffusion
+        if diffusivity > 0 and snap.dt > 0:
+            diffuse = self._operator(SurfaceDiffusion, snap.state.mesh)
+            thickness = diffuse(snap.result.geometry, thickness, snap.dt * diffusivity)
+        return thickness
+
+    def local_thickness(self, snap: Snapshot) -> np.ndarray:
+        """``T*`` from ``Ṫ = -λ T + v_p``, ``λ = a:Δ_{n+1} + k_d + v_p H_n``.
+
+        ``semi_implicit`` is eq:thickness_discrete, ``T_{n+1} = (T_n + Δt v_p)/(1 + Δt λ)``;
+        ``exponential`` integrates the same linear equation exactly over the step,
+        ``T_{n+1} = T_n e^{-λΔt} + v_p Δt φ(-λΔt)`` with ``φ(z) = (e^z - 1)/z`` — same data,
+        a smaller first-order error, and positive for any Δt.
+        """
+        state, dt, m = snap.state, snap.dt, self.material
+        lam = snap.divergence + m.depolymerization + m.polymerization * snap.mean_curvature
+        if self.control.thickness_scheme is ThicknessScheme.EXPONENTIAL:
+            z = -lam * dt
+            small = np.abs(z) < 1e-8
+            phi = np.where(small, 1.0 + 0.5 * z, np.expm1(z) / np.where(small, 1.0, z))
+            return state.thickness * np.exp(z) + dt * m.polymerization * phi
+        denom = 1.0 + dt * lam
+        if np.any(denom <= 0):
+            raise ParameterError(
+                f"time step {dt:g} too large at t = {state.time:g}: the semi-implicit thickness "
+                "update loses positivity (strong compression); reduce time.dt, use adaptive "
+                "steps or time.thickness_scheme = 'exponential'")
+        return (state.thickness + dt * m.polymerization) / denom
+
+    def next_dt(self, snap: Snapshot, dt: float) -> float:
+        c = self.control
+        if not c.adaptive:
+            return c.dt
+        rate = float(np.abs(self.thickness_rate(snap) / snap.state.thickness).max())
+        limits = [c.dt, 1.5 * max(dt, c.dt_min), c.cfl * mesh_distortion_time(
+            snap.state.mesh, snap.result.velocity), c.tension_cfl * snap.result.tension_time]
+        if rate > 0:
+            limits.append(c.max_thickness_change / rate)
+        return max(min(limits), c.dt_min)
+
+
+def mesh_distortion_time(mesh: SurfaceMesh, velocity: np.ndarray) -> float:
+    """``min |x_a - x_b| / |U_a - U_b|`` over the half-edges (corner to mid-edge node) of the
+    P2 mesh: the time in which the flow would move some node pair by its own distance."""
+    mid = mesh.n_vertices + np.arange(mesh.n_edges)
+    a = np.concatenate([mesh.edges[:, 0], mesh.edges[:, 1]])
+    b = np.concatenate([mid, mid])
+    length = np.linalg.norm(mesh.nodes[a] - mesh.nodes[b], axis=1)
+    rel = np.linalg.norm(velocity[a] - velocity[b], axis=1)
+    with np.errstate(divide="ignore"):
+        return float(np.min(np.where(rel > 0, length / rel, np.inf)))

@@ -1,0 +1,52 @@
+"""How large each time step is: fixed, or adaptive within stability and accuracy limits."""
+
+from __future__ import annotations
+
+from pydantic import Field, model_validator
+
+from activeshell.enums import ThicknessScheme
+from activeshell.settings import Settings
+
+
+class TimeControl(Settings):
+    """Fixed or adaptive time step (``dt`` is the fixed / largest step).
+
+    Adaptive steps take the largest Δt with ``|U_a - U_b| Δt <= cfl |x_a - x_b|`` on every
+    half-edge (the Lagrangian mesh cannot tangle; a rigid motion is free), ``Δt <= tension_cfl
+    · t_tension`` (stability of the explicit surface update under tension, docs/model.md §7.3)
+    and ``max|Ṫ/T| Δt <= max_thickness_change``, at most ``dt``, growing by at most 1.5× per
+    step and never below ``dt_min``.
+    """
+
+    dt: float = Field(0.02, gt=0, description="time step (maximum step if adaptive)")
+    t_end: float = Field(1.0, gt=0)
+    adaptive: bool = Field(False, description="limit dt by cfl and max_thickness_change")
+    cfl: float = Field(0.25, gt=0, le=1.0, description="max |U_a - U_b| dt / |x_a - x_b| over "
+                       "half-edges (adaptive)")
+    tension_cfl: float = Field(1.0, gt=0, description="dt / tension relaxation time, the "
+                               "explicit surface update's stability limit (adaptive; "
+                               "docs/model.md §7.3)")
+    max_thickness_change: float = Field(0.05, gt=0, lt=1.0,
+                                        description="max relative thickness change per step")
+    dt_min: float = Field(1e-6, gt=0)
+    thickness_scheme: ThicknessScheme = Field(
+        ThicknessScheme.SEMI_IMPLICIT,
+        description="eq:thickness_discrete, or its exact exponential form")
+
+    @model_validator(mode="after")
+    def _step_fits(self):
+        if self.dt > self.t_end:
+            raise ValueError(f"dt = {self.dt} is larger than t_end = {self.t_end}")
+        return self
+
+    def step_size(self, time: float, proposed: float) -> float:
+        """The step to take at ``time`` (clipped so that ``t_end`` is hit exactly)."""
+        remaining = self.t_end - time
+        dt = min(proposed, remaining)
+        if remaining - dt < 1e-9 * self.dt:
+            dt = remaining
+        return dt
+
+    def is_final(self, dt: float) -> bool:
+        """``t_end`` has been reached: the step left is round-off."""
+        return dt <= 1e-12 * self.dt
