@@ -27,7 +27,7 @@ from activeshell.geometry.generate import flat_patch
 from activeshell.geometry.measures import surface_centroid
 from activeshell.geometry.normals import nodal_normals
 from activeshell.geometry.symmetry import SymmetryPlane
-from activeshell.io.config import Config, load_config
+from activeshell.io.config import Config, load_config, load_run_config
 from activeshell.io.run import RunDirectory, load_checkpoint, read_manifest
 from activeshell.model.parameters import Material
 from activeshell.observers import Callbacks, Progress, RowCollector, RunWriter, ThinShellWarning
@@ -220,7 +220,7 @@ def resume(path: str | Path, progress: bool | None = None) -> RunSummary:
     if status in FINISHED:
         raise RunDirectoryError(f"{path} has finished (status {status!r}); nothing to resume")
     run_dir = RunDirectory(path)
-    config = load_config(run_dir.path / "config.toml")
+    config = load_run_config(run_dir.path / "config.toml")
     ckpt = run_dir.latest_checkpoint()
     sim = Simulation(config)
     state = sim.initial_state() if ckpt is None else load_checkpoint(ckpt)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from activeshell.io.config import load_config
+from activeshell.io.config import load_run_config
 
 #: (columns, axis label, legend labels) of the standard panels
 PANELS = [
@@ -41,7 +41,7 @@ def read_timeseries(run_dir: str | Path) -> dict[str, np.ndarray]:
 def _title(run_dir: Path) -> str:
     """The run's name and its key parameters, from its resolved config."""
     try:
-        cfg = load_config(run_dir / "config.toml")
+        cfg = load_run_config(run_dir / "config.toml")
     except Exception:  # noqa: BLE001 - a title is not worth failing a plot for
         return run_dir.name
     act = cfg.activity

@@ -321,6 +321,34 @@ def load_config(path: str | Path, overrides: list[str] | None = None) -> Config:
     return config
 
 
+def load_run_config(path: str | Path) -> Config:
+    """The resolved configuration a run directory holds (``RUN_DIR/config.toml``).
+
+    Runs written before ``[activity]`` became a union of kinds hold every kind's keys, filled
+    with defaults: the keys of other kinds are dropped, and the division plane they described
+    (``axis``, ``center``) becomes ``output.furrow_axis`` / ``furrow_center``, so that such a
+    run resumes and plots as before."""
+    data = read_config_data(path)
+    _upgrade_activity(data)
+    return parse_config(data, str(path))
+
+
+def _upgrade_activity(data: dict) -> None:
+    activity = data.get("activity")
+    if not isinstance(activity, dict):
+        return
+    cls = ACTIVITY_KINDS.get(activity.get("kind", "uniform"))
+    if cls is None:
+        return
+    foreign = [key for key in activity if key not in cls.model_fields]
+    output = data.setdefault("output", {})
+    for key, target in (("axis", "furrow_axis"), ("center", "furrow_center")):
+        if key in foreign:
+            output.setdefault(target, activity[key])
+    for key in foreign:
+        del activity[key]
+
+
 def _resolve_paths(data: dict, base: Path) -> None:
     """Make a relative ``geometry.path`` absolute against ``base``."""
     geometry = data.get("geometry")

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from activeshell.io.config import Config, load_config
+from activeshell.io.config import Config, load_run_config
 from activeshell.io.fields import read_frame
 from activeshell.io.run import read_manifest
 
@@ -118,7 +118,7 @@ def read_run(path: str | Path) -> RunResults:
 
     path = Path(path)
     manifest = read_manifest(path)
-    config = load_config(path / "config.toml")
+    config = load_run_config(path / "config.toml")
     frames = []
     for file in sorted(path.glob("fields_*.h5")):
         with h5py.File(file, "r") as f:

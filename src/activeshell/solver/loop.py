@@ -70,8 +70,7 @@ def run_loop(stepper: Stepper, state: State, transforms: tuple[Transform, ...] =
                 o.recorded(record)
             if record.stop is not None:
                 break
-            following = _transform(following, record, transforms, observers)
-            state = following
+            state = _transform(following, record, transforms, observers)
             for o in observers:
                 o.advanced(state, record)
     except KeyboardInterrupt:
@@ -82,11 +81,12 @@ def run_loop(stepper: Stepper, state: State, transforms: tuple[Transform, ...] =
         for o in observers:
             o.failed(exc, record)
         raise
+    else:
+        for o in observers:
+            o.finished(state, record)
     finally:
         for o in observers:
             o.close()
-    for o in observers:
-        o.finished(state, record)
     return state, record
 
 

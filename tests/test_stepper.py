@@ -1,0 +1,127 @@
+"""The step as a pure function, the declared time-series schema, one source per parameter."""
+
+import csv
+
+import numpy as np
+import pytest
+
+from activeshell.activity import ACTIVITY_KINDS, make_activity
+from activeshell.enums import Outcome, RunStatus, StopReason
+from activeshell.io.config import (
+    Config,
+    MaterialConfig,
+    NumericsConfig,
+    load_config,
+    load_run_config,
+    parse_config,
+)
+from activeshell.model.parameters import Material, Terms
+from activeshell.simulation import Simulation
+from activeshell.solver.loop import Observer, run_loop
+from activeshell.solver.record import COLUMNS
+from activeshell.solver.time_control import TimeControl
+
+BAND = ["geometry.h=0.25", "time.t_end=0.06", "output.progress=false"]
+
+
+def _band():
+    return Simulation(load_config("examples/cytokinesis_eighth.toml", BAND))
+
+
+def test_step_is_a_pure_function_of_the_state():
+    # the same state stepped twice gives the same record and the same next state, bit for bit,
+    # and is left untouched: nothing the next step needs lives in the stepper
+    sim = _band()
+    state = sim.initial_state()
+    nodes, thickness = state.mesh.nodes.copy(), state.thickness.copy()
+    first, rec1 = sim.stepper.step(state)
+    second, rec2 = sim.stepper.step(state)
+    row1, row2 = rec1.row.as_dict(), rec2.row.as_dict()
+    row1.pop("wall_time"), row2.pop("wall_time")
+    assert row1 == row2
+    assert np.array_equal(first.mesh.nodes, second.mesh.nodes)
+    assert np.array_equal(first.thickness, second.thickness) and first.dt == second.dt
+    assert np.array_equal(state.mesh.nodes, nodes) and np.array_equal(state.thickness, thickness)
+    assert first.step == 1 and first.time == rec1.row.dt
+
+
+def test_loop_calls_the_observers_in_the_documented_order():
+    sim = _band()
+    calls = []
+
+    class Log(Observer):
+        def started(self, state):
+            calls.append("started")
+
+        def recorded(self, record):
+            calls.append("recorded")
+
+        def advanced(self, state, record):
+            calls.append("advanced")
+
+        def finished(self, state, record):
+            calls.append(f"finished:{record.stop}")
+
+        def close(self):
+            calls.append("close")
+
+    last, record = run_loop(sim.stepper, sim.initial_state(), (), (Log(),))
+    steps = last.step
+    assert calls == ["started", *["recorded", "advanced"] * steps, "recorded",
+                     "finished:t_end", "close"]
+    assert record.stop is StopReason.T_END and record.row.dt == 0.0
+    assert last.time == pytest.approx(0.06, abs=1e-12)
+
+
+def test_time_series_columns_are_the_declared_schema(tmp_path):
+    _band().run(tmp_path / "run", progress=False)
+    with (tmp_path / "run" / "timeseries.csv").open() as f:
+        header = next(csv.reader(f))
+    assert tuple(header) == COLUMNS
+    assert "P_turnover" in COLUMNS and "P_active_bending" in COLUMNS  # declared term sums
+
+
+def test_a_stop_reason_names_its_run_status_and_sweep_outcome():
+    assert StopReason.T_END.status is RunStatus.COMPLETED
+    assert StopReason.FURROW_CLOSED.status is RunStatus.COMPLETED
+    assert StopReason.THIN_SHELL_LIMIT.status is RunStatus.LEFT_THIN_SHELL_REGIME
+    assert [r.outcome for r in StopReason] == [Outcome.OPEN_AT_T_END, Outcome.DIVIDED,
+                                                Outcome.THIN_SHELL_LIMIT]
+    assert {s for s in RunStatus if s.finished} == {RunStatus.COMPLETED,
+                                                    RunStatus.LEFT_THIN_SHELL_REGIME}
+
+
+def test_config_keys_share_the_runtime_parameters_defaults_and_bounds():
+    # one declaration per parameter: the file's keys carry the runtime objects' fields
+    assert Config.model_fields["time"].annotation is TimeControl
+    pairs = [(MaterialConfig, Material, ("viscosity", "depolymerization", "polymerization",
+                                         "thickness_diffusion")),
+             (NumericsConfig, Material, ("shear_penalty",)),
+             (NumericsConfig, Terms, ("coupling", "cross_curvature_limit"))]
+    for section, runtime, names in pairs:
+        for name in names:
+            a, b = section.model_fields[name], runtime.model_fields[name]
+            assert (a.default, a.metadata, a.description) == (b.default, b.metadata,
+                                                              b.description), name
+    cfg = Config()
+    assert cfg.material_parameters() == Material() and cfg.terms() == Terms()
+
+
+@pytest.mark.parametrize("kind", sorted(ACTIVITY_KINDS))
+def test_every_registered_activity_kind_is_a_config_section(kind):
+    # the [activity] union is generated from the registry: each kind parses with its defaults
+    # and equals the pattern built in Python
+    cfg = parse_config({"activity": {"kind": kind}})
+    assert type(cfg.activity) is ACTIVITY_KINDS[kind]
+    assert cfg.activity == make_activity(kind)
+
+
+def test_a_run_directory_written_before_the_activity_union_still_loads(tmp_path):
+    # older runs wrote every kind's keys; the band plane of a uniform run was the furrow plane
+    path = tmp_path / "config.toml"
+    path.write_text('[activity]\nkind = "uniform"\nbasal = 1.0\noveractivity = 20.0\n'
+                    'width = 0.15\naxis = [0.0, 0.0, 1.0]\ncenter = [0.1, 0.0, 0.0]\n')
+    cfg = load_run_config(path)
+    assert cfg.activity == make_activity("uniform", basal=1.0)
+    assert cfg.output.furrow_center == (0.1, 0.0, 0.0)
+    assert cfg.output.furrow_axis == (0.0, 0.0, 1.0)
