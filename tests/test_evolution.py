@@ -36,15 +36,20 @@ def _hypo(overrides):
     return rows, t, V, T, R, ode
 
 
-@pytest.mark.parametrize("formulation", ["rayleighian", "virtual_power"])
+@pytest.mark.parametrize("formulation,update", [("rayleighian", "explicit"),
+                                                ("virtual_power", "explicit"),
+                                                ("rayleighian", "linearly_implicit")])
 @pytest.mark.parametrize("dt,scheme", [(0.02, "semi_implicit"), (0.05, "exponential")])
-def test_hypo_osmotic_shock_follows_the_thickness_ode(dt, scheme, formulation):
+def test_hypo_osmotic_shock_follows_the_thickness_ode(dt, scheme, formulation, update):
     # The error is the time discretisation of the thickness update: the same scheme applied to
     # the scalar ODE predicts 0.22 % (semi-implicit, dt = 0.02) and 0.16 % (exponential,
     # dt = 0.05); with the paper's semi-implicit scheme at the example's dt = 0.05 it is 0.55 %.
     # The expansion is imposed by the volume program, so eq:ode_T holds in both formulations
+    # and under both geometry updates (the implicit tension term changes the pressure of a
+    # uniform expansion, not its velocity)
     rows, t, V, T, R, ode = _hypo([f"time.dt={dt}", f'time.thickness_scheme="{scheme}"',
-                                   f'model.formulation="{formulation}"'])
+                                   f'model.formulation="{formulation}"',
+                                   f'time.geometry_update="{update}"'])
     err_T = np.abs(T / ode.sol(t)[0] - 1).max()
     err_V = np.abs(V / (4 / 3 * np.pi * R(t) ** 3) - 1).max()
     spread = max(r["radius_spread"] for r in rows)
@@ -73,14 +78,15 @@ def test_volume_programs_are_followed_exactly(mode, formula, expected):
 
 
 def _growth_rate(zeta: float, diffusion: float = 0.0,
-                 formulation: str = "rayleighian") -> float:
+                 formulation: str = "rayleighian", geometry_update: str = "explicit") -> float:
     cfg = parse_config({
         "model": {"formulation": formulation},
         "geometry": {"shape": "flat_patch", "size": [1.0, 0.5], "h": 0.1},
         "material": {"initial_thickness": "0.02*(1 + 1e-3*cos(pi*x))",
                      "thickness_diffusion": diffusion},
         "activity": {"kind": "uniform", "basal": zeta}, "volume": {"mode": "none"},
-        "time": {"dt": 0.004, "t_end": 0.4}, "output": {"progress": False}})
+        "time": {"dt": 0.004, "t_end": 0.4, "geometry_update": geometry_update},
+        "output": {"progress": False}})
     times, amps = [], []
 
     def amplitude(rec, row):
@@ -115,6 +121,17 @@ def test_flat_sheet_thickness_instability_threshold(formulation):
         exact = sigma(z)
         assert s == pytest.approx(exact, rel=0.05), f"ζ = {z}: σ = {s:.4f}, theory {exact}"
     assert rates[1] < 0 < rates[2]
+
+
+def test_flat_sheet_growth_rate_is_the_same_under_the_linearly_implicit_update():
+    # a flow along x alone has no second variation of area (d²(dA) = 2 t11 t22 - 2 t12 t21
+    # = 0, docs/model.md §7.4), so the implicit update must measure the same rate, on both
+    # sides of the threshold, and the theory within the 5 % of the test above
+    sigma, zetas = FLAT_SHEET["rayleighian"]
+    for zeta in zetas[1:3]:
+        implicit = _growth_rate(zeta, geometry_update="linearly_implicit")
+        assert implicit == pytest.approx(_growth_rate(zeta), rel=1e-9)
+        assert implicit == pytest.approx(sigma(zeta), rel=0.05)
 
 
 @pytest.mark.parametrize("formulation", sorted(FLAT_SHEET))

@@ -30,6 +30,13 @@ class ThicknessScheme(StrEnum):
     EXPONENTIAL = "exponential"
 
 
+class GeometryUpdate(StrEnum):
+    """How the surface moves over a step (eq:geometry-update)."""
+
+    EXPLICIT = "explicit"                    # x + Δt U, U solved on x (the paper's scheme)
+    LINEARLY_IMPLICIT = "linearly_implicit"  # the tension's load taken on x + Δt U, to first order
+
+
 class VolumeMode(StrEnum):
     """How the cell volume is driven (eq:Lagrangian-volume-change)."""
 

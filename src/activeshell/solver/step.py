@@ -28,8 +28,14 @@ from activeshell.geometry.normals import edge_frames, nodal_normals
 from activeshell.model.constitutive import invariants, max_principal_curvature
 from activeshell.model.diagnostics import dissipation_and_power
 from activeshell.model.kinematics import build_kinematics
-from activeshell.model.operator import element_loads, element_matrices, point_model
+from activeshell.model.operator import (
+    ACTIVE_TERMS,
+    element_loads,
+    element_matrices,
+    point_model,
+)
 from activeshell.model.parameters import Material, Terms
+from activeshell.model.tension_stiffness import isotropic_tension, tension_stiffness
 from activeshell.solver.constraints import (
     DofLayout,
     admissible_rigid_modes,
@@ -167,7 +173,8 @@ class ShellSolver:
             m, self.terms.symmetric, self.linear, self.planar))
 
     def solve(self, mesh, thickness, activity, volume_rate: float | None = 0.0,
-              volume_target: tuple[float, float] | None = None) -> StepResult:
+              volume_target: tuple[float, float] | None = None,
+              implicit_dt: float = 0.0) -> StepResult:
         """Solve ``(U, ω, P)`` on ``mesh`` for nodal ``thickness`` and ``activity``.
 
         ``volume_rate`` is the imposed dV/dt of the whole cell (0: conserved volume; None: no
@@ -175,13 +182,18 @@ class ShellSolver:
         moved surface ``x + dt U`` encloses exactly the whole-cell volume V (used by the time
         stepper so that a volume program is followed without drift); ``volume_rate`` is then
         only used for ``pressure_rate``, the multiplier of the instantaneous constraint.
+
+        ``implicit_dt`` > 0 evaluates the active tension's load on the surface moved by
+        ``implicit_dt U`` (to first order: the tension stiffness of
+        :mod:`activeshell.model.tension_stiffness` enters the operator), the linearly implicit
+        surface update. The diagnostics stay those of the laws on the current surface.
         """
         timings: dict[str, float] = {}
         with _timed(timings, "geometry"):
             d = self._discretise(mesh, thickness, activity, volume_rate)
             thinness = _check_thin(d.T, d.H, d.G, self.thin_check == "error")
         with _timed(timings, "assemble"):
-            system = self._assemble(d)
+            system = self._assemble(d, implicit_dt)
         with _timed(timings, "constraints"):
             modes, fixed = self._constrain(d, system)
         rhs = np.stack([-system.f, system.g], axis=1)
@@ -219,11 +231,16 @@ class ShellSolver:
         return _Discretisation(mesh, topo, geo, d_edges, frames, kin.B, geo.interpolate(T_nodes),
                                geo.interpolate(zeta_nodes), kin.curvature, H, G)
 
-    def _assemble(self, d: _Discretisation) -> _System:
+    def _assemble(self, d: _Discretisation, implicit_dt: float = 0.0) -> _System:
         """Element matrices and loads of the formulation, and the volume-flux vector g."""
         topo, geo = d.topo, d.geo
         pm = point_model(d.T, d.zeta, d.curvature, self.material, self.terms)
         K_e = element_matrices(d.B, geo.weights, pm.stiffness, topo.work)
+        if implicit_dt > 0:
+            tension = isotropic_tension({name: sigma for name, sigma in pm.active.items()
+                                         if ACTIVE_TERMS[name][0] == "N"})
+            if tension is not None:
+                K_e[:, :18, :18] += implicit_dt * tension_stiffness(geo, tension)
         f_e = element_loads(d.B, geo.weights, pm.sigma_active) if pm.active else None
         g_e = np.zeros((d.mesh.n_elements, 24))
         g_e[:, :18] = np.einsum("eq,qa,eqc->eac", geo.weights, geo.p2,

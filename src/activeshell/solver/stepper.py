@@ -122,7 +122,8 @@ class Stepper:
             target = self.volume.target(state.time, t1, volume, area)
             rate = self.volume.rate(state.time, volume, area)
             res = self.solver.solve(mesh, state.thickness, self.activity, volume_rate=rate,
-                                    volume_target=None if target is None else (target, dt))
+                                    volume_target=None if target is None else (target, dt),
+                                    implicit_dt=dt if self.control.implicit_geometry else 0.0)
         else:
             # final snapshot: the instantaneous rate the program prescribes
             rate = self.volume.rate(state.time, volume, area)
@@ -186,7 +187,9 @@ class Stepper:
             return c.dt
         rate = float(np.abs(self.thickness_rate(snap) / snap.state.thickness).max())
         limits = [c.dt, 1.5 * max(dt, c.dt_min), c.cfl * mesh_distortion_time(
-            snap.state.mesh, snap.result.velocity), c.tension_cfl * snap.result.tension_time]
+            snap.state.mesh, snap.result.velocity)]
+        if not c.implicit_geometry:
+            limits.append(c.tension_cfl * snap.result.tension_time)
         if rate > 0:
             limits.append(c.max_thickness_change / rate)
         return max(min(limits), c.dt_min)

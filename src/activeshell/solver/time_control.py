@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pydantic import Field, model_validator
 
-from activeshell.enums import ThicknessScheme
+from activeshell.enums import GeometryUpdate, ThicknessScheme
 from activeshell.settings import Settings
 
 
@@ -15,8 +15,13 @@ class TimeControl(Settings):
     half-edge (the Lagrangian mesh cannot tangle; a rigid motion is free), ``Δt <= tension_cfl
     · t_tension`` (stability of the explicit surface update under tension, docs/model.md §7.3)
     and ``max|Ṫ/T| Δt <= max_thickness_change``, at most ``dt``, growing by at most 1.5× per
-    step and never below ``dt_min``.
+    step and never below ``dt_min``. With the linearly implicit geometry update the tension
+    limit does not apply.
     """
+
+    @property
+    def implicit_geometry(self) -> bool:
+        return self.geometry_update is GeometryUpdate.LINEARLY_IMPLICIT
 
     dt: float = Field(0.02, gt=0, description="time step (maximum step if adaptive)")
     t_end: float = Field(1.0, gt=0)
@@ -32,6 +37,10 @@ class TimeControl(Settings):
     thickness_scheme: ThicknessScheme = Field(
         ThicknessScheme.SEMI_IMPLICIT,
         description="eq:thickness_discrete, or its exact exponential form")
+    geometry_update: GeometryUpdate = Field(
+        GeometryUpdate.EXPLICIT, description="explicit x + Δt U (the paper's), or linearly "
+        "implicit in the active tension, which lifts the tension step limit (docs/model.md "
+        "§7.4)")
 
     @model_validator(mode="after")
     def _step_fits(self):

@@ -1,0 +1,62 @@
+"""The linearly implicit surface update: the tension stiffness is the Hessian of ∫τ dA, leaves
+rest states alone, and lifts the explicit update's step limit (docs/model.md §7.4)."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from conftest import PAPER, sphere_mesh
+
+import activeshell as ash
+from activeshell.fem.element_geometry import element_geometry
+from activeshell.geometry.measures import surface_area
+from activeshell.model.tension_stiffness import tension_stiffness
+
+
+def _global(mesh, K_e):
+    dofs = (3 * mesh.triangles[:, :, None] + np.arange(3)).reshape(-1, 18)
+    rows = np.repeat(dofs, 18, axis=1).ravel()
+    cols = np.tile(dofs, (1, 18)).ravel()
+    n = 3 * mesh.n_nodes
+    return sp.coo_matrix((K_e.ravel(), (rows, cols)), shape=(n, n)).tocsr()
+
+
+def test_tension_stiffness_is_the_hessian_of_the_discrete_area():
+    # τ = 1: uᵀ K_τ v is the mixed second derivative of the (quadrature) area of the P2
+    # surface. Central differences converge to it as h² (measured error 5.5e-2 then 5.5e-4,
+    # relative 7e-6): the formula is the exact Hessian, not an approximation of it
+    mesh = ash.ellipsoid((1.2, 1.0, 0.8), 0.3)
+    geo = element_geometry(mesh, 4)
+    K = _global(mesh, tension_stiffness(geo, np.ones(geo.weights.shape)))
+    rng = np.random.default_rng(0)
+    a, b = rng.standard_normal((2, mesh.n_nodes, 3))
+    exact = a.ravel() @ (K @ b.ravel())
+    errors = []
+    for h in (1e-3, 1e-4):
+        def area(s, t):
+            return surface_area(mesh, mesh.nodes + s * a + t * b)
+        fd = (area(h, h) - area(h, -h) - area(-h, h) + area(-h, -h)) / (4 * h * h)
+        errors.append(abs(fd - exact))
+    assert 50 < errors[0] / errors[1] < 200
+    assert errors[1] < 2e-5 * abs(exact)
+    assert abs(K - K.T).max() < 1e-12 * abs(K).max()
+    # a translation changes no area to any order: it is in the kernel
+    shift = np.tile([0.3, -0.2, 0.5], mesh.n_nodes)
+    assert np.abs(K @ shift).max() < 1e-12 * abs(K).max()
+
+
+@pytest.mark.parametrize("formulation", ["rayleighian", "virtual_power"])
+def test_implicit_tension_leaves_the_rest_state_unchanged(formulation):
+    # the added term is Δt K_τ U: it vanishes with U, so the sphere at rest keeps its pressure.
+    # The discrete sphere (h = 0.2) has a spurious flow of 9e-5 (6.5e-6 at h = 0.1); the
+    # implicit term can only damp it, and moves the pressure by 1.2e-8 (relative), far below
+    # its discretisation error (test_sphere_pressure)
+    mesh = sphere_mesh(0.2)
+    terms = ash.Terms(formulation=formulation)
+    solver = ash.ShellSolver(PAPER, terms)
+    T = PAPER.steady_thickness(1.0)
+    explicit = solver.solve(mesh, T, 2.0)
+    implicit = solver.solve(mesh, T, 2.0, implicit_dt=0.05)
+    spurious = np.abs(explicit.velocity).max()
+    assert spurious < 2e-4
+    assert np.abs(implicit.velocity).max() <= spurious
+    assert implicit.pressure == pytest.approx(explicit.pressure, rel=1e-7)
