@@ -60,6 +60,20 @@ def test_hypo_osmotic_shock_follows_the_thickness_ode(dt, scheme, formulation, u
     assert V[-1] / V[0] == pytest.approx((1.442) ** 3, rel=2e-3)  # the cell swells 3×
 
 
+def test_conservative_thickness_update_is_within_the_hypo_target():
+    # T dA is carried with the surface exactly (J from the two P2 surfaces), so only the
+    # polymerisation term's H is held at H_n over a step. Measured max errors against eq:ode_T
+    # at h = 0.1: 1.66e-3, 4.77e-4, 1.51e-4, 5.4e-5 for dt = 0.1, 0.05, 0.025, 0.0125 (observed
+    # order 1.8, 1.7, 1.5: better than first order, not second). The 0.05 % target at the
+    # example's dt = 0.05 holds; the exponential scheme gives 0.16 % there
+    errors = []
+    for dt in (0.05, 0.025):
+        rows, t, V, T, R, ode = _hypo([f"time.dt={dt}", 'time.thickness_scheme="conservative"'])
+        errors.append(np.abs(T / ode.sol(t)[0] - 1).max())
+    assert errors[0] < 5e-4, f"thickness error {errors[0]:.2e}"
+    assert errors[1] < 0.4 * errors[0], f"errors {errors}: no better than first order"
+
+
 @pytest.mark.parametrize("mode,formula,expected", [
     ("conserved", None, lambda t, V0: V0),
     ("rate", "0.3*cos(t)", lambda t, V0: V0 + 0.3 * np.sin(t)),

@@ -28,6 +28,7 @@ class ThicknessScheme(StrEnum):
 
     SEMI_IMPLICIT = "semi_implicit"
     EXPONENTIAL = "exponential"
+    CONSERVATIVE = "conservative"  # T dA carried exactly with the moving surface
 
 
 class GeometryUpdate(StrEnum):

@@ -33,6 +33,22 @@ def nodal_normals(mesh) -> np.ndarray:
     return acc / np.linalg.norm(acc, axis=1, keepdims=True)
 
 
+def nodal_area_ratio(mesh, new_nodes: np.ndarray) -> np.ndarray:
+    """``dA(new) / dA(old)`` at every P2 node, ``(n_nodes,)``: the ratio of the P2 area
+    elements ``|x_,1 × x_,2|`` at the node, averaged over the elements sharing it.
+
+    The nodes move with the material, so this is the Jacobian ``J`` of the motion between the
+    two surfaces, ``d ln J/dt = a:Δ`` (used for the conservative thickness update)."""
+    dphi = p2_gradients(P2_NODES_BARY)                     # (6 nodes, 6 basis, 2)
+    areas = []
+    for nodes in (mesh.nodes, new_nodes):
+        jac = np.einsum("nak,eai->enik", dphi, nodes[mesh.triangles])
+        areas.append(np.linalg.norm(np.cross(jac[..., 0], jac[..., 1]), axis=-1))
+    ratio = np.zeros(mesh.n_nodes)
+    np.add.at(ratio, mesh.triangles.ravel(), (areas[1] / areas[0]).ravel())
+    return ratio / np.bincount(mesh.triangles.ravel(), minlength=mesh.n_nodes)
+
+
 def _project_on_planes(mesh, vectors: np.ndarray) -> None:
     tol = plane_tolerance(mesh.nodes)
     for plane in mesh.symmetry_planes:

@@ -34,6 +34,7 @@ from activeshell.fem.projection import P2Projector
 from activeshell.fem.topology_cache import TopologyCache
 from activeshell.geometry.measures import enclosed_volume, surface_area
 from activeshell.geometry.mesh import SurfaceMesh
+from activeshell.geometry.normals import nodal_area_ratio
 from activeshell.model.parameters import Material
 from activeshell.settings import Settings
 from activeshell.solver.record import Snapshot, StepRecord, StepRow, measure
@@ -144,14 +145,18 @@ class Stepper:
     def update(self, snap: Snapshot) -> State:
         """Apply the thickness and geometry updates of the snapshot's step."""
         state, dt = snap.state, snap.dt
-        thickness = self.new_thickness(snap)
         mesh = state.mesh.with_nodes(state.mesh.nodes + dt * snap.result.velocity)
+        thickness = self.new_thickness(snap, mesh)
         return replace(state, step=state.step + 1, time=state.time + dt, mesh=mesh,
                        thickness=thickness, dt=self.next_dt(snap, dt), remeshed={})
 
-    def new_thickness(self, snap: Snapshot) -> np.ndarray:
-        """``T_{n+1}``: the local update, then the optional diffusion step."""
-        thickness = self.local_thickness(snap)
+    def new_thickness(self, snap: Snapshot, moved: SurfaceMesh) -> np.ndarray:
+        """``T_{n+1}`` on the ``moved`` surface: the local update, then the optional diffusion
+        step."""
+        if self.control.thickness_scheme is ThicknessScheme.CONSERVATIVE:
+            thickness = self.conservative_thickness(snap, moved)
+        else:
+            thickness = self.local_thickness(snap)
         diffusivity = self.material.thickness_diffusion
         if diffusivity > 0 and snap.dt > 0:
             diffuse = self._operator(SurfaceDiffusion, snap.state.mesh)
@@ -181,6 +186,23 @@ class Stepper:
                 "steps or time.thickness_scheme = 'exponential'")
         return (state.thickness + dt * m.polymerization) / denom
 
+    def conservative_thickness(self, snap: Snapshot, moved: SurfaceMesh) -> np.ndarray:
+        """``T_{n+1}`` from the cortex per material area, ``Θ = T J`` (J = dA/dA_n):
+
+        ``Θ' = -μ Θ + v_p J(t)``, ``μ = k_d + v_p H_n``, is eq:thickness without its
+        divergence term, because ``J' = J a:Δ`` exactly. J comes from the two surfaces
+        (:func:`~activeshell.geometry.normals.nodal_area_ratio`), taken linear over the step,
+        and the linear equation is integrated exactly:
+        ``Θ_{n+1} = T_n e^{-μΔt} + v_p Δt (φ1(-μΔt) + (J_{n+1} - 1) φ2(-μΔt))``.
+        The stretching of the surface is thus carried to round-off at any Δt; what remains is
+        the first-order error of holding H at H_n over the step."""
+        state, dt, m = snap.state, snap.dt, self.material
+        J = nodal_area_ratio(state.mesh, moved.nodes)
+        z = -(m.depolymerization + m.polymerization * snap.mean_curvature) * dt
+        phi1, phi2 = _phi(z)
+        theta = state.thickness * np.exp(z) + m.polymerization * dt * (phi1 + (J - 1.0) * phi2)
+        return theta / J
+
     def next_dt(self, snap: Snapshot, dt: float) -> float:
         c = self.control
         if not c.adaptive:
@@ -193,6 +215,15 @@ class Stepper:
         if rate > 0:
             limits.append(c.max_thickness_change / rate)
         return max(min(limits), c.dt_min)
+
+
+def _phi(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``φ1(z) = (e^z - 1)/z`` and ``φ2(z) = (e^z - 1 - z)/z²``, by series where z is small."""
+    small = np.abs(z) < 1e-3
+    safe = np.where(small, 1.0, z)
+    phi1 = np.where(small, 1.0 + z / 2 + z * z / 6, np.expm1(safe) / safe)
+    phi2 = np.where(small, 0.5 + z / 6 + z * z / 24, (np.expm1(safe) - safe) / (safe * safe))
+    return phi1, phi2
 
 
 def mesh_distortion_time(mesh: SurfaceMesh, velocity: np.ndarray) -> float:

@@ -36,7 +36,8 @@ class TimeControl(Settings):
     dt_min: float = Field(1e-6, gt=0)
     thickness_scheme: ThicknessScheme = Field(
         ThicknessScheme.SEMI_IMPLICIT,
-        description="eq:thickness_discrete, or its exact exponential form")
+        description="eq:thickness_discrete, its exact exponential form, or 'conservative': "
+        "T dA carried exactly with the moving surface (docs/running.md)")
     geometry_update: GeometryUpdate = Field(
         GeometryUpdate.EXPLICIT, description="explicit x + Δt U (the paper's), or linearly "
         "implicit in the active tension, which lifts the tension step limit (docs/model.md "
