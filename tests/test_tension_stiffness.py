@@ -60,3 +60,30 @@ def test_implicit_tension_leaves_the_rest_state_unchanged(formulation):
     assert spurious < 2e-4
     assert np.abs(implicit.velocity).max() <= spurious
     assert implicit.pressure == pytest.approx(explicit.pressure, rel=1e-7)
+
+
+@pytest.mark.slow
+def test_cytokinesis_band_is_stable_at_large_steps_under_the_implicit_update():
+    # the shipped cytokinesis case at fixed steps, remeshing every 0.05 time units. Explicit at
+    # Δt = 0.02 blows up near t = 0.6 (largest speed 0.23 -> 2.4, 9× the converged one); the
+    # linearly implicit update at Δt = 0.02 stays within 4.8 % of the Δt = 0.0025 run for
+    # t in [0.2, 1] (first order; 25 % at t = 0, where the band switches on and the first step
+    # cannot resolve the fast relaxation). Benchmarks/implicit_stability.py runs it to t = 3.7.
+    from activeshell.io.config import load_config
+    from activeshell.simulation import Simulation
+
+    def run(dt, update):
+        sets = [f"time.dt={dt}", "time.adaptive=false", "time.t_end=1.0",
+                f'time.geometry_update="{update}"', f"remeshing.every={round(0.05 / dt)}",
+                "output.progress=false"]
+        rows = Simulation(load_config("examples/cytokinesis_eighth.toml", sets)).run(
+            None, progress=False).rows
+        return (np.array([r["time"] for r in rows]), np.array([r["max_speed"] for r in rows]))
+
+    t_ref, u_ref = run(0.0025, "linearly_implicit")
+    t, u = run(0.02, "linearly_implicit")
+    window = t >= 0.2
+    gap = np.abs(u[window] / np.interp(t[window], t_ref, u_ref) - 1)
+    assert gap.max() < 0.05, f"largest-speed gap {gap.max():.3f}"
+    t_ex, u_ex = run(0.02, "explicit")
+    assert u_ex.max() > 3 * u_ref[t_ref >= 0.2].max()
