@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from activeshell.activity import GaussianBand
+from activeshell.activity import ActivityPattern, GaussianBand
 from activeshell.enums import RunStatus, StopReason
 from activeshell.errors import ParameterError, RunDirectoryError
 from activeshell.formula import Formula
@@ -111,15 +111,19 @@ class Simulation:
         n = config.numerics
         self.material = config.material_parameters()
         self.terms = config.terms()
-        self.activity = config.activity
         self.control = config.time
         self.solver = ShellSolver(self.material, self.terms, n.solver, n.quadrature_degree,
                                   planar=config.geometry.shape == "flat_patch",
                                   thin_check="warn")
-        self.stepper = Stepper(self.solver, self.activity,
+        self.stepper = Stepper(self.solver, config.activity,
                                make_volume_program(config.volume.mode, config.volume.formula),
                                self.control, config.stop, furrow_plane(config))
         self.remesher = Remesher(config.remeshing, config.geometry.h)
+
+    @property
+    def activity(self) -> ActivityPattern:
+        """The activity pattern the steps use (the band centred once the mesh is known)."""
+        return self.stepper.activity
 
     @classmethod
     def from_file(cls, path: str | Path, overrides: list[str] | None = None) -> Simulation:
@@ -139,7 +143,7 @@ class Simulation:
         cfg = self.config
         if isinstance(cfg.activity, GaussianBand) and cfg.activity.center is None:
             cfg.activity = cfg.activity.model_copy(update={"center": centroid})
-            self.activity = self.stepper.activity = cfg.activity
+            self.stepper.activity = cfg.activity
         if cfg.output.furrow_center is None:
             cfg.output.furrow_center = furrow_plane(cfg, centroid)[1]
         if cfg.output.furrow_axis is None:
