@@ -100,14 +100,20 @@ class _Topology:
         self.fixed: np.ndarray | None = None
         self.fixed_entries: np.ndarray | None = None
 
-    def constrained(self, modes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Fixed dofs (mirror planes + pins) and their CSR entries; the pins are kept while
-        the pinned block of the rigid modes stays well conditioned."""
-        if self.pins is None or (modes.shape[1] and
-                                 np.linalg.cond(modes[self.pins]) > 1e6):
-            self.pins = pin_dofs(modes, self.fixed_sym)
-            self.fixed = np.union1d(self.fixed_sym, self.pins)
-            self.fixed_entries = self.pattern.entries_touching(self.fixed)
+    def constrained(self, modes: np.ndarray, repin: bool = False
+                    ) -> tuple[np.ndarray, np.ndarray]:
+        """Fixed dofs (mirror planes + pins) and their CSR entries. The pins are kept while
+        the pinned block of the rigid modes stays well conditioned; with ``repin`` they are
+        chosen from ``modes`` afresh, so that they are a function of the current surface only
+        (needed when the operator does not annihilate rotations, docs/model.md §7.4)."""
+        stale = self.pins is None or (modes.shape[1] and
+                                      np.linalg.cond(modes[self.pins]) > 1e6)
+        if stale or repin:
+            pins = pin_dofs(modes, self.fixed_sym)
+            if self.pins is None or not np.array_equal(pins, self.pins):
+                self.pins = pins
+                self.fixed = np.union1d(self.fixed_sym, self.pins)
+                self.fixed_entries = self.pattern.entries_touching(self.fixed)
         return self.fixed, self.fixed_entries
 
 
@@ -195,7 +201,7 @@ class ShellSolver:
         with _timed(timings, "assemble"):
             system = self._assemble(d, implicit_dt)
         with _timed(timings, "constraints"):
-            modes, fixed = self._constrain(d, system)
+            modes, fixed = self._constrain(d, system, repin=implicit_dt > 0)
         rhs = np.stack([-system.f, system.g], axis=1)
         rhs[fixed] = 0.0
         self.linear.factor(system.K, symmetric=self.terms.symmetric)
@@ -250,12 +256,13 @@ class ShellSolver:
         g = assemble_vector(topo.l2g, g_e, n)
         return _System(pm, K_e, f_e, g_e, f, g, topo.pattern.assemble(K_e))
 
-    def _constrain(self, d: _Discretisation, system: _System) -> tuple[np.ndarray, np.ndarray]:
+    def _constrain(self, d: _Discretisation, system: _System, repin: bool = False
+                   ) -> tuple[np.ndarray, np.ndarray]:
         """Mirror planes, then pins for the remaining rigid modes: identity rows in K."""
         topo, K = d.topo, system.K
         modes = admissible_rigid_modes(rigid_modes(d.mesh, topo.layout, d.d_edges, d.frames),
                                        topo.fixed_sym)
-        fixed, fixed_entries = topo.constrained(modes)
+        fixed, fixed_entries = topo.constrained(modes, repin)
         diag_scale = float(np.abs(K.data[topo.pattern.diagonal]).mean())
         K.data[fixed_entries] = 0.0
         K.data[topo.pattern.diagonal[fixed]] = diag_scale
