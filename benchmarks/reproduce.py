@@ -4,8 +4,8 @@
     python benchmarks/reproduce.py compare A B    # largest relative difference per example
 
 A refactoring must not change a single result: ``compare`` prints, per example, the number of
-rows and the largest difference between the two runs over every column but ``wall_time``,
-relative to the column's largest magnitude, and the column where it occurs.
+rows and the largest difference between the two runs over every column both have but
+``wall_time``, relative to the column's largest magnitude, and the column where it occurs.
 """
 
 from __future__ import annotations
@@ -50,13 +50,14 @@ def compare(a: Path, b: Path) -> float:
     print(f"{'example':>22s} {'rows':>6s} {'max rel. diff':>14s}  column")
     for name in EXAMPLES:
         ta, tb = read(a / name / "timeseries.csv"), read(b / name / "timeseries.csv")
-        if set(ta) != set(tb) or len(ta["time"]) != len(tb["time"]):
-            print(f"{name:>22s} columns or rows differ: {len(ta['time'])} / {len(tb['time'])} "
-                  f"rows, columns only in one: {sorted(set(ta) ^ set(tb))}")
+        if len(ta["time"]) != len(tb["time"]):
+            print(f"{name:>22s} rows differ: {len(ta['time'])} / {len(tb['time'])}")
             worst = float("inf")
             continue
         diff, where = 0.0, "-"
-        for key in sorted(set(ta) - IGNORED):
+        if set(ta) != set(tb):  # a column added or removed: compare the shared ones
+            print(f"{'':>22s} columns only in one: {sorted(set(ta) ^ set(tb))}")
+        for key in sorted((set(ta) & set(tb)) - IGNORED):
             scale = max(max(abs(v) for v in ta[key]), 1e-300)
             d = max(abs(x - y) for x, y in zip(ta[key], tb[key], strict=True)) / scale
             if d > diff:

@@ -74,6 +74,25 @@ def test_conservative_thickness_update_is_within_the_hypo_target():
     assert errors[1] < 0.4 * errors[0], f"errors {errors}: no better than first order"
 
 
+def test_step_doubling_holds_the_tolerance_and_records_rejected_steps():
+    # hypo-osmotic shock from Δt = 0.2 with error control by step doubling. Each accepted
+    # step's estimate is at most the tolerance; rejected attempts are counted in the row. For
+    # first-order steps the local error is O(Δt²), so Δt ∝ √tol and the global error ∝ √tol:
+    # measured 1.63e-3 (29 steps, 4 rejected) and 5.4e-4 (50 steps, 10 rejected) for
+    # tol = 1e-3 and 1e-4, a ratio of 3.0 against √10 = 3.16
+    results = {}
+    for tol in (1e-3, 1e-4):
+        rows, t, V, T, R, ode = _hypo(["time.dt=0.2", f"time.tolerance={tol}",
+                                       'time.thickness_scheme="exponential"'])
+        assert t[-1] == pytest.approx(5.0)
+        assert max(r["error_estimate"] for r in rows) <= 1.0
+        results[tol] = (np.abs(T / ode.sol(t)[0] - 1).max(),
+                        sum(r["rejected_steps"] for r in rows), len(rows))
+    (coarse, rejected, n_coarse), (fine, _, n_fine) = results[1e-3], results[1e-4]
+    assert 2.0 < coarse / fine < 4.5, f"errors {coarse:.2e}, {fine:.2e}"
+    assert rejected > 0 and n_fine > n_coarse
+
+
 @pytest.mark.parametrize("mode,formula,expected", [
     ("conserved", None, lambda t, V0: V0),
     ("rate", "0.3*cos(t)", lambda t, V0: V0 + 0.3 * np.sin(t)),

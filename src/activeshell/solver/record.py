@@ -81,6 +81,8 @@ class StepRow:
     remeshed: float = 0.0
     remesh_volume_error: float = 0.0
     remesh_cortex_error: float = 0.0
+    error_estimate: float = 0.0   # step-doubling estimate / tolerance (0: no error control)
+    rejected_steps: float = 0.0   # attempts rejected before this step was accepted
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)

@@ -107,7 +107,43 @@ class Stepper:
             row, self.solver.terms.dissipative_limit)
         if reason is not None:
             return state, StepRecord(snap, replace(row, dt=0.0), reason)
-        return self.update(snap), StepRecord(snap, row)
+        if self.control.tolerance is None:
+            return self.update(snap), StepRecord(snap, row)
+        snap, following, error, rejected = self.controlled_update(snap)
+        row = measure(snap, *self.furrow_plane, time.perf_counter() - t0)
+        row = replace(row, error_estimate=error, rejected_steps=float(rejected))
+        return following, StepRecord(snap, row)
+
+    def controlled_update(self, snap: Snapshot) -> tuple[Snapshot, State, float, int]:
+        """Step doubling: the step of ``snap`` against two half steps. The error estimate is
+        the difference of the two (relative to the tolerance); above 1 the step is retried with
+        ``Δt · max(0.2, 0.9/√e)`` (the local error of a first-order step is O(Δt²)). Returns
+        the accepted snapshot, the half-step state (with the next Δt), the estimate and the
+        number of rejected attempts."""
+        state, c = snap.state, self.control
+        rejected = 0
+        while True:
+            dt = snap.dt
+            full = self.update(snap)
+            middle = self.update(self.snapshot(state, 0.5 * dt))
+            half = self.update(self.snapshot(middle, 0.5 * dt))
+            error = self.doubling_error(full, half)
+            if error <= 1.0 or dt <= c.dt_min:
+                break
+            rejected += 1
+            snap = self.snapshot(state, max(dt * max(0.2, 0.9 / np.sqrt(error)), c.dt_min))
+        grow = min(2.0, 0.9 / np.sqrt(error)) if error > 0 else 2.0
+        next_dt = max(min(full.dt, dt * grow), c.dt_min)
+        return snap, replace(half, step=state.step + 1, time=state.time + dt,
+                             dt=next_dt), float(error), rejected
+
+    def doubling_error(self, full: State, half: State) -> float:
+        """``max(|x_full - x_half| / L, |T_full - T_half| / T_half) / tolerance``, L the
+        largest extent of the cell."""
+        size = float(np.ptp(half.mesh.nodes, axis=0).max())
+        dx = float(np.abs(full.mesh.nodes - half.mesh.nodes).max()) / size
+        dT = float(np.abs(full.thickness / half.thickness - 1.0).max())
+        return max(dx, dT) / self.control.tolerance
 
     def _operator(self, kind: type, mesh):
         """The ``kind`` (P2Projector, SurfaceDiffusion) of ``mesh``'s topology, built once."""

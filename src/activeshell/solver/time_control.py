@@ -16,7 +16,9 @@ class TimeControl(Settings):
     · t_tension`` (stability of the explicit surface update under tension, docs/model.md §7.3)
     and ``max|Ṫ/T| Δt <= max_thickness_change``, at most ``dt``, growing by at most 1.5× per
     step and never below ``dt_min``. With the linearly implicit geometry update the tension
-    limit does not apply.
+    limit does not apply. With a ``tolerance`` each step is also checked against two half steps
+    (step doubling); the half-step result is kept, and a step whose error estimate exceeds the
+    tolerance is rejected and retried smaller.
     """
 
     @property
@@ -42,6 +44,11 @@ class TimeControl(Settings):
         GeometryUpdate.EXPLICIT, description="explicit x + Δt U (the paper's), or linearly "
         "implicit in the active tension, which lifts the tension step limit (docs/model.md "
         "§7.4)")
+
+    tolerance: float | None = Field(
+        None, gt=0, description="local error per step by step doubling: the largest node "
+        "displacement error relative to the cell size, and the largest relative thickness "
+        "error; a step above it is rejected and retried (None: no error control)")
 
     @model_validator(mode="after")
     def _step_fits(self):
