@@ -1,5 +1,6 @@
 """Shared meshes (built once per session) and the paper's Table parameters."""
 
+import csv
 import functools
 
 import pytest
@@ -22,3 +23,20 @@ def eighth_mesh(h: float, radius: float = 1.0):
 @pytest.fixture(scope="session")
 def paper_material():
     return PAPER
+
+
+def interrupted_and_resumed(config: str, sets: list[str], step: int, out):
+    """Run ``config`` with ``sets`` into ``out``, interrupt it (Ctrl-C) when step ``step`` is
+    recorded, resume it: ``(summary of the resumed run, rows of its timeseries.csv)``."""
+    from activeshell.io.config import load_config
+    from activeshell.simulation import Simulation, resume
+
+    def interrupt(rec, row):
+        if rec.state.step == step:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        Simulation(load_config(config, sets)).run(out, callbacks=(interrupt,), progress=False)
+    summary = resume(out, progress=False)
+    with (out / "timeseries.csv").open() as f:
+        return summary, [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import interrupted_and_resumed
 
 from activeshell.cli import main
 from activeshell.io.atomic import atomic_write_text
@@ -248,7 +249,7 @@ def test_resume_with_adaptive_steps_and_remeshing_is_exact(tmp_path):
     # but the wall time equals the uninterrupted run. Before the fix the first-step check on Δt
     # fired again at each resume, and the remeshing columns of the resumed row were lost
     from activeshell.io.config import load_config
-    from activeshell.simulation import Simulation, resume
+    from activeshell.simulation import Simulation
 
     sets = ["geometry.h=0.25", "time.t_end=0.08", "remeshing.every=3",
             "output.checkpoint_every=3", "output.fields_every=0", "output.progress=false"]
@@ -256,16 +257,8 @@ def test_resume_with_adaptive_steps_and_remeshing_is_exact(tmp_path):
         tmp_path / "ref", progress=False).rows
     assert len(ref) > 10 and ref[9]["remeshed"] == 1.0  # step 9 starts from a new mesh
 
-    def interrupt(rec, row):
-        if rec.state.step == 9:
-            raise KeyboardInterrupt
-
-    out = tmp_path / "cut"
-    with pytest.raises(KeyboardInterrupt):
-        Simulation(load_config("examples/cytokinesis_eighth.toml", sets)).run(
-            out, callbacks=(interrupt,), progress=False)
-    resume(out, progress=False)
-    cut = _rows(out)
+    _, cut = interrupted_and_resumed("examples/cytokinesis_eighth.toml", sets, 9,
+                                     tmp_path / "cut")
     assert len(cut) == len(ref)
     for a, b in zip(ref, cut, strict=True):
         for key in a:

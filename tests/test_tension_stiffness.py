@@ -1,12 +1,10 @@
 """The linearly implicit surface update: the tension stiffness is the Hessian of ∫τ dA, leaves
 rest states alone, and lifts the explicit update's step limit (docs/model.md §7.4)."""
 
-import csv
-
 import numpy as np
 import pytest
 import scipy.sparse as sp
-from conftest import PAPER, sphere_mesh
+from conftest import PAPER, interrupted_and_resumed, sphere_mesh
 
 import activeshell as ash
 from activeshell.fem.element_geometry import element_geometry
@@ -96,7 +94,7 @@ def test_resume_is_exact_on_a_closed_surface_under_the_implicit_update(tmp_path)
     # fix the rigid modes shape the solution (docs/model.md §7.4). They are chosen from the
     # current surface at every step, so a resumed run equals the uninterrupted one
     from activeshell.io.config import load_config
-    from activeshell.simulation import Simulation, resume
+    from activeshell.simulation import Simulation
 
     sets = ["geometry.h=0.3", "time.dt=0.02", "time.adaptive=false", "time.t_end=0.2",
             'time.geometry_update="linearly_implicit"', "remeshing.every=0",
@@ -105,18 +103,8 @@ def test_resume_is_exact_on_a_closed_surface_under_the_implicit_update(tmp_path)
     ref = Simulation(load_config("examples/cytokinesis.toml", sets)).run(
         tmp_path / "ref", progress=False).rows
 
-    def interrupt(rec, row):
-        if rec.state.step == 6:
-            raise KeyboardInterrupt
-
-    out = tmp_path / "cut"
-    with pytest.raises(KeyboardInterrupt):
-        Simulation(load_config("examples/cytokinesis.toml", sets)).run(
-            out, callbacks=(interrupt,), progress=False)
-    cut = resume(out, progress=False)
+    cut, rows = interrupted_and_resumed("examples/cytokinesis.toml", sets, 6, tmp_path / "cut")
     assert cut.steps == ref[-1]["step"]
-    with (out / "timeseries.csv").open() as f:
-        rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
     for a, b in zip(ref, rows, strict=True):
         for key in ("pressure", "max_speed", "furrow_radius", "D_stretch", "thickness_max"):
             assert b[key] == pytest.approx(a[key], rel=1e-10, abs=1e-14), (a["step"], key)

@@ -144,11 +144,12 @@ class Simulation:
         if isinstance(cfg.activity, GaussianBand) and cfg.activity.center is None:
             cfg.activity = cfg.activity.model_copy(update={"center": centroid})
             self.stepper.activity = cfg.activity
-        if cfg.output.furrow_center is None:
-            cfg.output.furrow_center = furrow_plane(cfg, centroid)[1]
+        axis, center = furrow_plane(cfg, centroid)
         if cfg.output.furrow_axis is None:
-            cfg.output.furrow_axis = furrow_plane(cfg)[0]
-        self.stepper.furrow_plane = furrow_plane(cfg)
+            cfg.output.furrow_axis = axis
+        if cfg.output.furrow_center is None:
+            cfg.output.furrow_center = center
+        self.stepper.furrow_plane = (axis, center)
 
     def write_fields(self, run: RunDirectory, record: StepRecord) -> None:
         state, snap, res = record.state, record.snapshot, record.result
