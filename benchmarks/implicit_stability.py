@@ -1,8 +1,12 @@
 """Cytokinesis (eighth sphere, as shipped) with the linearly implicit geometry update at fixed
 steps: stability and convergence in Δt, against the explicit update.
 
-    python benchmarks/implicit_stability.py OUT [t_end]     # default t_end = 4
-    python benchmarks/implicit_stability.py OUT --analyse   # re-read the runs in OUT
+    python benchmarks/implicit_stability.py OUT [--t-end 4]     # first-order steps
+    python benchmarks/implicit_stability.py OUT --scheme extrapolated   # second order
+    python benchmarks/implicit_stability.py OUT --analyse       # re-read the runs in OUT
+
+The extrapolated scheme is run at Δt = 0.04 ... 0.005 and compared with the first-order runs
+(run those first); its speed gap is measured against the first-order Δt = 0.0025 run.
 
 For Δt = 0.04, 0.02, 0.01, 0.005, 0.0025 (remeshing every 0.05 time units in each) it prints
 the steps and wall time; the largest gap of the largest speed to the Δt = 0.0025 run at matched
@@ -14,6 +18,7 @@ Writes OUT/stability.png.
 
 from __future__ import annotations
 
+import argparse
 import subprocess
 import sys
 import time
@@ -24,10 +29,12 @@ import numpy as np
 STEPS = (0.04, 0.02, 0.01, 0.005, 0.0025)
 
 
-def run(out: Path, dt: float, update: str, t_end: float) -> tuple[dict, float]:
+def run(out: Path, dt: float, update: str, t_end: float, scheme: str = "euler"
+        ) -> tuple[dict, float]:
     every = max(1, round(0.05 / dt))
     sets = [f"time.dt={dt}", "time.adaptive=false", f"time.t_end={t_end}",
-            f"time.geometry_update=\"{update}\"", f"remeshing.every={every}",
+            f"time.geometry_update=\"{update}\"", f"time.scheme=\"{scheme}\"",
+            f"remeshing.every={every}",
             "output.fields_every=0", "output.checkpoint_every=0"]
     args = [sys.executable, "-m", "activeshell.cli", "run", "examples/cytokinesis_eighth.toml",
             "--out", str(out), "--quiet", "--overwrite"]
@@ -51,27 +58,55 @@ def _read(path: Path) -> dict:
 
 
 def main() -> None:
-    out = Path(sys.argv[1])
-    analyse = "--analyse" in sys.argv
-    t_end = float(sys.argv[2]) if len(sys.argv) > 2 and not analyse else 4.0
-    series = {}
-    for dt in STEPS:
-        if analyse:
-            series[dt] = _read(out / f"implicit_{dt}")
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("out", type=Path)
+    parser.add_argument("--t-end", type=float, default=4.0)
+    parser.add_argument("--scheme", choices=("euler", "extrapolated"), default="euler")
+    parser.add_argument("--analyse", action="store_true", help="re-read the runs in OUT")
+    args = parser.parse_args()
+    out, analyse = args.out, args.analyse
+    series = {scheme: _series(out, scheme, args.t_end, analyse or scheme != args.scheme)
+              for scheme in ("euler", "extrapolated")}
+    series = {scheme: runs for scheme, runs in series.items() if runs}
+    explicit = (_read(out / "explicit_0.02") if analyse or args.scheme != "euler"
+                else run(out / "explicit_0.02", 0.02, "explicit", args.t_end)[0])
+    ref = series["euler"][STEPS[-1]]
+    t_cmp = np.floor(min(s["time"][-1] for runs in series.values() for s in runs.values())
+                     / 0.04 + 1e-9) * 0.04
+    for scheme, runs in series.items():
+        _convergence(scheme, runs, ref, t_cmp)
+    if explicit:
+        print(f"\nexplicit Δt = 0.02: largest speed {explicit['max_speed'].max():.3g} "
+              f"(implicit: {series['euler'][0.02]['max_speed'].max():.3g}); reached "
+              f"t = {explicit['time'][-1]:.3f}")
+    _figure(out / "stability.png", series["euler"], explicit)
+
+
+def _series(out: Path, scheme: str, t_end: float, read: bool) -> dict[float, dict]:
+    """The runs of ``scheme`` (read from ``out``, or run now) keyed by Δt."""
+    prefix = "implicit" if scheme == "euler" else scheme
+    steps = STEPS if scheme == "euler" else STEPS[:-1]
+    runs = {}
+    for dt in steps:
+        path = out / f"{prefix}_{dt}"
+        if read:
+            if (path / "timeseries.csv").exists():
+                runs[dt] = _read(path)
             continue
-        series[dt], wall = run(out / f"implicit_{dt}", dt, "linearly_implicit", t_end)
-        s = series[dt]
-        print(f"implicit Δt = {dt:<7g} steps {len(s['time']) - 1:5d}  wall {wall:7.1f} s  "
-              f"t_final {s['time'][-1]:.3f}", flush=True)
-    explicit = (_read(out / "explicit_0.02") if analyse
-                else run(out / "explicit_0.02", 0.02, "explicit", t_end)[0])
-    ref = series[STEPS[-1]]
-    t_cmp = np.floor(min(s["time"][-1] for s in series.values()) / 0.04 + 1e-9) * 0.04
-    print(f"\n{'Δt':>7s} {'speed gap: all t':>17s} {'t >= 0.2':>9s} "
+        runs[dt], wall = run(path, dt, "linearly_implicit", t_end, scheme)
+        s = runs[dt]
+        print(f"{scheme} Δt = {dt:<7g} steps {len(s['time']) - 1:5d}  wall {wall:7.1f} s  "
+              f"{wall / max(len(s['time']) - 1, 1):.2f} s/step  t_final {s['time'][-1]:.3f}",
+              flush=True)
+    return runs
+
+
+def _convergence(scheme: str, runs: dict, ref: dict, t_cmp: float) -> None:
+    """Largest-speed gap to ``ref`` and furrow radius at ``t_cmp`` with the observed order."""
+    print(f"\n{scheme}\n{'Δt':>7s} {'speed gap: all t':>17s} {'t >= 0.2':>9s} "
           f"{'furrow radius at t = ' + format(t_cmp, '.2f'):>26s} {'order':>6s}")
     radii = []
-    for dt in STEPS:
-        s = series[dt]
+    for dt, s in runs.items():
         keep = s["time"] <= min(s["time"][-1], ref["time"][-1]) + 1e-9
         t = s["time"][keep]
         gap = np.abs(s["max_speed"][keep] / np.interp(t, ref["time"], ref["max_speed"]) - 1)
@@ -82,11 +117,6 @@ def main() -> None:
             order = f"{np.log2(abs(e1 / e2)):.2f}" if e2 != 0 else ""
         print(f"{dt:7g} {gap.max():17.4f} {gap[t >= 0.2].max():9.4f} {radii[-1]:26.6f} "
               f"{order:>6s}")
-    if explicit:
-        print(f"\nexplicit Δt = 0.02: largest speed {explicit['max_speed'].max():.3g} "
-              f"(implicit: {series[0.02]['max_speed'].max():.3g}); reached "
-              f"t = {explicit['time'][-1]:.3f}")
-    _figure(out / "stability.png", series, explicit)
 
 
 def _figure(path: Path, series: dict, explicit: dict) -> None:

@@ -74,6 +74,30 @@ def test_conservative_thickness_update_is_within_the_hypo_target():
     assert errors[1] < 0.4 * errors[0], f"errors {errors}: no better than first order"
 
 
+@pytest.mark.parametrize("formulation,update", [("rayleighian", "linearly_implicit"),
+                                                ("virtual_power", "explicit")])
+def test_extrapolated_scheme_is_second_order_on_the_hypo_osmotic_shock(formulation, update):
+    # time.scheme = "extrapolated": 2 × (two half steps) − (one step). The volume program fixes
+    # the sphere's radius exactly, so the error against eq:ode_T is the time error of the
+    # coupled thickness update alone. Measured to t = 5 (exponential thickness, h = 0.1):
+    # 1.42e-4 and 3.52e-5 at dt = 0.05 and 0.025, order 2.01 (the first-order scheme: 1.6e-3
+    # at dt = 0.05). To t = 3, which holds the largest error, the target of 0.05 % at the
+    # example's dt = 0.05 and an observed order within 0.3 of 2 are asserted
+    errors = []
+    for dt in (0.05, 0.025):
+        rows, t, V, T, R, ode = _hypo([f"time.dt={dt}", "time.t_end=3.0",
+                                       'time.scheme="extrapolated"',
+                                       'time.thickness_scheme="exponential"',
+                                       f'model.formulation="{formulation}"',
+                                       f'time.geometry_update="{update}"'])
+        errors.append(np.abs(T / ode.sol(t)[0] - 1).max())
+        err_V = np.abs(V / (4 / 3 * np.pi * R(t) ** 3) - 1).max()
+        assert err_V < 1e-6, f"volume error {err_V:.2e}"
+    order = np.log2(errors[0] / errors[1])
+    assert errors[0] < 5e-4, f"thickness error {errors[0]:.2e}"
+    assert abs(order - 2.0) < 0.3, f"errors {errors}: observed order {order:.2f}"
+
+
 def test_step_doubling_holds_the_tolerance_and_records_rejected_steps():
     # hypo-osmotic shock from Δt = 0.2 with error control by step doubling. Each accepted
     # step's estimate is at most the tolerance; rejected attempts are counted in the row. For
@@ -93,32 +117,36 @@ def test_step_doubling_holds_the_tolerance_and_records_rejected_steps():
     assert rejected > 0 and n_fine > n_coarse
 
 
+@pytest.mark.parametrize("scheme", ["euler", "extrapolated"])
 @pytest.mark.parametrize("mode,formula,expected", [
     ("conserved", None, lambda t, V0: V0),
     ("rate", "0.3*cos(t)", lambda t, V0: V0 + 0.3 * np.sin(t)),
     ("target", "4.18879*(1 + 0.1*t)", lambda t, V0: 4.18879 * (1 + 0.1 * t)),
 ])
-def test_volume_programs_are_followed_exactly(mode, formula, expected):
+def test_volume_programs_are_followed_exactly(mode, formula, expected, scheme):
     data = {"geometry": {"shape": "eighth_sphere", "h": 0.2},
             "activity": {"kind": "gaussian_band", "axis": [0, 0, 1], "overactivity": 5.0},
             "volume": {"mode": mode} | ({"formula": formula} if formula else {}),
-            "time": {"dt": 0.05, "t_end": 0.5}, "output": {"progress": False}}
+            "time": {"dt": 0.05, "t_end": 0.5, "scheme": scheme}, "output": {"progress": False}}
     rows = Simulation(parse_config(data)).run(None, progress=False).rows
     V0 = rows[0]["volume"]
     for r in rows[1:]:
-        # exact: the pressure is chosen so that the moved P2 surface encloses the target
+        # exact: the pressure is chosen so that the moved P2 surface encloses the target (the
+        # extrapolated surface is dilated back onto it)
         assert r["volume"] == pytest.approx(expected(r["time"], V0), rel=1e-9)
 
 
-def _growth_rate(zeta: float, diffusion: float = 0.0,
-                 formulation: str = "rayleighian", geometry_update: str = "explicit") -> float:
+def _growth_rate(zeta: float, diffusion: float = 0.0, formulation: str = "rayleighian",
+                 geometry_update: str = "explicit", scheme: str = "euler",
+                 dt: float = 0.004) -> float:
     cfg = parse_config({
         "model": {"formulation": formulation},
         "geometry": {"shape": "flat_patch", "size": [1.0, 0.5], "h": 0.1},
         "material": {"initial_thickness": "0.02*(1 + 1e-3*cos(pi*x))",
                      "thickness_diffusion": diffusion},
         "activity": {"kind": "uniform", "basal": zeta}, "volume": {"mode": "none"},
-        "time": {"dt": 0.004, "t_end": 0.4, "geometry_update": geometry_update},
+        "time": {"dt": dt, "t_end": 0.4, "geometry_update": geometry_update,
+                 "scheme": scheme},
         "output": {"progress": False}})
     times, amps = [], []
 
@@ -165,6 +193,24 @@ def test_flat_sheet_growth_rate_is_the_same_under_the_linearly_implicit_update()
         implicit = _growth_rate(zeta, geometry_update="linearly_implicit")
         assert implicit == pytest.approx(_growth_rate(zeta), rel=1e-9)
         assert implicit == pytest.approx(sigma(zeta), rel=0.05)
+
+
+@pytest.mark.parametrize("formulation", sorted(FLAT_SHEET))
+def test_flat_sheet_growth_rate_is_second_order_in_dt_under_the_extrapolated_scheme(formulation):
+    # the first-order step misses σ by 1.3-1.9 % at dt = 0.004; the extrapolated one by at most
+    # 0.40 % at dt = 0.02 and 0.11 % at dt = 0.01 (measured on all four ζ of both formulations,
+    # a ratio of 3.6-4: second order). Asserted: within 1 % at dt = 0.02 on both sides of the
+    # threshold, and an error ratio of second order (3 to 5) on the unstable side
+    sigma, zetas = FLAT_SHEET[formulation]
+    errors = {}
+    for zeta in zetas[1:3]:
+        rate = _growth_rate(zeta, formulation=formulation, scheme="extrapolated", dt=0.02)
+        errors[zeta] = abs(rate / sigma(zeta) - 1)
+        assert errors[zeta] < 0.01, f"ζ = {zeta}: σ = {rate:.4f}, theory {sigma(zeta)}"
+    zeta = zetas[2]
+    fine = abs(_growth_rate(zeta, formulation=formulation, scheme="extrapolated", dt=0.01)
+               / sigma(zeta) - 1)
+    assert 3.0 < errors[zeta] / fine < 5.0, f"errors {errors[zeta]:.2e}, {fine:.2e}"
 
 
 @pytest.mark.parametrize("formulation", sorted(FLAT_SHEET))

@@ -39,6 +39,10 @@ def test_run_directory_contents(tmp_path):
     assert manifest["status"] == "completed" and manifest["steps"] == 20
     assert manifest["versions"]["numpy"] and manifest["solver"] in ("pardiso", "scipy")
     assert manifest["timings"]["factor"] > 0
+    # every phase of the loop is timed, and the phases are parts of the loop's wall time
+    phases = ("geometry", "assemble", "factor", "solve", "update", "record", "output")
+    assert all(manifest["timings"][p] > 0 for p in phases)
+    assert sum(manifest["timings"].values()) <= manifest["wall_time"]
     assert manifest["formulation"] == "rayleighian"  # the default force balance, recorded
     rows = _rows(out)
     required = ("time, dt, volume, area, pressure, thickness_mean, thickness_min, thickness_max, "

@@ -38,6 +38,13 @@ class GeometryUpdate(StrEnum):
     LINEARLY_IMPLICIT = "linearly_implicit"  # the tension's load taken on x + Δt U, to first order
 
 
+class TimeScheme(StrEnum):
+    """How a step's result is formed from the linearised updates (docs/model.md §7.5)."""
+
+    EULER = "euler"                # one step of the update: first order (the paper's)
+    EXTRAPOLATED = "extrapolated"  # 2 × (two half steps) − (one step): second order
+
+
 class VolumeMode(StrEnum):
     """How the cell volume is driven (eq:Lagrangian-volume-change)."""
 

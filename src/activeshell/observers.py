@@ -13,6 +13,7 @@ from activeshell.io.run import RunDirectory
 from activeshell.solver.loop import Observer
 from activeshell.solver.record import StepRecord
 from activeshell.solver.state import State
+from activeshell.solver.step import timed_phase
 
 
 class RowCollector(Observer):
@@ -88,6 +89,7 @@ class RunWriter(Observer):
         self.info = info
         self.written: set[int] = set()
         self.start = time.perf_counter()
+        self.output_time: dict[str, float] = {}
 
     def started(self, state: State) -> None:
         self.start = time.perf_counter()
@@ -95,11 +97,13 @@ class RunWriter(Observer):
         self.run.manifest.update(self.info)
 
     def recorded(self, record: StepRecord) -> None:
-        self.run.append_row(record.row.as_dict())
-        self.run.add_timings(record.result.timings)
-        every, step = self.output.fields_every, record.state.step
-        if every and (step % every == 0 or record.stop is not None):
-            self._fields(record)
+        self.run.add_timings(record.timings)
+        with timed_phase(self.output_time, "output"):
+            self.run.append_row(record.row.as_dict())
+            every, step = self.output.fields_every, record.state.step
+            if every and (step % every == 0 or record.stop is not None):
+                self._fields(record)
+        self._flush_output_time()
 
     def timed(self, timings: dict[str, float]) -> None:
         self.run.add_timings(timings)
@@ -107,9 +111,14 @@ class RunWriter(Observer):
     def advanced(self, state: State, record: StepRecord) -> None:
         every = self.output.checkpoint_every
         if every and state.step % every == 0:
-            self.run.save_checkpoint(state)
-            self.run.manifest["steps"] = state.step
-            self.run.write_manifest()
+            with timed_phase(self.output_time, "output"):
+                self.run.save_checkpoint(state)
+                self.run.manifest["steps"] = state.step
+                self.run.write_manifest()
+
+    def _flush_output_time(self) -> None:
+        self.run.add_timings(self.output_time)
+        self.output_time.clear()
 
     def finished(self, state: State, record: StepRecord) -> None:
         self.run.save_checkpoint(state)

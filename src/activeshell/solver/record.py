@@ -7,7 +7,7 @@ be written, and one it declares cannot be left out.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 
@@ -100,6 +100,8 @@ class StepRecord:
     snapshot: Snapshot
     row: StepRow
     stop: StopReason | None = None
+    #: wall time of the step's phases, summed over all its solves and updates
+    timings: dict[str, float] = field(default_factory=dict)
 
     @property
     def state(self) -> State:

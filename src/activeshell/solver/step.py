@@ -195,12 +195,12 @@ class ShellSolver:
         surface update. The diagnostics stay those of the laws on the current surface.
         """
         timings: dict[str, float] = {}
-        with _timed(timings, "geometry"):
+        with timed_phase(timings, "geometry"):
             d = self._discretise(mesh, thickness, activity, volume_rate)
             thinness = _check_thin(d.T, d.H, d.G, self.thin_check == "error")
-        with _timed(timings, "assemble"):
+        with timed_phase(timings, "assemble"):
             system = self._assemble(d, implicit_dt)
-        with _timed(timings, "constraints"):
+        with timed_phase(timings, "constraints"):
             modes, fixed = self._constrain(d, system, repin=implicit_dt > 0)
         rhs = np.stack([-system.f, system.g], axis=1)
         rhs[fixed] = 0.0
@@ -213,7 +213,7 @@ class ShellSolver:
         x, pressure, pressure_rate = self._combine(d, system, project(sol[:, 0]),
                                                    project(sol[:, 1]), volume_rate,
                                                    volume_target)
-        with _timed(timings, "diagnostics"):
+        with timed_phase(timings, "diagnostics"):
             result = self._result(d, system, x, pressure, pressure_rate)
         result.timings = timings
         result.thickness_curvature_max = thinness
@@ -314,10 +314,12 @@ class ShellSolver:
 
 
 @contextmanager
-def _timed(timings: dict[str, float], phase: str):
+def timed_phase(timings: dict[str, float] | None, phase: str):
+    """Add the wall time of the block to ``timings[phase]`` (nothing if ``timings`` is None)."""
     t0 = time.perf_counter()
     yield
-    timings[phase] = time.perf_counter() - t0
+    if timings is not None:
+        timings[phase] = timings.get(phase, 0.0) + time.perf_counter() - t0
 
 
 def solve_step(mesh, thickness, activity, material: Material | None = None,

@@ -12,6 +12,9 @@ One step from ``t_n`` to ``t_{n+1} = t_n + Δt``:
 3. geometry ``x_{n+1} = x_n + Δt U`` (``eq:geometry-update``); the director is reset to the new
    normal, which the next solve recomputes from the geometry.
 
+With ``time.scheme = "extrapolated"`` the step is also taken as two half steps, and the
+result is the Richardson extrapolation of the two (second order, docs/model.md §7.5).
+
 The step size comes from :class:`~activeshell.solver.time_control.TimeControl`; the stop rules
 (furrow closed, cortex out of the thin-shell regime) from :class:`StopRule`. Everything the next
 step needs is in the :class:`~activeshell.solver.state.State`, so a run resumed from a
@@ -27,7 +30,7 @@ import numpy as np
 from pydantic import Field
 
 from activeshell.activity import ActivityPattern
-from activeshell.enums import StopReason, ThicknessScheme
+from activeshell.enums import StopReason, ThicknessScheme, TimeScheme, VolumeMode
 from activeshell.errors import ParameterError
 from activeshell.fem.diffusion import SurfaceDiffusion
 from activeshell.fem.projection import P2Projector
@@ -39,7 +42,7 @@ from activeshell.model.parameters import Material
 from activeshell.settings import Settings
 from activeshell.solver.record import Snapshot, StepRecord, StepRow, measure
 from activeshell.solver.state import State
-from activeshell.solver.step import ShellSolver
+from activeshell.solver.step import ShellSolver, timed_phase
 from activeshell.solver.time_control import TimeControl
 from activeshell.solver.volume import VolumeProgram
 
@@ -94,48 +97,90 @@ class Stepper:
         record says ``StopReason.T_END``; a record that stops the run has ``dt = 0`` and the
         state is returned unchanged."""
         t0 = time.perf_counter()
+        timings: dict[str, float] = {}
         dt = self.control.step_size(state.time, state.dt)
         final = self.control.is_final(dt)
-        snap = self.snapshot(state, 0.0 if final else dt)
+        snap = self.snapshot(state, 0.0 if final else dt, timings)
         if self.control.adaptive and state.step == 0 and not final:
             # the first step of a run has no previous solve to size it: check it
             safe = self.next_dt(snap, dt)
             if safe < dt:
-                snap = self.snapshot(state, safe)
-        row = measure(snap, *self.furrow_plane, time.perf_counter() - t0)
+                snap = self.snapshot(state, safe, timings)
+        with timed_phase(timings, "record"):
+            row = measure(snap, *self.furrow_plane, time.perf_counter() - t0)
         reason = StopReason.T_END if final else self.stop.reason(
             row, self.solver.terms.dissipative_limit)
         if reason is not None:
-            return state, StepRecord(snap, replace(row, dt=0.0), reason)
-        if self.control.tolerance is None:
-            return self.update(snap), StepRecord(snap, row)
-        snap, following, error, rejected = self.controlled_update(snap)
-        row = measure(snap, *self.furrow_plane, time.perf_counter() - t0)
+            return state, StepRecord(snap, replace(row, dt=0.0), reason, timings)
+        if not self.control.doubles_steps:
+            return self.update(snap, timings), StepRecord(snap, row, timings=timings)
+        snap, following, error, rejected = self.controlled_update(snap, timings)
+        with timed_phase(timings, "record"):
+            row = measure(snap, *self.furrow_plane, time.perf_counter() - t0)
         row = replace(row, error_estimate=error, rejected_steps=float(rejected))
-        return following, StepRecord(snap, row)
+        return following, StepRecord(snap, row, timings=timings)
 
-    def controlled_update(self, snap: Snapshot) -> tuple[Snapshot, State, float, int]:
-        """Step doubling: the step of ``snap`` against two half steps. The error estimate is
-        the difference of the two (relative to the tolerance); above 1 the step is retried with
-        ``Δt · max(0.2, 0.9/√e)`` (the local error of a first-order step is O(Δt²)). Returns
-        the accepted snapshot, the half-step state (with the next Δt), the estimate and the
-        number of rejected attempts."""
+    def controlled_update(self, snap: Snapshot, timings: dict[str, float] | None = None
+                          ) -> tuple[Snapshot, State, float, int]:
+        """The step of ``snap`` against two half steps (step doubling).
+
+        The result is the half-step state (``euler``) or the extrapolation of the two
+        (``extrapolated``). With a tolerance, the error estimate is the difference of the two
+        relative to it; above 1 the step is retried with ``Δt · max(0.2, 0.9/√e)`` (the local
+        error of a first-order step is O(Δt²)). Returns the accepted snapshot, the next state
+        (with the next Δt), the estimate (0 without a tolerance) and the number of rejected
+        attempts. The wall time of every solve and update goes into ``timings``."""
         state, c = snap.state, self.control
         rejected = 0
         while True:
             dt = snap.dt
-            full = self.update(snap)
-            middle = self.update(self.snapshot(state, 0.5 * dt))
-            half = self.update(self.snapshot(middle, 0.5 * dt))
+            full = self.update(snap, timings)
+            middle = self.update(self.snapshot(state, 0.5 * dt, timings), timings)
+            half = self.update(self.snapshot(middle, 0.5 * dt, timings), timings)
+            following = half
+            if c.scheme is TimeScheme.EXTRAPOLATED:
+                with timed_phase(timings, "update"):
+                    following = self.extrapolated(full, half)
+            if c.tolerance is None:
+                if following is None:
+                    raise self._positivity_error(state, dt)
+                return snap, replace(following, dt=full.dt), 0.0, 0
             error = self.doubling_error(full, half)
+            if following is None:  # the extrapolated thickness is not positive
+                error = max(error, 4.0)
             if error <= 1.0 or dt <= c.dt_min:
                 break
             rejected += 1
-            snap = self.snapshot(state, max(dt * max(0.2, 0.9 / np.sqrt(error)), c.dt_min))
+            snap = self.snapshot(state, max(dt * max(0.2, 0.9 / np.sqrt(error)), c.dt_min),
+                                 timings)
+        if following is None:
+            raise self._positivity_error(state, dt)
         grow = min(2.0, 0.9 / np.sqrt(error)) if error > 0 else 2.0
         next_dt = max(min(full.dt, dt * grow), c.dt_min)
-        return snap, replace(half, step=state.step + 1, time=state.time + dt,
-                             dt=next_dt), float(error), rejected
+        return snap, replace(following, dt=next_dt), float(error), rejected
+
+    def extrapolated(self, full: State, half: State) -> State | None:
+        """Richardson extrapolation ``2 y_half - y_full`` of the nodes and the thickness.
+
+        Both first-order results have an error expansion ``C Δt + O(Δt²)`` with the same C
+        (the linearly implicit Euler step, exact or approximate Jacobian alike), so the
+        extrapolation is second order. The surface is then dilated about a point of the
+        mirror planes so that it encloses the volume of the half-step surface, which the
+        volume program prescribes exactly (the extrapolation misses it at O(Δt⁴)). None: the
+        extrapolated thickness is not positive somewhere."""
+        thickness = 2.0 * half.thickness - full.thickness
+        if np.any(thickness <= 0):
+            return None
+        nodes = 2.0 * half.mesh.nodes - full.mesh.nodes
+        if half.mesh.encloses_volume and self.volume.mode is not VolumeMode.NONE:
+            nodes = _dilated_to(half.mesh.with_nodes(nodes), enclosed_volume(half.mesh))
+        return replace(half, mesh=half.mesh.with_nodes(nodes), thickness=thickness)
+
+    @staticmethod
+    def _positivity_error(state: State, dt: float) -> ParameterError:
+        return ParameterError(
+            f"time step {dt:g} too large at t = {state.time:g}: the extrapolated thickness is "
+            "not positive (strong compression); reduce time.dt or set time.tolerance")
 
     def doubling_error(self, full: State, half: State) -> float:
         """``max(|x_full - x_half| / L, |T_full - T_half| / T_half) / tolerance``, L the
@@ -149,8 +194,10 @@ class Stepper:
         """The ``kind`` (P2Projector, SurfaceDiffusion) of ``mesh``'s topology, built once."""
         return self._cache.get(kind, mesh, kind)
 
-    def snapshot(self, state: State, dt: float) -> Snapshot:
-        """Solve at ``state`` for a step of size ``dt`` (``dt = 0``: rate constraint only)."""
+    def snapshot(self, state: State, dt: float, timings: dict[str, float] | None = None
+                 ) -> Snapshot:
+        """Solve at ``state`` for a step of size ``dt`` (``dt = 0``: rate constraint only);
+        the solver's phase timings are added to ``timings``."""
         mesh = state.mesh
         volume = enclosed_volume(mesh)
         area = surface_area(mesh) * mesh.multiplicity
@@ -169,6 +216,9 @@ class Stepper:
         div_q = res.strain_rates[..., 0] + res.strain_rates[..., 1]
         nodal = self._operator(P2Projector, mesh)(
             geo, np.stack([div_q, res.mean_curvature, res.max_curvature], axis=-1))
+        if timings is not None:
+            for phase, seconds in res.timings.items():
+                timings[phase] = timings.get(phase, 0.0) + seconds
         return Snapshot(state, res, dt, volume, area, nodal[:, 0], nodal[:, 1], nodal[:, 2])
 
     def thickness_rate(self, snap: Snapshot) -> np.ndarray:
@@ -178,8 +228,12 @@ class Stepper:
         return (-T * snap.divergence - T * m.depolymerization
                 + m.polymerization * (1.0 - snap.mean_curvature * T))
 
-    def update(self, snap: Snapshot) -> State:
+    def update(self, snap: Snapshot, timings: dict[str, float] | None = None) -> State:
         """Apply the thickness and geometry updates of the snapshot's step."""
+        with timed_phase(timings, "update"):
+            return self._update(snap)
+
+    def _update(self, snap: Snapshot) -> State:
         state, dt = snap.state, snap.dt
         mesh = state.mesh.with_nodes(state.mesh.nodes + dt * snap.result.velocity)
         thickness = self.new_thickness(snap, mesh)
@@ -251,6 +305,16 @@ class Stepper:
         if rate > 0:
             limits.append(c.max_thickness_change / rate)
         return max(min(limits), c.dt_min)
+
+
+def _dilated_to(mesh: SurfaceMesh, volume: float) -> np.ndarray:
+    """The nodes of ``mesh`` dilated so that it encloses ``volume`` exactly (V ∝ s³), about the
+    node centroid moved onto the mirror planes (which the dilation then keeps)."""
+    centre = mesh.nodes.mean(axis=0)
+    for plane in mesh.symmetry_planes:
+        centre[plane.axis] = plane.offset
+    scale = (volume / enclosed_volume(mesh)) ** (1.0 / 3.0)
+    return centre + scale * (mesh.nodes - centre)
 
 
 def _phi(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

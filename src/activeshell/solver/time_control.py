@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pydantic import Field, model_validator
 
-from activeshell.enums import GeometryUpdate, ThicknessScheme
+from activeshell.enums import GeometryUpdate, ThicknessScheme, TimeScheme
 from activeshell.settings import Settings
 
 
@@ -17,8 +17,9 @@ class TimeControl(Settings):
     and ``max|Ṫ/T| Δt <= max_thickness_change``, at most ``dt``, growing by at most 1.5× per
     step and never below ``dt_min``. With the linearly implicit geometry update the tension
     limit does not apply. With a ``tolerance`` each step is also checked against two half steps
-    (step doubling); the half-step result is kept, and a step whose error estimate exceeds the
-    tolerance is rejected and retried smaller.
+    (step doubling); a step whose error estimate exceeds the tolerance is rejected and retried
+    smaller. ``scheme = "extrapolated"`` always takes the step and the two half steps and keeps
+    their Richardson extrapolation, which is second order (docs/model.md §7.5).
     """
 
     @property
@@ -45,6 +46,10 @@ class TimeControl(Settings):
         "implicit in the active tension, which lifts the tension step limit (docs/model.md "
         "§7.4)")
 
+    scheme: TimeScheme = Field(
+        TimeScheme.EULER, description="'euler': one first-order step (the paper's); "
+        "'extrapolated': 2 × (two half steps) − (one step), second order in Δt for the "
+        "coupled geometry and thickness, three solves per step (docs/model.md §7.5)")
     tolerance: float | None = Field(
         None, gt=0, description="local error per step by step doubling: the largest node "
         "displacement error relative to the cell size, and the largest relative thickness "
@@ -55,6 +60,11 @@ class TimeControl(Settings):
         if self.dt > self.t_end:
             raise ValueError(f"dt = {self.dt} is larger than t_end = {self.t_end}")
         return self
+
+    @property
+    def doubles_steps(self) -> bool:
+        """Each step is also taken as two half steps (error control or extrapolation)."""
+        return self.tolerance is not None or self.scheme is TimeScheme.EXTRAPOLATED
 
     def step_size(self, time: float, proposed: float) -> float:
         """The step to take at ``time`` (clipped so that ``t_end`` is hit exactly)."""
