@@ -1,0 +1,90 @@
+"""Isoparametric P2 elements on the meridian of a surface of revolution, at Gauss points.
+
+The meridian is a chain of P2 elements in the ``(r, z)`` half-plane, nodes ordered along the
+arc (element ``e`` has nodes ``2e, 2e + 1, 2e + 2``: vertex, mid-node, vertex). Every surface
+quantity is per unit area of the whole surface of revolution: the weights carry the factor
+``2π r``. The outward normal of a meridian running from the north pole (top) down to the south
+pole is ``n = (-t_z, t_r)``, ``t`` the unit tangent.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: P2 shape functions on ξ ∈ [0, 1] (vertex, mid-node, vertex) and their ξ-derivatives
+_P2 = (lambda s: (1 - s) * (1 - 2 * s), lambda s: 4 * s * (1 - s), lambda s: s * (2 * s - 1))
+_DP2 = (lambda s: 4 * s - 3, lambda s: 4 - 8 * s, lambda s: 4 * s - 1)
+
+
+def gauss_rule(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss–Legendre points and weights on [0, 1] (exact to degree ``2n - 1``)."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    return 0.5 * (x + 1.0), 0.5 * w
+
+
+@dataclass(frozen=True, eq=False)
+class MeridianGeometry:
+    """Geometry and shape functions at the Gauss points of every meridian element.
+
+    Shapes: ``points (ne, nq, 2)`` as ``(r, z)``, ``tangents`` and ``normals (ne, nq, 2)``
+    (unit), ``weights (ne, nq)`` (Gauss weight × arc-length element × 2πr), ``p2 (nq, 3)``,
+    ``dp2 (ne, nq, 3)`` (derivatives along the arc), ``p1 (nq, 2)`` and ``dp1 (ne, nq, 2)``
+    for the vertex fields, ``elements (ne, 3)`` the node numbers of each element.
+    """
+
+    points: np.ndarray
+    tangents: np.ndarray
+    normals: np.ndarray
+    weights: np.ndarray
+    p2: np.ndarray
+    dp2: np.ndarray
+    p1: np.ndarray
+    dp1: np.ndarray
+    elements: np.ndarray
+
+    @property
+    def radius(self) -> np.ndarray:
+        """Distance to the axis at the points, ``(ne, nq)``."""
+        return self.points[..., 0]
+
+    def interpolate(self, nodal: np.ndarray) -> np.ndarray:
+        """A P2 nodal field ``(n_nodes, ...)`` at the points, ``(ne, nq, ...)``."""
+        values = np.asarray(nodal)[self.elements]
+        return np.einsum("qa,ea...->eq...", self.p2, values)
+
+    def integrate(self, values: np.ndarray) -> float:
+        """``∫ f dA`` over the surface of revolution of point values ``(ne, nq)``."""
+        return float((values * self.weights).sum())
+
+    def element_means(self, values: np.ndarray) -> np.ndarray:
+        """Area-weighted mean of point values ``(ne, nq)`` over each element, ``(ne,)``."""
+        return (values * self.weights).sum(axis=1) / self.weights.sum(axis=1)
+
+
+def p2_chain(n_elements: int) -> np.ndarray:
+    """Node numbers ``(ne, 3)`` of a chain of P2 elements numbered along the arc."""
+    first = 2 * np.arange(n_elements)
+    return np.stack([first, first + 1, first + 2], axis=1)
+
+
+def meridian_geometry(nodes: np.ndarray, n_points: int = 4) -> MeridianGeometry:
+    """The geometry of the P2 meridian through ``nodes (2 ne + 1, 2)`` at ``n_points`` Gauss
+    points per element (no point lies on the axis, where the azimuthal terms are singular)."""
+    nodes = np.asarray(nodes, dtype=float)
+    elements = p2_chain((nodes.shape[0] - 1) // 2)
+    s, w = gauss_rule(n_points)
+    p2 = np.stack([f(s) for f in _P2], axis=1)                  # (nq, 3)
+    dp2_ref = np.stack([f(s) for f in _DP2], axis=1)            # (nq, 3)
+    x = nodes[elements]                                         # (ne, 3, 2)
+    points = np.einsum("qa,eac->eqc", p2, x)
+    dx = np.einsum("qa,eac->eqc", dp2_ref, x)
+    jac = np.linalg.norm(dx, axis=-1)                           # ds/dξ
+    tangents = dx / jac[..., None]
+    normals = np.stack([-tangents[..., 1], tangents[..., 0]], axis=-1)
+    weights = 2.0 * np.pi * points[..., 0] * jac * w
+    p1 = np.stack([1.0 - s, s], axis=1)
+    dp1 = np.stack([-1.0 / jac, 1.0 / jac], axis=-1)
+    return MeridianGeometry(points, tangents, normals, weights, p2,
+                            dp2_ref[None] / jac[..., None], p1, dp1, elements)

@@ -1,0 +1,142 @@
+"""The axisymmetric solver against the exact results of docs/model.md §3 (under each
+formulation), the power balance, and the 3D solver on the cytokinesis band."""
+
+import numpy as np
+import pytest
+from conftest import PAPER, sphere_mesh
+from test_sphere_pressure import MU, STEADY_TERMS, T0, ZETA
+
+import activeshell as ash
+from activeshell.activity.patterns import GaussianBand
+from activeshell.errors import ParameterError
+from activeshell.geometry.meridian import Meridian, ellipse_meridian, profile_meridian
+from activeshell.solver.axisymmetric import AxisymmetricSolver
+from activeshell.solver.step import ShellSolver
+
+FORMULATIONS = ("rayleighian", "virtual_power")
+BAND = GaussianBand(kind="gaussian_band", basal=1.0, overactivity=20.0, width=0.15,
+                    axis=(0.0, 0.0, 1.0), center=(0.0, 0.0, 0.0))
+PASSIVE_WEIGHT = {"rayleighian": 2.0, "virtual_power": 1.0}
+
+
+def _solver(formulation: str, **terms) -> AxisymmetricSolver:
+    return AxisymmetricSolver(PAPER, ash.Terms(formulation=formulation, **terms))
+
+
+@pytest.mark.parametrize("mirrored", [False, True])
+@pytest.mark.parametrize("formulation", FORMULATIONS)
+def test_axisymmetric_sphere_at_rest_has_the_exact_pressure(formulation, mirrored):
+    # P = 2n/R - 2m/R² (docs/model.md §3.2). Measured relative errors 2.3e-5, 1.2e-6, 5.6e-9
+    # for 8, 16, 32 elements from pole to pole (a mirrored meridian of n elements equals a
+    # whole one of 2n); the T³ terms are 1.5e-6 of P, so 1e-6 at 32 elements resolves them
+    res = _solver(formulation).solve(ellipse_meridian(1.0, 1.0, 32, mirrored), T0, ZETA, 0.0)
+    assert res.pressure == pytest.approx(sum(STEADY_TERMS.values()), rel=1e-6)
+    # U = 0 for the continuum; discretely driven by the O(h²) error of the director field
+    assert np.abs(res.velocity).max() < 1e-5 * ZETA / MU
+    assert res.residual < 1e-9
+
+
+@pytest.mark.parametrize("formulation", FORMULATIONS)
+@pytest.mark.parametrize("term", sorted(STEADY_TERMS))
+def test_axisymmetric_each_active_term_gives_its_own_pressure(term, formulation):
+    # linear in the forcing: each term alone gives its own share of P (the T³ terms are ~1e-5
+    # of the total and only visible this way). Measured errors at 16 / 32 / 64 / 128 elements:
+    # tensions 1.6e-6 / 9.7e-8 / 6.1e-9 / 3.8e-10 (fourth order), the curvature-dependent T³
+    # terms 6.4e-3 / 1.6e-3 / 4.0e-4 / 1.0e-4: second order, the O(h²) curvature of the
+    # linearly interpolated director (as in 3D). Asserted: 1e-3 at 64 elements, and an error
+    # falling at least 3.5× per halving of h (order >= 1.8)
+    others = {name: False for name in STEADY_TERMS if name != term}
+    errors = [abs(_solver(formulation, **others).solve(ellipse_meridian(1.0, 1.0, n), T0,
+                                                       ZETA, 0.0).pressure
+                  / STEADY_TERMS[term] - 1) for n in (32, 64)]
+    assert errors[1] < 1e-3, f"errors {errors}"
+    assert errors[0] > 3.5 * errors[1], f"errors {errors}: slower than second order"
+
+
+@pytest.mark.parametrize("formulation", FORMULATIONS)
+def test_axisymmetric_dp_dvdot_is_exact_and_fourth_order(formulation):
+    # dP/dV̇ = 3μT/(πR⁴) (virtual power, paper coupling) and 6μT/(πR⁴) (rayleighian),
+    # docs/model.md §3.3. Measured errors 9.8e-5, 6.2e-6, 3.9e-7 for 8, 16, 32 elements: a
+    # ratio of 16, the fourth order of a P2 geometry's area and volume
+    exact = PASSIVE_WEIGHT[formulation] * 3.0 * MU * T0 / np.pi
+    errors = []
+    for n in (8, 16, 32):
+        meridian = ellipse_meridian(1.0, 1.0, n)
+        solver = _solver(formulation)
+        slope = solver.solve(meridian, T0, ZETA, 1.0).pressure - \
+            solver.solve(meridian, T0, ZETA, 0.0).pressure
+        errors.append(abs(slope / exact - 1))
+    assert errors[-1] < 1e-6
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all(np.abs(orders - 4.0) < 0.5), f"errors {errors}, orders {orders}"
+
+
+@pytest.mark.parametrize("formulation", FORMULATIONS)
+def test_axisymmetric_power_balance_holds_to_round_off(formulation):
+    # w ΣD = ΣP_term + P V̇ with w = 2 (rayleighian) or 1 (virtual power), docs/model.md §3.5:
+    # the force balance tested with the real velocity, so it holds to the solver's round-off
+    res = _solver(formulation).solve(ellipse_meridian(1.0, 1.0, 60, True), 0.02, BAND, 0.3)
+    t = res.totals
+    dissipation = t["D_stretch"] + t["D_bend"] + t["D_cross"] + t["D_shear"]
+    power = sum(v for k, v in t.items() if k.startswith("P_"))
+    assert PASSIVE_WEIGHT[formulation] * dissipation == pytest.approx(power, rel=1e-10)
+    assert res.volume_rate == pytest.approx(0.3, rel=1e-12)
+
+
+def test_axisymmetric_band_matches_the_3d_solver_as_the_3d_mesh_is_refined():
+    # One solve of the cytokinesis band (δζ = 20, w = 0.15, T = 0.02, conserved volume) on the
+    # whole sphere. The axisymmetric solution at 400 elements is converged to 4e-5 in the
+    # furrow speed; the 3D one differs by its own discretisation error, which must fall with
+    # h. Measured gaps (relative) at h = 0.1 / 0.07: furrow speed 7.4e-3 / 2.9e-3, D_stretch
+    # 1.1e-3 / 4.2e-4, P_contractility 9.8e-4 / 3.4e-4; the pressure agrees to 1e-6
+    axi = AxisymmetricSolver(PAPER).solve(ellipse_meridian(1.0, 1.0, 200, True), 0.02, BAND, 0.0)
+    axi_speed = -axi.velocity[-1, 0]
+    gaps = []
+    for h in (0.1, 0.07):
+        mesh = sphere_mesh(h)
+        res = ShellSolver(PAPER).solve(mesh, 0.02, BAND, 0.0)
+        x = mesh.nodes
+        equator = np.abs(x[:, 2]) < 1e-9
+        speed = -np.mean(np.einsum("nc,nc->n", res.velocity[equator, :2], x[equator, :2])
+                         / np.linalg.norm(x[equator, :2], axis=1))
+        gaps.append([abs(speed / axi_speed - 1),
+                     abs(res.totals["D_stretch"] / (2 * axi.totals["D_stretch"]) - 1),
+                     abs(res.totals["P_contractility"] / (2 * axi.totals["P_contractility"])
+                         - 1)])
+        assert res.pressure == pytest.approx(axi.pressure, rel=1e-4)
+    coarse, fine = np.array(gaps)
+    assert np.all(fine < 0.5 * coarse), f"gaps {gaps}: not falling with the 3D mesh"
+    assert np.all(fine < 5e-3), f"gaps {gaps}"
+
+
+def test_meridian_volume_and_area_converge_at_fourth_order():
+    # P2 isoparametric curve: the area and the enclosed volume of the sphere converge as h⁴
+    errors = [abs(ellipse_meridian(1.0, 1.0, n).volume() / (4 / 3 * np.pi) - 1) for n in (8, 16)]
+    assert 14 < errors[0] / errors[1] < 18
+    mirrored = ellipse_meridian(1.0, 1.0, 8, True)
+    assert mirrored.volume() == pytest.approx(ellipse_meridian(1.0, 1.0, 16).volume(), rel=1e-14)
+
+
+@pytest.mark.parametrize("points,message", [
+    ([(0.0, 1.0), (1.0, 0.0), (0.5, -1.0)], "end on the axis"),
+    ([(0.2, 1.0), (1.0, 0.0), (0.0, -1.0)], "start on the axis"),
+    ([(0.0, 1.0), (1.0, 0.0), (0.0, 0.5), (1.0, -0.5), (0.0, -1.0)], "touches or crosses"),
+    ([(0.0, 1.0), (1.0, 0.0), (0.5, 0.5), (1.0, 0.5), (0.0, -1.0)], "crosses itself"),
+])
+def test_profile_that_does_not_make_a_cell_is_rejected(points, message):
+    with pytest.raises(ParameterError, match=message):
+        profile_meridian(np.array(points), 8)
+
+
+def test_meridian_needs_p2_nodes_and_a_mirror_end_on_the_plane():
+    with pytest.raises(ParameterError, match="odd number"):
+        Meridian(np.zeros((4, 2)))
+    with pytest.raises(ParameterError, match="z = 0"):
+        Meridian(np.array([(0.0, 1.0), (0.7, 0.7), (1.0, 0.1)]), mirrored=True)
+
+
+def test_activity_that_is_not_symmetric_about_the_axis_is_rejected():
+    tilted = GaussianBand(kind="gaussian_band", basal=1.0, overactivity=20.0, width=0.15,
+                          axis=(1.0, 0.0, 0.0), center=(0.0, 0.0, 0.0))
+    with pytest.raises(ParameterError, match="not symmetric about the z axis"):
+        AxisymmetricSolver(PAPER).solve(ellipse_meridian(1.0, 1.0, 16), 0.02, tilted, 0.0)
