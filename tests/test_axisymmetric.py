@@ -140,3 +140,101 @@ def test_activity_that_is_not_symmetric_about_the_axis_is_rejected():
                           axis=(1.0, 0.0, 0.0), center=(0.0, 0.0, 0.0))
     with pytest.raises(ParameterError, match="not symmetric about the z axis"):
         AxisymmetricSolver(PAPER).solve(ellipse_meridian(1.0, 1.0, 16), 0.02, tilted, 0.0)
+
+
+# -- time stepping -------------------------------------------------------------------------
+
+AXI_CYTO = "examples/cytokinesis_axisymmetric.toml"
+
+
+def _hypo_axisymmetric(extra=()):
+    from test_evolution import KD, VP, _u_n
+
+    from activeshell.io.config import load_config
+    from activeshell.simulation import Simulation
+
+    sets = ['geometry.shape="axisymmetric"', "geometry.mirror=true", "geometry.h=0.05",
+            "output.progress=false", *extra]
+    rows = Simulation(load_config("examples/hypo_osmotic.toml", sets)).run(
+        None, progress=False).rows
+    t = np.array([r["time"] for r in rows])
+    T = np.array([r["thickness_mean"] for r in rows])
+    V = np.array([r["volume"] for r in rows])
+    R0 = (3 * V[0] / (4 * np.pi)) ** (1 / 3)
+
+    def R(s):
+        return R0 + 0.442 * (1 / (1 + np.exp(-5 * (s - 2))) - 1 / (1 + np.exp(10)))
+
+    from scipy.integrate import solve_ivp
+    ode = solve_ivp(lambda s, y: [-y[0] * (2 * _u_n(s) / R(s) + KD - VP / y[0] - VP / R(s))],
+                    (0, 5), [0.0204], rtol=1e-11, atol=1e-14, dense_output=True)
+    return rows, np.abs(T / ode.sol(t)[0] - 1).max(), np.abs(V / (4 / 3 * np.pi * R(t) ** 3)
+                                                             - 1).max()
+
+
+@pytest.mark.parametrize("scheme,dt,bound", [("euler", 0.05, 2e-3), ("extrapolated", 0.05, 2e-4)])
+@pytest.mark.parametrize("formulation", FORMULATIONS)
+def test_axisymmetric_hypo_osmotic_shock_follows_the_thickness_ode(formulation, scheme, dt,
+                                                                    bound):
+    # the same eq:ode_T test as in 3D: the volume program fixes the radius, so the error is the
+    # time error of the exponential thickness update, as on the 3D eighth sphere (1.6e-3 with
+    # euler, 1.46e-4 extrapolated, at dt = 0.05). The volume follows R(t) to the discrete
+    # sphere's A/V^(2/3) (measured 3e-8), so 1e-6
+    rows, err_T, err_V = _hypo_axisymmetric(
+        [f"time.dt={dt}", f'time.scheme="{scheme}"', 'time.thickness_scheme="exponential"',
+         f'model.formulation="{formulation}"'])
+    assert rows[-1]["time"] == pytest.approx(5.0)
+    assert err_T < bound, f"thickness error {err_T:.2e}"
+    assert err_V < 1e-6, f"volume error {err_V:.2e}"
+
+
+def test_axisymmetric_cytokinesis_follows_the_3d_furrow_curve():
+    # the furrow radius of the 3D eighth sphere as shipped (docs/paper.md): 0.8741 / 0.7118 /
+    # 0.6577 at t = 0.5 / 2 / 3. The axisymmetric run gives 0.8740 / 0.7118 / 0.6578; the
+    # 3D value's own error is about 1e-3 (its time step), so 2e-3 is asserted
+    from activeshell.io.config import load_config
+    from activeshell.simulation import Simulation
+
+    rows = Simulation(load_config(AXI_CYTO, ["time.t_end=3.0", "output.progress=false"])).run(
+        None, progress=False).rows
+    t = np.array([r["time"] for r in rows])
+    r = np.array([r["furrow_radius"] for r in rows])
+    for time, expected in ((0.5, 0.8741), (2.0, 0.7118), (3.0, 0.6577)):
+        assert np.interp(time, t, r) == pytest.approx(expected, rel=2e-3)
+    assert max(row["volume"] for row in rows) == pytest.approx(4 / 3 * np.pi, rel=1e-5)
+
+
+def test_axisymmetric_resume_is_exact(tmp_path):
+    from conftest import interrupted_and_resumed
+
+    from activeshell.io.config import load_config
+    from activeshell.simulation import Simulation
+
+    sets = ["time.t_end=0.2", "output.checkpoint_every=4", "output.fields_every=5",
+            "output.progress=false", "remeshing.every=6", "remeshing.points_per_radius=6",
+            "remeshing.hmin=0.004"]
+    ref = Simulation(load_config(AXI_CYTO, sets)).run(tmp_path / "ref", progress=False).rows
+    _, cut = interrupted_and_resumed(AXI_CYTO, sets, 9, tmp_path / "cut")
+    assert len(cut) == len(ref) and any(r["remeshed"] for r in ref)
+    for a, b in zip(ref, cut, strict=True):
+        for key in a:
+            if key != "wall_time":
+                assert b[key] == pytest.approx(a[key], rel=1e-10, abs=1e-14), (a["step"], key)
+
+
+def test_meridian_remesh_restores_volume_and_cortex_and_keeps_the_curve():
+    # nodes move along the old P2 curve, so the sphere stays a sphere to the curve's own error
+    # (O(h³) between nodes); the volume and ∫T dA are restored to round-off
+    from activeshell.geometry.meridian import _cortex, remesh_meridian
+
+    m = ellipse_meridian(1.0, 1.0, 40, True)
+    T = 0.02 * (1 + 0.3 * m.nodes[:, 1] ** 2)
+    kappa = np.where(m.nodes[:, 1] < 0.2, 30.0, 1.0)  # ask for refinement near the equator
+    out = remesh_meridian(m, T, 0.05, 0.005, 6.0, kappa)
+    nodes = out.meridian.nodes
+    assert out.meridian.volume() == pytest.approx(m.volume(), rel=1e-13)
+    assert _cortex(out.meridian, out.thickness) == pytest.approx(_cortex(m, T), rel=1e-13)
+    assert np.abs(np.linalg.norm(nodes, axis=1) - 1).max() < 1e-5
+    lengths = np.linalg.norm(np.diff(nodes, axis=0), axis=1)
+    assert lengths[-10:].max() < 0.5 * lengths[:10].min()  # refined where κ is large
+    assert np.abs(out.thickness - 0.02 * (1 + 0.3 * nodes[:, 1] ** 2)).max() < 1e-6

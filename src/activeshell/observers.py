@@ -8,6 +8,7 @@ import warnings
 from collections.abc import Callable
 
 from activeshell.enums import RunStatus
+from activeshell.geometry.meridian import Meridian
 from activeshell.io.config import OutputConfig
 from activeshell.io.run import RunDirectory
 from activeshell.solver.loop import Observer
@@ -93,7 +94,9 @@ class RunWriter(Observer):
 
     def started(self, state: State) -> None:
         self.start = time.perf_counter()
-        self.run.manifest["n_dofs"] = 3 * state.mesh.n_nodes + 2 * state.mesh.n_edges
+        mesh = state.mesh
+        self.run.manifest["n_dofs"] = (mesh.n_dofs if isinstance(mesh, Meridian)
+                                       else 3 * mesh.n_nodes + 2 * mesh.n_edges)
         self.run.manifest.update(self.info)
 
     def recorded(self, record: StepRecord) -> None:

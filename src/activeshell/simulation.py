@@ -25,12 +25,21 @@ from activeshell.formula import Formula
 from activeshell.geometry import eighth_sphere, ellipsoid, load_mesh, sphere
 from activeshell.geometry.generate import flat_patch
 from activeshell.geometry.measures import surface_centroid
+from activeshell.geometry.meridian import (
+    Meridian,
+    axis_centroid,
+    ellipse_meridian,
+    profile_meridian,
+    read_profile,
+    revolved,
+)
 from activeshell.geometry.normals import nodal_normals
 from activeshell.geometry.symmetry import SymmetryPlane
 from activeshell.io.config import Config, load_config, load_run_config
 from activeshell.io.run import RunDirectory, load_checkpoint, read_manifest
 from activeshell.model.parameters import Material
 from activeshell.observers import Callbacks, Progress, RowCollector, RunWriter, ThinShellWarning
+from activeshell.solver.axisymmetric import AxisymmetricSolver
 from activeshell.solver.loop import run_loop
 from activeshell.solver.record import StepRecord
 from activeshell.solver.remeshing import Remesher
@@ -58,8 +67,11 @@ class RunSummary:
 
 
 def build_mesh(config: Config):
-    """The initial surface of ``config.geometry`` (with its optional random noise)."""
+    """The initial surface of ``config.geometry`` (with its optional random noise), or the
+    meridian of an axisymmetric cell."""
     g = config.geometry
+    if g.shape == "axisymmetric":
+        return build_meridian(config)
     if g.shape == "sphere":
         mesh = sphere(g.radius, g.h)
     elif g.shape == "eighth_sphere":
@@ -72,6 +84,24 @@ def build_mesh(config: Config):
         planes = tuple(SymmetryPlane.parse(p) for p in g.symmetry)
         mesh = load_mesh(g.path, symmetry_planes=planes)
     return perturb(mesh, g.noise, g.seed) if g.noise > 0 else mesh
+
+
+def build_meridian(config: Config) -> Meridian:
+    """The initial meridian: elements of arc length about ``geometry.h``."""
+    g = config.geometry
+    turn = 0.5 * np.pi if g.mirror else np.pi
+    if g.profile == "sphere":
+        return ellipse_meridian(g.radius, g.radius, _elements(turn * g.radius, g.h), g.mirror)
+    if g.profile == "ellipsoid":
+        a, c = g.semi_axes[0], g.semi_axes[2]
+        return ellipse_meridian(a, c, _elements(turn * max(a, c), g.h), g.mirror)
+    points = read_profile(g.path)
+    arc = float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
+    return profile_meridian(points, _elements(arc, g.h), g.mirror)
+
+
+def _elements(arc: float, h: float) -> int:
+    return max(4, int(np.ceil(arc / h)))
 
 
 def perturb(mesh, amplitude: float, seed: int = 0, modes: int = 24, k_max: float = 6.0):
@@ -112,9 +142,12 @@ class Simulation:
         self.material = config.material_parameters()
         self.terms = config.terms()
         self.control = config.time
-        self.solver = ShellSolver(self.material, self.terms, n.solver, n.quadrature_degree,
-                                  planar=config.geometry.shape == "flat_patch",
-                                  thin_check="warn")
+        if config.geometry.shape == "axisymmetric":
+            self.solver = AxisymmetricSolver(self.material, self.terms)
+        else:
+            self.solver = ShellSolver(self.material, self.terms, n.solver, n.quadrature_degree,
+                                      planar=config.geometry.shape == "flat_patch",
+                                      thin_check="warn")
         self.stepper = Stepper(self.solver, config.activity,
                                make_volume_program(config.volume.mode, config.volume.formula),
                                self.control, config.stop, furrow_plane(config))
@@ -135,7 +168,9 @@ class Simulation:
         written into the configuration, so that a resumed run (whose mesh has moved) keeps the
         same band and the same measures."""
         mesh = build_mesh(self.config)
-        self._centre_on(tuple(float(c) for c in surface_centroid(mesh)))
+        centroid = (axis_centroid(mesh) if isinstance(mesh, Meridian)
+                    else tuple(float(c) for c in surface_centroid(mesh)))
+        self._centre_on(centroid)
         thickness = initial_thickness(self.config, self.material, mesh)
         return State(0, 0.0, mesh, thickness, self.control.dt)
 
@@ -154,11 +189,33 @@ class Simulation:
     def write_fields(self, run: RunDirectory, record: StepRecord) -> None:
         state, snap, res = record.state, record.snapshot, record.result
         mesh = state.mesh
+        if isinstance(mesh, Meridian):
+            self._write_revolved(run, record)
+            return
         node = {"velocity": res.velocity, "director": nodal_normals(mesh),
                 "thickness": state.thickness, "activity": self.activity(mesh.nodes),
                 "mean_curvature": snap.mean_curvature, "divergence": snap.divergence}
         run.fields.write(state.step, state.time, mesh.nodes, mesh.triangles, node,
                          dict(res.densities), mesh.symmetry_planes)
+
+    def _write_revolved(self, run: RunDirectory, record: StepRecord) -> None:
+        """The fields of an axisymmetric cell on its surface of revolution."""
+        state, snap, res = record.state, record.snapshot, record.result
+        nodes, triangles, index, phi = revolved(state.mesh)
+        u = res.velocity[index]
+        d = state.mesh.vertex_normals()
+        director = np.zeros((state.mesh.n_nodes, 2))
+        director[state.mesh.vertex_nodes] = d
+        director[1::2] = 0.5 * (d[:-1] + d[1:])
+        d = director[index]
+        node = {"velocity": np.stack([u[:, 0] * np.cos(phi), u[:, 0] * np.sin(phi), u[:, 1]], 1),
+                "director": np.stack([d[:, 0] * np.cos(phi), d[:, 0] * np.sin(phi), d[:, 1]], 1),
+                "thickness": state.thickness[index], "activity": self.activity(nodes),
+                "mean_curvature": snap.mean_curvature[index],
+                "divergence": snap.divergence[index]}
+        sectors = triangles.shape[0] // (2 * state.mesh.n_elements)
+        cells = {k: np.tile(np.repeat(v, sectors), 2) for k, v in res.densities.items()}
+        run.fields.write(state.step, state.time, nodes, triangles, node, cells)
 
     def run(self, out: str | Path | None = None, callbacks: tuple[Callback, ...] = (),
             state: State | None = None, run_dir: RunDirectory | None = None,
@@ -179,7 +236,7 @@ class Simulation:
         observers = [rows, ThinShellWarning(), *(Callbacks(cb) for cb in callbacks),
                      Progress(self.control.t_end, state.time, show)]
         if run_dir is not None:
-            info = {"solver": self.solver.linear.name, "formulation": str(self.terms.formulation)}
+            info = {"solver": self.solver.linear_name, "formulation": str(self.terms.formulation)}
             observers.insert(1, RunWriter(run_dir, self.config.output, self.write_fields, info))
         start = time.perf_counter()
         last, record = run_loop(self.stepper, state, (self.remesher,), tuple(observers))
@@ -202,7 +259,8 @@ def initial_thickness(config: Config, material: Material, mesh) -> np.ndarray:
     thickness (eq:ode_T) of a sphere, else v_p / k_d."""
     T0 = config.material.initial_thickness
     if T0 is None:
-        if config.geometry.shape in ("sphere", "eighth_sphere"):
+        if config.geometry.shape in ("sphere", "eighth_sphere") or (
+                config.geometry.shape == "axisymmetric" and config.geometry.profile == "sphere"):
             T0 = material.steady_thickness(config.geometry.radius)
         elif material.depolymerization > 0:
             T0 = material.polymerization / material.depolymerization
@@ -210,6 +268,8 @@ def initial_thickness(config: Config, material: Material, mesh) -> np.ndarray:
             raise ParameterError("material.initial_thickness is required when k_d = 0")
     if isinstance(T0, str):
         x = mesh.nodes
+        if isinstance(mesh, Meridian):  # the meridian lies in the plane y = 0
+            x = np.stack([x[:, 0], np.zeros(mesh.n_nodes), x[:, 1]], axis=1)
         values = Formula(T0, ("x", "y", "z"))(x=x[:, 0], y=x[:, 1], z=x[:, 2])
         thickness = np.broadcast_to(values, (mesh.n_nodes,)).astype(float)
     else:

@@ -12,6 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 #: P2 shape functions on ξ ∈ [0, 1] (vertex, mid-node, vertex) and their ξ-derivatives
 _P2 = (lambda s: (1 - s) * (1 - 2 * s), lambda s: 4 * s * (1 - s), lambda s: s * (2 * s - 1))
@@ -88,3 +90,18 @@ def meridian_geometry(nodes: np.ndarray, n_points: int = 4) -> MeridianGeometry:
     dp1 = np.stack([-1.0 / jac, 1.0 / jac], axis=-1)
     return MeridianGeometry(points, tangents, normals, weights, p2,
                             dp2_ref[None] / jac[..., None], p1, dp1, elements)
+
+
+def project_to_nodes(geo: MeridianGeometry, values: np.ndarray) -> np.ndarray:
+    """Nodal values ``(n_nodes, k)`` of the L2 projections of point values ``(ne, nq, k)`` on
+    the P2 meridian (the area measure 2πr ds, as in 3D)."""
+    el = geo.elements
+    n = int(el.max()) + 1
+    m_loc = np.einsum("eq,qa,qb->eab", geo.weights, geo.p2, geo.p2)
+    rows = np.repeat(el, 3, axis=1).ravel()
+    cols = np.tile(el, (1, 3)).ravel()
+    mass = sp.csc_matrix((m_loc.ravel(), (rows, cols)), shape=(n, n))
+    rhs_loc = np.einsum("eq,qa,eqk->eak", geo.weights, geo.p2, values)
+    rhs = np.stack([np.bincount(el.ravel(), rhs_loc[..., k].ravel(), minlength=n)
+                    for k in range(values.shape[-1])], axis=1)
+    return spla.splu(mass).solve(rhs)

@@ -7,7 +7,7 @@ mid-node, vertex along the arc, so element ``e`` has nodes ``2e, 2e + 1, 2e + 2`
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -25,9 +25,12 @@ class Meridian:
 
     nodes: np.ndarray
     mirrored: bool = False
+    #: validate the profile (the O(n²) self-crossing test is skipped for moved copies)
+    check: bool = field(default=True, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        _check_profile(self.nodes, self.mirrored)
+        if self.check:
+            _check_profile(self.nodes, self.mirrored)
 
     def __repr__(self) -> str:
         half = ", mirrored at z = 0" if self.mirrored else ""
@@ -51,12 +54,18 @@ class Meridian:
         return 2 * np.arange(self.n_vertices)
 
     @property
+    def n_dofs(self) -> int:
+        """Unknowns of a solve: ``(u_r, u_z)`` of every node and θ of every vertex."""
+        return 2 * self.n_nodes + self.n_vertices
+
+    @property
     def multiplicity(self) -> int:
         """Copies of this meridian's surface in the whole cell (2 with the mirror)."""
         return 2 if self.mirrored else 1
 
     def with_nodes(self, nodes: np.ndarray) -> Meridian:
-        return Meridian(np.asarray(nodes, dtype=float), self.mirrored)
+        """The same meridian through moved nodes (not re-validated: the flow moves them)."""
+        return Meridian(np.asarray(nodes, dtype=float), self.mirrored, check=False)
 
     def vertex_normals(self) -> np.ndarray:
         """Unit outward normals ``(n_vertices, 2)`` at the vertices: the mean of the two
@@ -175,3 +184,186 @@ def profile_meridian(points: np.ndarray, n_elements: int, mirrored: bool = False
     s = np.linspace(0.0, arc[-1], 2 * n_elements + 1)
     nodes = np.stack([np.interp(s, arc, points[:, 0]), np.interp(s, arc, points[:, 1])], axis=1)
     return Meridian(nodes, mirrored)
+
+
+def area_ratio(meridian: Meridian, new_nodes: np.ndarray) -> np.ndarray:
+    """``dA(new) / dA(old)`` at every P2 node: ``(r' |x'_ξ|) / (r |x_ξ|)`` at the node, averaged
+    over the elements sharing it; on the axis ``r'/r`` is its limit ``r'_ξ / r_ξ``. The nodes
+    move with the material, so this is the Jacobian J of the motion (``d ln J/dt = a:Δ``)."""
+    el = _chain(meridian.nodes)
+    xi = np.array([0.0, 0.5, 1.0])
+    dshape = np.stack([4 * xi - 3, 4 - 8 * xi, 4 * xi - 1], axis=1)   # (node, basis)
+    ratios = []
+    for nodes in (meridian.nodes, new_nodes):
+        x = nodes[el]                                                   # (ne, 3, 2)
+        dx = np.einsum("nb,ebc->enc", dshape, x)                       # (ne, node, 2)
+        ratios.append((x[..., 0], dx[..., 0], np.linalg.norm(dx, axis=-1)))
+    (r0, dr0, j0), (r1, dr1, j1) = ratios
+    on_axis = r0 <= ON_AXIS_TOLERANCE * float(np.ptp(meridian.nodes, axis=0).max())
+    radial = np.where(on_axis, dr1 / np.where(on_axis, dr0, 1.0), r1 / np.where(on_axis, 1.0, r0))
+    local = radial * j1 / j0
+    total = np.bincount(el.ravel(), local.ravel(), minlength=meridian.n_nodes)
+    return total / np.bincount(el.ravel(), minlength=meridian.n_nodes)
+
+
+def distortion_time(meridian: Meridian, velocity: np.ndarray) -> float:
+    """``min |x_a - x_b| / |U_a - U_b|`` over the neighbouring node pairs along the meridian:
+    the time in which the flow would move a pair by its own distance."""
+    length = np.linalg.norm(np.diff(meridian.nodes, axis=0), axis=1)
+    rel = np.linalg.norm(np.diff(velocity, axis=0), axis=1)
+    with np.errstate(divide="ignore"):
+        return float(np.min(np.where(rel > 0, length / rel, np.inf)))
+
+
+def dilated_to(meridian: Meridian, volume: float) -> np.ndarray:
+    """The nodes dilated about a point of the axis (on the mirror plane if there is one) so
+    that the cell encloses ``volume`` exactly (V ∝ s³)."""
+    centre = np.array([0.0, 0.0 if meridian.mirrored else float(meridian.nodes[:, 1].mean())])
+    scale = (volume / meridian.volume()) ** (1.0 / 3.0)
+    return centre + scale * (meridian.nodes - centre)
+
+
+def element_quality(meridian: Meridian) -> np.ndarray:
+    """Per element, the shorter over the longer of its two halves (1: the mid-node in the
+    middle of the arc; a P2 element degenerates as it goes to 0)."""
+    halves = np.linalg.norm(np.diff(meridian.nodes, axis=0), axis=1).reshape(-1, 2)
+    return halves.min(axis=1) / halves.max(axis=1)
+
+
+def furrow(meridian: Meridian, thickness: np.ndarray, center_z: float
+           ) -> tuple[float, float, float]:
+    """``(radius, length, thickness)`` of the furrow in the plane ``z = center_z``: the
+    meridian's distance to the axis there (interpolated along the arc), the cell's length
+    along the axis, and the cortex thickness there."""
+    r, z = meridian.nodes.T
+    if meridian.mirrored:
+        length = 2.0 * float(z.max())
+    else:
+        length = float(np.ptp(z))
+    crossing = np.nonzero(np.diff(np.sign(z - center_z)) != 0)[0]
+    if meridian.mirrored and abs(center_z) <= ON_AXIS_TOLERANCE * max(length, 1e-300):
+        return float(r[-1]), length, float(thickness[-1])
+    if crossing.size == 0:
+        return float("nan"), length, float("nan")
+    i = int(crossing[np.argmax(r[crossing])])
+    w = (center_z - z[i]) / (z[i + 1] - z[i])
+    return (float((1 - w) * r[i] + w * r[i + 1]), length,
+            float((1 - w) * thickness[i] + w * thickness[i + 1]))
+
+
+def revolved(meridian: Meridian, sectors: int = 32) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                              np.ndarray]:
+    """The surface of revolution as P2 triangles (for output and rendering).
+
+    Returns ``nodes (m, 3)``, ``triangles (k, 6)`` (corners, then the mid-edge nodes of edges
+    01, 12, 20), the meridian node of every surface node and its azimuth. Each element ×
+    sector is a 3 × 3 grid of nodes split along a diagonal; the triangles at a pole are
+    degenerate (zero area), which viewers draw as nothing."""
+    n = meridian.n_nodes
+    phi = np.linspace(0.0, 2.0 * np.pi, 2 * sectors, endpoint=False)
+    r, z = meridian.nodes.T
+    nodes = np.stack([r[:, None] * np.cos(phi), r[:, None] * np.sin(phi),
+                      np.broadcast_to(z[:, None], (n, phi.size))], axis=-1).reshape(-1, 3)
+    index = lambda i, j: i * phi.size + j % phi.size  # noqa: E731
+    i = 2 * np.arange(meridian.n_elements)[:, None]
+    j = 2 * np.arange(sectors)[None, :]
+    g = [[index(i + a, j + b) for b in range(3)] for a in range(3)]   # g[a][b]: (ne, sectors)
+    lower = np.stack([g[0][0], g[2][0], g[2][2], g[1][0], g[2][1], g[1][1]], axis=-1)
+    upper = np.stack([g[0][0], g[2][2], g[0][2], g[1][1], g[1][2], g[0][1]], axis=-1)
+    triangles = np.concatenate([lower.reshape(-1, 6), upper.reshape(-1, 6)])
+    return (nodes, triangles, np.repeat(np.arange(n), phi.size),
+            np.tile(phi, n))
+
+
+def read_profile(path) -> np.ndarray:
+    """``(r, z)`` points from a text file of two columns (commas or spaces; ``#`` comments),
+    ordered from the north pole."""
+    try:
+        with open(path) as f:
+            text = [line.split("#")[0].replace(",", " ").split() for line in f]
+    except OSError as exc:
+        raise ParameterError(f"cannot read the profile {path}: {exc.strerror}") from None
+    rows = [row for row in text if row]
+    try:
+        points = np.array(rows, dtype=float)
+    except ValueError:
+        raise ParameterError(f"the profile {path} must hold two numbers (r, z) per line") \
+            from None
+    if points.ndim != 2 or points.shape[1] != 2:
+        raise ParameterError(f"the profile {path} must hold two numbers (r, z) per line")
+    return points
+
+
+def axis_centroid(meridian: Meridian) -> tuple[float, float, float]:
+    """The centroid of the cell's surface, on the axis: ``(0, 0, z̄)`` (z̄ = 0 with the
+    mirror)."""
+    if meridian.mirrored:
+        return (0.0, 0.0, 0.0)
+    geo = meridian_geometry(meridian.nodes)
+    return (0.0, 0.0, float((geo.points[..., 1] * geo.weights).sum() / geo.weights.sum()))
+
+
+@dataclass(frozen=True, eq=False)
+class MeridianRemesh:
+    """A redistributed meridian, its thickness, and the relative errors of the volume and of
+    ``∫T dA`` before they were restored (both are restored to round-off)."""
+
+    meridian: Meridian
+    thickness: np.ndarray
+    volume_error: float
+    cortex_error: float
+
+
+def remesh_meridian(meridian: Meridian, thickness: np.ndarray, size: float, hmin: float,
+                    points_per_radius: float = 0.0, curvature: np.ndarray | None = None,
+                    samples: int = 16) -> MeridianRemesh:
+    """Redistribute the nodes along the arc, with element lengths
+    ``h = clip(1 / (points_per_radius κ), hmin, size)`` (uniform ``size`` without curvature).
+
+    The new nodes lie on the old P2 curve (found by arc length on ``samples`` points per
+    element), the thickness is its P2 interpolant there, the cell is dilated back onto its
+    volume and the thickness scaled back onto its ``∫T dA``."""
+    sub = np.linspace(0.0, 1.0, samples + 1)[:-1]
+    xi = np.concatenate([e + sub for e in range(meridian.n_elements)] + [[meridian.n_elements]])
+    points, values = _on_curve(meridian, xi, thickness)
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+    h = np.full(arc.size, size)
+    if points_per_radius > 0 and curvature is not None:
+        kappa = np.abs(_on_curve(meridian, xi, curvature)[1])
+        with np.errstate(divide="ignore"):
+            h = np.clip(1.0 / (points_per_radius * kappa), hmin, size)
+    density = np.concatenate([[0.0], np.cumsum(np.diff(arc) * 0.5 * (1 / h[1:] + 1 / h[:-1]))])
+    n = max(4, int(np.ceil(density[-1])))
+    targets = np.interp(np.linspace(0.0, density[-1], 2 * n + 1), density, arc)
+    new_xi = np.interp(targets, arc, xi)
+    new_xi[0], new_xi[-1] = 0.0, meridian.n_elements
+    nodes, T = _on_curve(meridian, new_xi, thickness)
+    nodes[0, 0] = 0.0
+    if meridian.mirrored:
+        nodes[-1, 1] = 0.0
+    else:
+        nodes[-1, 0] = 0.0
+    moved = Meridian(nodes, meridian.mirrored)
+    volume, cortex = meridian.volume(), _cortex(meridian, thickness)
+    volume_error = moved.volume() / volume - 1.0
+    moved = moved.with_nodes(dilated_to(moved, volume))
+    cortex_error = _cortex(moved, T) / cortex - 1.0
+    return MeridianRemesh(moved, T / (1.0 + cortex_error), float(volume_error),
+                          float(cortex_error))
+
+
+def _on_curve(meridian: Meridian, xi: np.ndarray, field: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """Points of the P2 curve and the P2 interpolant of a nodal ``field`` at the global
+    parameters ``xi`` (element e spans [e, e + 1])."""
+    e = np.minimum(np.floor(xi).astype(int), meridian.n_elements - 1)
+    s = xi - e
+    shape = np.stack([(1 - s) * (1 - 2 * s), 4 * s * (1 - s), s * (2 * s - 1)], axis=1)
+    nodes = 2 * e[:, None] + np.arange(3)
+    return (np.einsum("pa,pac->pc", shape, meridian.nodes[nodes]),
+            np.einsum("pa,pa->p", shape, np.asarray(field)[nodes]))
+
+
+def _cortex(meridian: Meridian, thickness: np.ndarray) -> float:
+    geo = meridian_geometry(meridian.nodes)
+    return geo.integrate(geo.interpolate(thickness))

@@ -16,6 +16,7 @@ import tomllib
 from pathlib import Path
 from typing import Annotated, Literal, Union
 
+import numpy as np
 from pydantic import (
     ConfigDict,
     Discriminator,
@@ -26,7 +27,7 @@ from pydantic import (
     model_validator,
 )
 
-from activeshell.activity import ACTIVITY_KINDS, Uniform
+from activeshell.activity import ACTIVITY_KINDS, GaussianBand, Uniform
 from activeshell.enums import Coupling, Formulation, VolumeMode
 from activeshell.errors import ActiveShellError, ParameterError
 from activeshell.formula import Formula
@@ -60,7 +61,8 @@ class ModelConfig(_Section):
 
 
 class GeometryConfig(_Section):
-    shape: Literal["sphere", "eighth_sphere", "ellipsoid", "flat_patch", "file"] = "sphere"
+    shape: Literal["sphere", "eighth_sphere", "ellipsoid", "flat_patch", "file",
+                   "axisymmetric"] = "sphere"
     radius: float = Field(1.0, gt=0, description="sphere radius")
     h: float = Field(0.05, gt=0, description="mesh size")
     semi_axes: tuple[float, float, float] = (1.2, 1.0, 0.8)
@@ -68,17 +70,32 @@ class GeometryConfig(_Section):
     path: str | None = Field(None, description="mesh file for shape = 'file'")
     symmetry: list[Literal["x", "y", "z"]] = Field(
         default_factory=list, description="mirror planes through 0 for shape = 'file'")
+    profile: Literal["sphere", "ellipsoid", "file"] = Field(
+        "sphere", description="start shape of shape = 'axisymmetric': a sphere of radius, a "
+        "spheroid of semi_axes (a, a, c), or the (r, z) points in geometry.path")
+    mirror: bool = Field(False, description="shape = 'axisymmetric': simulate the half z >= 0 "
+                         "with a mirror at the equator")
     noise: float = Field(0.0, ge=0, lt=0.1, description="random normal displacement of the "
                          "initial nodes, relative to the cell size (seeds buckling)")
     seed: int = Field(0, description="random seed of the noise")
 
     @model_validator(mode="after")
     def _check(self):
-        if self.shape == "file" and not self.path:
-            raise ValueError("shape = 'file' needs geometry.path")
-        if self.shape != "file" and self.path:
-            raise ValueError(f"geometry.path is only used with shape = 'file' (shape is "
-                             f"{self.shape!r})")
+        from_file = self.shape == "file" or (self.shape == "axisymmetric"
+                                             and self.profile == "file")
+        if from_file and not self.path:
+            raise ValueError(f"shape = {self.shape!r} (profile {self.profile!r}) needs "
+                             "geometry.path")
+        if not from_file and self.path:
+            raise ValueError(f"geometry.path is only used with shape = 'file' or an "
+                             f"axisymmetric profile = 'file' (shape is {self.shape!r})")
+        if self.shape == "axisymmetric":
+            if self.profile == "ellipsoid" and self.semi_axes[0] != self.semi_axes[1]:
+                raise ValueError(f"an axisymmetric spheroid needs semi_axes (a, a, c), got "
+                                 f"{self.semi_axes}: it is not symmetric about the z axis")
+            if self.noise > 0:
+                raise ValueError("geometry.noise would break the axial symmetry; it is not "
+                                 "used with shape = 'axisymmetric'")
         if min(self.semi_axes) <= 0 or min(self.size) <= 0:
             raise ValueError("semi_axes and size must be positive")
         return self
@@ -196,7 +213,28 @@ class Config(_Section):
             raise ValueError(str(exc)) from None
         if g.shape == "flat_patch" and self.volume.mode != "none":
             raise ValueError("a flat patch encloses no volume: set volume.mode = 'none'")
+        if g.shape == "axisymmetric":
+            self._check_axisymmetric()
         return self
+
+    def _check_axisymmetric(self) -> None:
+        """What an axisymmetric cell cannot do (yet), worded with the file's keys."""
+        act = self.activity
+        if isinstance(act, GaussianBand):
+            axis = np.asarray(act.axis, dtype=float)
+            off_axis = act.center is not None and np.hypot(*act.center[:2]) > 0
+            if np.hypot(axis[0], axis[1]) > 1e-12 * np.linalg.norm(axis) or off_axis:
+                raise ValueError("activity: the band must be symmetric about the z axis for "
+                                 "shape = 'axisymmetric' (axis = [0, 0, 1], center on the axis)")
+        if self.time.geometry_update != "explicit":
+            raise ValueError("time.geometry_update = 'linearly_implicit' is not available "
+                             "with shape = 'axisymmetric' yet")
+        if self.material.thickness_diffusion > 0:
+            raise ValueError("material.thickness_diffusion is not available with shape = "
+                             "'axisymmetric' yet")
+        if self.volume.mode == "none":
+            raise ValueError("an axisymmetric cell encloses a volume: choose a volume.mode "
+                             "other than 'none'")
 
     def material_parameters(self) -> Material:
         """The cortex parameters of this configuration."""

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from activeshell.errors import RunDirectoryError
+from activeshell.geometry.meridian import Meridian
 from activeshell.geometry.mesh import SurfaceMesh
 from activeshell.geometry.symmetry import SymmetryPlane
 from activeshell.io.atomic import atomic_write, atomic_write_text
@@ -112,7 +113,7 @@ class RunDirectory:
                 reader = csv.DictReader(f)
                 self.columns = reader.fieldnames
                 self.rows = [{k: float(v) for k, v in r.items()} for r in reader
-                             if int(float(r["step"])) < step]
+                             if _complete(r) and int(float(r["step"])) < step]
         self.fields.load_index()
         self.fields.truncate(step)
         self._write_rows()
@@ -120,21 +121,33 @@ class RunDirectory:
 
     # -- per-step output ----------------------------------------------------------------------
     def append_row(self, row: dict) -> None:
+        """Add a row: appended to ``timeseries.csv`` and flushed (the file is rewritten whole
+        only for its first row and on resume, so a long run costs O(1) per step; a line torn
+        by a crash is dropped on resume)."""
         if self.columns is None:
             self.columns = list(row)
         self.rows.append(row)
-        self._write_rows()
+        if len(self.rows) == 1:
+            self._write_rows()
+            return
+        with (self.path / "timeseries.csv").open("a", newline="") as f:
+            f.write(self._csv(self.rows[-1:], header=False))
+            f.flush()
 
     def _write_rows(self) -> None:
         if self.columns is None:
             return
+        atomic_write_text(self.path / "timeseries.csv", self._csv(self.rows, header=True))
+
+    def _csv(self, rows: list[dict], header: bool) -> str:
         buf = io.StringIO()
         writer = csv.DictWriter(buf, fieldnames=self.columns, extrasaction="ignore")
-        writer.writeheader()
-        for row in self.rows:
+        if header:
+            writer.writeheader()
+        for row in rows:
             writer.writerow({k: (str(int(row[k])) if k == "step" else repr(float(row[k])))
                              for k in self.columns})
-        atomic_write_text(self.path / "timeseries.csv", buf.getvalue())
+        return buf.getvalue()
 
     def write_manifest(self) -> None:
         atomic_write_text(self.path / "manifest.json", json.dumps(self.manifest, indent=2))
@@ -146,17 +159,22 @@ class RunDirectory:
 
     # -- checkpoints --------------------------------------------------------------------------
     def save_checkpoint(self, state: State) -> Path:
-        mesh: SurfaceMesh = state.mesh
+        mesh = state.mesh
         path = self.checkpoints / f"step_{state.step:06d}.npz"
         arrays = {
             "step": np.array(state.step), "time": np.array(state.time),
-            "dt": np.array(state.dt), "thickness": state.thickness,
-            "nodes": mesh.nodes, "triangles": mesh.triangles,
-            "n_vertices": np.array(mesh.n_vertices), "edges": mesh.edges,
-            "element_edges": mesh.element_edges, "edge_elements": mesh.edge_elements,
-            "planes": np.array([[p.axis, p.offset] for p in mesh.symmetry_planes]).reshape(-1, 2),
+            "dt": np.array(state.dt), "thickness": state.thickness, "nodes": mesh.nodes,
             "remeshed": np.array(json.dumps(state.remeshed)),
         }
+        if isinstance(mesh, Meridian):
+            arrays["meridian_mirrored"] = np.array(mesh.mirrored)
+        else:
+            arrays.update({
+                "triangles": mesh.triangles, "n_vertices": np.array(mesh.n_vertices),
+                "edges": mesh.edges, "element_edges": mesh.element_edges,
+                "edge_elements": mesh.edge_elements,
+                "planes": np.array([[p.axis, p.offset]
+                                    for p in mesh.symmetry_planes]).reshape(-1, 2)})
 
         def write(tmp: Path) -> None:
             with tmp.open("wb") as f:
@@ -172,12 +190,25 @@ class RunDirectory:
         return found[-1] if found else None
 
 
+def _complete(row: dict) -> bool:
+    """A CSV row with every value present and numeric (not a line torn by a crash)."""
+    try:
+        for value in row.values():
+            float(value)
+    except (TypeError, ValueError):
+        return False
+    return True
+
+
 def load_checkpoint(path: Path) -> State:
     """Rebuild the :class:`~activeshell.solver.state.State` saved in ``path``."""
     with np.load(path) as d:
-        planes = tuple(SymmetryPlane(int(a), float(o)) for a, o in d["planes"])
-        mesh = SurfaceMesh(d["nodes"], d["triangles"], int(d["n_vertices"]), d["edges"],
-                           d["element_edges"], d["edge_elements"], planes)
+        if "meridian_mirrored" in d:
+            mesh = Meridian(d["nodes"].copy(), bool(d["meridian_mirrored"]))
+        else:
+            planes = tuple(SymmetryPlane(int(a), float(o)) for a, o in d["planes"])
+            mesh = SurfaceMesh(d["nodes"], d["triangles"], int(d["n_vertices"]), d["edges"],
+                               d["element_edges"], d["edge_elements"], planes)
         remeshed = json.loads(str(d["remeshed"])) if "remeshed" in d else {}
         return State(int(d["step"]), float(d["time"]), mesh, d["thickness"].copy(),
                      float(d["dt"]), remeshed)

@@ -16,7 +16,8 @@ area-weighted mean of ``u_z`` is removed (it has no strain rate and no volume fl
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -31,6 +32,8 @@ from activeshell.model.constitutive import invariants, max_principal_curvature
 from activeshell.model.diagnostics import dissipation_and_power
 from activeshell.model.operator import element_loads, element_matrices, point_model
 from activeshell.model.parameters import Material, Terms
+from activeshell.solver.step import tension_relaxation_time
+from activeshell.solver.volume import pressure_for_target
 
 
 @dataclass(eq=False)
@@ -56,6 +59,10 @@ class AxisymmetricResult:
     max_curvature: np.ndarray
     pressure_rate: float | None = None
     thickness_curvature_max: float = 0.0
+    #: 1 / (fastest tension-driven relaxation rate of normal modes), docs/model.md §7.3
+    tension_time: float = float("inf")
+    timings: dict[str, float] = field(default_factory=dict)
+    solver: str = "splu"
 
 
 class AxisymmetricSolver:
@@ -70,11 +77,22 @@ class AxisymmetricSolver:
             raise ParameterError("n_points must be >= 3 Gauss points per element")
         self.n_points = n_points
 
+    #: the linear solver (recorded in the run manifest)
+    linear_name = "splu"
+
     def solve(self, meridian: Meridian, thickness, activity,
-              volume_rate: float | None = 0.0) -> AxisymmetricResult:
+              volume_rate: float | None = 0.0,
+              volume_target: tuple[float, float] | None = None,
+              implicit_dt: float = 0.0) -> AxisymmetricResult:
         """Solve ``(U, θ, P)`` on ``meridian`` for nodal ``thickness`` and ``activity`` (a
         number, nodal values, or a pattern evaluated at ``(r, 0, z)``). ``volume_rate`` is the
-        whole cell's dV/dt (None: no constraint, P = 0)."""
+        whole cell's dV/dt (None: no constraint, P = 0); ``volume_target = (V, dt)`` instead
+        chooses P so that ``x + dt U`` encloses exactly V (as the 3D solver does)."""
+        if implicit_dt > 0:
+            raise ParameterError("the linearly implicit geometry update is not available on "
+                                 "the axisymmetric cell yet; use time.geometry_update = "
+                                 "'explicit'")
+        start = time.perf_counter()
         T_nodes = _nodal("thickness", thickness, meridian.n_nodes)
         if np.any(T_nodes <= 0):
             raise ParameterError(f"thickness must be positive; min is {T_nodes.min():g}")
@@ -95,6 +113,13 @@ class AxisymmetricSolver:
         x_f, x_g = layout.solve_constrained(K, np.stack([-f, g], axis=1)).T
         x, pressure, pressure_rate = _with_pressure(x_f, x_g, g, volume_rate,
                                                     meridian.multiplicity)
+        if volume_target is not None:
+            m = meridian.multiplicity
+            pressure = pressure_for_target(
+                meridian.volume, meridian.nodes, x_f[:layout.n_u].reshape(-1, 2),
+                x_g[:layout.n_u].reshape(-1, 2), float(g @ x_f) * m, float(g @ x_g) * m,
+                *volume_target)
+            x = x_f + pressure * x_g
         x = layout.without_translation(x, geo)
         x_loc = x[layout.l2g]
         r_e = np.einsum("eij,ej->ei", K_e, x_loc) - pressure * g_e
@@ -113,7 +138,9 @@ class AxisymmetricSolver:
             x[:layout.n_u].reshape(-1, 2), x[layout.n_u:].copy(), float(pressure),
             flux * meridian.multiplicity, E, totals, densities,
             float(np.linalg.norm(residual) / scale), layout.n_dofs, geo, H, kappa,
-            pressure_rate, float((T * kappa).max()))
+            pressure_rate, float((T * kappa).max()),
+            tension_relaxation_time(T, zeta, H, G, self.material, self.terms.passive_weight),
+            {"solve": time.perf_counter() - start})
 
 
 class _Layout:

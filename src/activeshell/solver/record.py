@@ -12,8 +12,10 @@ from dataclasses import asdict, dataclass, field, fields
 import numpy as np
 
 from activeshell.enums import StopReason
+from activeshell.geometry import meridian as axi
 from activeshell.geometry.furrow import furrow_measures
 from activeshell.geometry.measures import surface_centroid
+from activeshell.geometry.meridian import Meridian
 from activeshell.geometry.remesh import element_quality
 from activeshell.model.diagnostics import group_powers
 from activeshell.model.operator import ACTIVE_TERMS
@@ -122,8 +124,7 @@ def measure(snap: Snapshot, furrow_axis, furrow_center, wall_time: float) -> Ste
     powers.update(group_powers(t))
     Tq = geo.interpolate(state.thickness)
     cortex = geo.integrate(Tq)
-    radii = np.linalg.norm(mesh.nodes[: mesh.n_vertices] - surface_centroid(mesh), axis=1)
-    furrow = furrow_measures(mesh, state.thickness, furrow_axis, furrow_center)
+    radii, furrow, quality = _shape_measures(mesh, state.thickness, furrow_axis, furrow_center)
     return StepRow(
         time=state.time, step=state.step, dt=snap.dt, volume=snap.volume, area=snap.area,
         pressure=res.pressure, volume_rate=res.volume_rate,
@@ -142,11 +143,27 @@ def measure(snap: Snapshot, furrow_axis, furrow_center, wall_time: float) -> Ste
         radius_spread=float((radii.max() - radii.min()) / radii.mean()),
         thickness_curvature_max=res.thickness_curvature_max,
         residual=res.residual, wall_time=wall_time,
-        furrow_radius=furrow.radius, length=furrow.length, furrow_thickness=furrow.thickness,
+        furrow_radius=furrow[0], length=furrow[1], furrow_thickness=furrow[2],
         turnover_power_share=_turnover_share(powers["P_turnover_tension"],
                                              powers["P_contractility"]),
-        min_quality=float(element_quality(mesh).min()),
-        **state.remeshed)
+        min_quality=quality, **state.remeshed)
+
+
+def _shape_measures(mesh, thickness, furrow_axis, furrow_center
+                    ) -> tuple[np.ndarray, tuple[float, float, float], float]:
+    """Vertex distances to the cell's centre, the furrow's (radius, length, thickness) and the
+    worst element quality, for a triangulated surface or an axisymmetric meridian (whose
+    furrow plane is ``z = furrow_center[2]``)."""
+    if isinstance(mesh, Meridian):
+        vertices = mesh.nodes[mesh.vertex_nodes]
+        centre_z = 0.0 if mesh.mirrored else float(vertices[:, 1].mean())
+        radii = np.hypot(vertices[:, 0], vertices[:, 1] - centre_z)
+        return (radii, axi.furrow(mesh, thickness, float(furrow_center[2])),
+                float(axi.element_quality(mesh).min()))
+    radii = np.linalg.norm(mesh.nodes[: mesh.n_vertices] - surface_centroid(mesh), axis=1)
+    furrow = furrow_measures(mesh, thickness, furrow_axis, furrow_center)
+    return (radii, (furrow.radius, furrow.length, furrow.thickness),
+            float(element_quality(mesh).min()))
 
 
 def _share(part: float, total: float) -> float:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pydantic import Field
 
+from activeshell.geometry import meridian as axi
+from activeshell.geometry.meridian import Meridian, remesh_meridian
 from activeshell.geometry.remesh import curvature_sizes, element_quality, remesh
 from activeshell.settings import Settings
 from activeshell.solver.record import StepRecord
@@ -39,12 +41,16 @@ class Remesher:
         p = self.policy
         if p.every and state.step % p.every == 0:
             return True
-        return bool(p.min_quality) and float(element_quality(state.mesh).min()) < p.min_quality
+        quality = (axi.element_quality if isinstance(state.mesh, Meridian)
+                   else element_quality)(state.mesh)
+        return bool(p.min_quality) and float(quality.min()) < p.min_quality
 
     def apply(self, state: State, record: StepRecord) -> State:
         """A new mesh for ``state``, sized by the curvature of the step just taken, with the
         thickness carried over (see geometry.remesh)."""
         p = self.policy
+        if isinstance(state.mesh, Meridian):
+            return self._meridian(state, record)
         sizes = None
         if p.points_per_radius > 0:
             sizes = curvature_sizes(state.mesh, record.snapshot.max_curvature, self.size,
@@ -54,3 +60,13 @@ class Remesher:
         info = {"remeshed": 1.0, "remesh_volume_error": out.volume_error,
                 "remesh_cortex_error": out.integral_errors.get("thickness", 0.0)}
         return State(state.step, state.time, out.mesh, out.fields["thickness"], state.dt, info)
+
+    def _meridian(self, state: State, record: StepRecord) -> State:
+        """Nodes redistributed along the meridian (MMG's Hausdorff and gradation settings do
+        not apply to a curve)."""
+        p = self.policy
+        out = remesh_meridian(state.mesh, state.thickness, self.size, p.hmin or self.size / 4,
+                              p.points_per_radius, record.snapshot.max_curvature)
+        info = {"remeshed": 1.0, "remesh_volume_error": out.volume_error,
+                "remesh_cortex_error": out.cortex_error}
+        return State(state.step, state.time, out.meridian, out.thickness, state.dt, info)

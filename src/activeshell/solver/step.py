@@ -45,6 +45,7 @@ from activeshell.solver.constraints import (
     symmetry_dofs,
 )
 from activeshell.solver.linear import LinearSolver, make_solver
+from activeshell.solver.volume import pressure_for_target
 
 
 @dataclass(eq=False)
@@ -173,6 +174,11 @@ class ShellSolver:
             raise ParameterError(f"thin_check must be 'error' or 'warn', got {thin_check!r}")
         self.thin_check = thin_check
         self._cache = TopologyCache()
+
+    @property
+    def linear_name(self) -> str:
+        """The linear solver's name (recorded in the run manifest)."""
+        return self.linear.name
 
     def _topology_for(self, mesh) -> _Topology:
         return self._cache.get(_Topology, mesh, lambda m: _Topology(
@@ -309,7 +315,7 @@ class ShellSolver:
                           topo.layout.n_dofs, mean_curvature=d.H,
                           max_curvature=max_principal_curvature(d.H, d.G), geometry=geo,
                           pressure_rate=pressure_rate,
-                          tension_time=_tension_time(d.T, d.zeta, d.H, d.G, self.material,
+                          tension_time=tension_relaxation_time(d.T, d.zeta, d.H, d.G, self.material,
                                                      self.terms.passive_weight))
 
 
@@ -332,30 +338,11 @@ def solve_step(mesh, thickness, activity, material: Material | None = None,
 
 def _pressure_for_volume(mesh, layout: DofLayout, x_f: np.ndarray, x_g: np.ndarray,
                          g: np.ndarray, target: float, dt: float) -> float:
-    """P such that ``x + dt (U_f + P U_g)`` encloses the whole-cell volume ``target``.
-
-    The enclosed volume of the moved P2 surface is a cubic polynomial in P: we sample it at four
-    pressures, fit it exactly, and take the real root nearest to the linearised estimate.
-    """
-    if not (dt > 0 and np.isfinite(target) and target > 0):
-        raise ParameterError(f"volume target needs dt > 0 and a positive volume, got "
-                             f"({target}, {dt})")
-    u_f = x_f[: layout.n_u].reshape(-1, 3)
-    u_g = x_g[: layout.n_u].reshape(-1, 3)
-    v0 = enclosed_volume(mesh)
-    k = float(g @ x_g) * mesh.multiplicity
-    if k <= 0:
-        raise SolverError("volume constraint is degenerate (g·K⁻¹g <= 0)")
-    p_lin = ((target - v0) / dt - float(g @ x_f) * mesh.multiplicity) / k
-    spread = max(abs(p_lin), 1e-3 * (abs(target - v0) / dt + 1.0) / k, 1e-12)
-    ps = p_lin + spread * np.array([-1.0, -1.0 / 3.0, 1.0 / 3.0, 1.0])
-    vs = [enclosed_volume(mesh, mesh.nodes + dt * (u_f + p * u_g)) - target for p in ps]
-    coef = np.polyfit((ps - p_lin) / spread, vs, 3)
-    roots = np.roots(coef)
-    real = roots[np.abs(roots.imag) < 1e-9 * max(1.0, np.abs(roots).max())].real
-    if real.size == 0:
-        raise SolverError("no pressure makes the moved surface enclose the target volume")
-    return float(p_lin + spread * real[np.argmin(np.abs(real))])
+    """P such that ``x + dt (U_f + P U_g)`` encloses the whole-cell volume ``target``."""
+    return pressure_for_target(
+        lambda nodes: enclosed_volume(mesh, nodes), mesh.nodes,
+        x_f[: layout.n_u].reshape(-1, 3), x_g[: layout.n_u].reshape(-1, 3),
+        float(g @ x_f) * mesh.multiplicity, float(g @ x_g) * mesh.multiplicity, target, dt)
 
 
 def _nodal_field(name: str, value, mesh) -> np.ndarray:
@@ -376,7 +363,8 @@ def _activity_field(activity, mesh) -> np.ndarray:
     return _nodal_field("activity", activity, mesh)
 
 
-def _tension_time(T, zeta, H, G, material: Material, passive_weight: float = 1.0) -> float:
+def tension_relaxation_time(T, zeta, H, G, material: Material,
+                            passive_weight: float = 1.0) -> float:
     """``min 8wμT²κ / (√12 τ)`` over the quadrature points, with τ = ζT/2 + 2μ(k_d T - v_p) the
     isotropic active tension, κ = |b|/√2 (1/R on a sphere) and w the passive weight of the
     formulation (2 for the rayleighian, 1 for virtual power).

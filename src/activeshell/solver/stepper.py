@@ -32,15 +32,12 @@ from pydantic import Field
 from activeshell.activity import ActivityPattern
 from activeshell.enums import StopReason, ThicknessScheme, TimeScheme, VolumeMode
 from activeshell.errors import ParameterError
-from activeshell.fem.diffusion import SurfaceDiffusion
-from activeshell.fem.projection import P2Projector
-from activeshell.fem.topology_cache import TopologyCache
-from activeshell.geometry.measures import enclosed_volume, surface_area
+from activeshell.geometry.meridian import Meridian
 from activeshell.geometry.mesh import SurfaceMesh
-from activeshell.geometry.normals import nodal_area_ratio
 from activeshell.model.parameters import Material
 from activeshell.settings import Settings
 from activeshell.solver.record import Snapshot, StepRecord, StepRow, measure
+from activeshell.solver.shapes import CellShape, MeridianShape, TriangulatedShape
 from activeshell.solver.state import State
 from activeshell.solver.step import ShellSolver, timed_phase
 from activeshell.solver.time_control import TimeControl
@@ -84,7 +81,7 @@ class Stepper:
         self.control = control
         self.stop = stop or StopRule()
         self.furrow_plane = furrow_plane
-        self._cache = TopologyCache()
+        self._shapes = (TriangulatedShape(), MeridianShape())
 
     @property
     def material(self) -> Material:
@@ -172,8 +169,9 @@ class Stepper:
         if np.any(thickness <= 0):
             return None
         nodes = 2.0 * half.mesh.nodes - full.mesh.nodes
-        if half.mesh.encloses_volume and self.volume.mode is not VolumeMode.NONE:
-            nodes = _dilated_to(half.mesh.with_nodes(nodes), enclosed_volume(half.mesh))
+        shape = self.shape(half.mesh)
+        if shape.encloses_volume(half.mesh) and self.volume.mode is not VolumeMode.NONE:
+            nodes = shape.dilated_to(half.mesh.with_nodes(nodes), shape.volume(half.mesh))
         return replace(half, mesh=half.mesh.with_nodes(nodes), thickness=thickness)
 
     @staticmethod
@@ -190,17 +188,18 @@ class Stepper:
         dT = float(np.abs(full.thickness / half.thickness - 1.0).max())
         return max(dx, dT) / self.control.tolerance
 
-    def _operator(self, kind: type, mesh):
-        """The ``kind`` (P2Projector, SurfaceDiffusion) of ``mesh``'s topology, built once."""
-        return self._cache.get(kind, mesh, kind)
+    def shape(self, mesh) -> CellShape:
+        """The measures of ``mesh``'s kind of cell."""
+        return self._shapes[isinstance(mesh, Meridian)]
 
     def snapshot(self, state: State, dt: float, timings: dict[str, float] | None = None
                  ) -> Snapshot:
         """Solve at ``state`` for a step of size ``dt`` (``dt = 0``: rate constraint only);
         the solver's phase timings are added to ``timings``."""
         mesh = state.mesh
-        volume = enclosed_volume(mesh)
-        area = surface_area(mesh) * mesh.multiplicity
+        shape = self.shape(mesh)
+        volume = shape.volume(mesh)
+        area = shape.area(mesh)
         t1 = state.time + dt
         if dt > 0:
             target = self.volume.target(state.time, t1, volume, area)
@@ -214,8 +213,8 @@ class Stepper:
             res = self.solver.solve(mesh, state.thickness, self.activity, volume_rate=rate)
         geo = res.geometry
         div_q = res.strain_rates[..., 0] + res.strain_rates[..., 1]
-        nodal = self._operator(P2Projector, mesh)(
-            geo, np.stack([div_q, res.mean_curvature, res.max_curvature], axis=-1))
+        nodal = shape.project(mesh, geo, np.stack([div_q, res.mean_curvature,
+                                                   res.max_curvature], axis=-1))
         if timings is not None:
             for phase, seconds in res.timings.items():
                 timings[phase] = timings.get(phase, 0.0) + seconds
@@ -249,8 +248,9 @@ class Stepper:
             thickness = self.local_thickness(snap)
         diffusivity = self.material.thickness_diffusion
         if diffusivity > 0 and snap.dt > 0:
-            diffuse = self._operator(SurfaceDiffusion, snap.state.mesh)
-            thickness = diffuse(snap.result.geometry, thickness, snap.dt * diffusivity)
+            mesh = snap.state.mesh
+            thickness = self.shape(mesh).diffuse(mesh, snap.result.geometry, thickness,
+                                                 snap.dt * diffusivity)
         return thickness
 
     def local_thickness(self, snap: Snapshot) -> np.ndarray:
@@ -287,7 +287,7 @@ class Stepper:
         The stretching of the surface is thus carried to round-off at any Δt; what remains is
         the first-order error of holding H at H_n over the step."""
         state, dt, m = snap.state, snap.dt, self.material
-        J = nodal_area_ratio(state.mesh, moved.nodes)
+        J = self.shape(state.mesh).area_ratio(state.mesh, moved.nodes)
         z = -(m.depolymerization + m.polymerization * snap.mean_curvature) * dt
         phi1, phi2 = _phi(z)
         theta = state.thickness * np.exp(z) + m.polymerization * dt * (phi1 + (J - 1.0) * phi2)
@@ -298,23 +298,14 @@ class Stepper:
         if not c.adaptive:
             return c.dt
         rate = float(np.abs(self.thickness_rate(snap) / snap.state.thickness).max())
-        limits = [c.dt, 1.5 * max(dt, c.dt_min), c.cfl * mesh_distortion_time(
-            snap.state.mesh, snap.result.velocity)]
+        mesh = snap.state.mesh
+        limits = [c.dt, 1.5 * max(dt, c.dt_min), c.cfl * self.shape(mesh).distortion_time(
+            mesh, snap.result.velocity)]
         if not c.implicit_geometry:
             limits.append(c.tension_cfl * snap.result.tension_time)
         if rate > 0:
             limits.append(c.max_thickness_change / rate)
         return max(min(limits), c.dt_min)
-
-
-def _dilated_to(mesh: SurfaceMesh, volume: float) -> np.ndarray:
-    """The nodes of ``mesh`` dilated so that it encloses ``volume`` exactly (V ∝ s³), about the
-    node centroid moved onto the mirror planes (which the dilation then keeps)."""
-    centre = mesh.nodes.mean(axis=0)
-    for plane in mesh.symmetry_planes:
-        centre[plane.axis] = plane.offset
-    scale = (volume / enclosed_volume(mesh)) ** (1.0 / 3.0)
-    return centre + scale * (mesh.nodes - centre)
 
 
 def _phi(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -324,15 +315,3 @@ def _phi(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     phi1 = np.where(small, 1.0 + z / 2 + z * z / 6, np.expm1(safe) / safe)
     phi2 = np.where(small, 0.5 + z / 6 + z * z / 24, (np.expm1(safe) - safe) / (safe * safe))
     return phi1, phi2
-
-
-def mesh_distortion_time(mesh: SurfaceMesh, velocity: np.ndarray) -> float:
-    """``min |x_a - x_b| / |U_a - U_b|`` over the half-edges (corner to mid-edge node) of the
-    P2 mesh: the time in which the flow would move some node pair by its own distance."""
-    mid = mesh.n_vertices + np.arange(mesh.n_edges)
-    a = np.concatenate([mesh.edges[:, 0], mesh.edges[:, 1]])
-    b = np.concatenate([mid, mid])
-    length = np.linalg.norm(mesh.nodes[a] - mesh.nodes[b], axis=1)
-    rel = np.linalg.norm(velocity[a] - velocity[b], axis=1)
-    with np.errstate(divide="ignore"):
-        return float(np.min(np.where(rel > 0, length / rel, np.inf)))

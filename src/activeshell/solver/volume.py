@@ -12,10 +12,11 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
 from scipy.integrate import quad
 
 from activeshell.enums import VolumeMode
-from activeshell.errors import ParameterError
+from activeshell.errors import ParameterError, SolverError
 from activeshell.formula import Formula
 
 
@@ -102,3 +103,31 @@ def _target(mode: VolumeMode, f: _TimeFunction) -> VolumeProgram:
 
 _DRIVEN = {VolumeMode.RATE: _rate, VolumeMode.NORMAL_VELOCITY: _normal_velocity,
            VolumeMode.TARGET: _target}
+
+
+def pressure_for_target(volume_of: Callable[[np.ndarray], float], nodes: np.ndarray,
+                        u_f: np.ndarray, u_g: np.ndarray, flux_f: float, flux_g: float,
+                        target: float, dt: float) -> float:
+    """P such that the surface ``nodes + dt (u_f + P u_g)`` encloses the whole-cell volume
+    ``target``; ``flux_f``, ``flux_g`` are the whole-cell volume rates of ``u_f`` and ``u_g``.
+
+    The enclosed volume of a moved P2 surface is a cubic polynomial in P: we sample it at four
+    pressures, fit it exactly, and take the real root nearest to the linearised estimate.
+    """
+    if not (dt > 0 and np.isfinite(target) and target > 0):
+        raise ParameterError(f"volume target needs dt > 0 and a positive volume, got "
+                             f"({target}, {dt})")
+    v0 = volume_of(nodes)
+    k = flux_g
+    if k <= 0:
+        raise SolverError("volume constraint is degenerate (g·K⁻¹g <= 0)")
+    p_lin = ((target - v0) / dt - flux_f) / k
+    spread = max(abs(p_lin), 1e-3 * (abs(target - v0) / dt + 1.0) / k, 1e-12)
+    ps = p_lin + spread * np.array([-1.0, -1.0 / 3.0, 1.0 / 3.0, 1.0])
+    vs = [volume_of(nodes + dt * (u_f + p * u_g)) - target for p in ps]
+    coef = np.polyfit((ps - p_lin) / spread, vs, 3)
+    roots = np.roots(coef)
+    real = roots[np.abs(roots.imag) < 1e-9 * max(1.0, np.abs(roots).max())].real
+    if real.size == 0:
+        raise SolverError("no pressure makes the moved surface enclose the target volume")
+    return float(p_lin + spread * real[np.argmin(np.abs(real))])
