@@ -130,6 +130,8 @@ def test_volume_programs_are_followed_exactly(mode, formula, expected, scheme):
             "time": {"dt": 0.05, "t_end": 0.5, "scheme": scheme}, "output": {"progress": False}}
     rows = Simulation(parse_config(data)).run(None, progress=False).rows
     V0 = rows[0]["volume"]
+    assert [r["step"] for r in rows] == list(range(len(rows)))  # one row per accepted step
+    assert rows[-1]["time"] == 0.5
     for r in rows[1:]:
         # exact: the pressure is chosen so that the moved P2 surface encloses the target (the
         # extrapolated surface is dilated back onto it)

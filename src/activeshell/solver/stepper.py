@@ -141,7 +141,8 @@ class Stepper:
             if c.tolerance is None:
                 if following is None:
                     raise self._positivity_error(state, dt)
-                return snap, replace(following, dt=full.dt), 0.0, 0
+                return snap, replace(following, step=state.step + 1, time=state.time + dt,
+                                     dt=full.dt), 0.0, 0
             error = self.doubling_error(full, half)
             if following is None:  # the extrapolated thickness is not positive
                 error = max(error, 4.0)
@@ -154,7 +155,8 @@ class Stepper:
             raise self._positivity_error(state, dt)
         grow = min(2.0, 0.9 / np.sqrt(error)) if error > 0 else 2.0
         next_dt = max(min(full.dt, dt * grow), c.dt_min)
-        return snap, replace(following, dt=next_dt), float(error), rejected
+        return snap, replace(following, step=state.step + 1, time=state.time + dt,
+                             dt=next_dt), float(error), rejected
 
     def extrapolated(self, full: State, half: State) -> State | None:
         """Richardson extrapolation ``2 y_half - y_full`` of the nodes and the thickness.
