@@ -210,7 +210,7 @@ def test_axisymmetric_resume_is_exact(tmp_path):
     from activeshell.io.config import load_config
     from activeshell.simulation import Simulation
 
-    sets = ["time.t_end=0.2", "output.checkpoint_every=4", "output.fields_every=5",
+    sets = ["time.t_end=0.2", "output.checkpoint_every=4", "output.fields_every=20",
             "output.progress=false", "remeshing.every=6", "remeshing.points_per_radius=6",
             "remeshing.hmin=0.004"]
     ref = Simulation(load_config(AXI_CYTO, sets)).run(tmp_path / "ref", progress=False).rows

@@ -130,3 +130,24 @@ def test_thin_shell_limit_runs_and_the_stopped_early_bisection(tiny, tmp_path, c
     low, high, _ = bisect(tiny, "activity.overactivity=2:20", tmp_path / "b", sets[1::2], 1.0,
                           criterion="stopped_early")
     assert 5.0 <= low < high <= 8.0 and high - low <= 1.0
+
+
+def test_two_parameter_sweep_of_axisymmetric_runs_draws_a_phase_diagram(tmp_path):
+    # the sweep takes axisymmetric runs unchanged; over two parameters it draws the phase
+    # diagram. Physics: the furrow ingresses faster with more over-activity and with a wider
+    # band, so the final radius falls along both axes
+    out = tmp_path / "phase"
+    sets = ["time.t_end=0.5", "geometry.h=0.03", "output.fields_every=0",
+            "output.checkpoint_every=0"]
+    args = ["sweep", "examples/cytokinesis_axisymmetric.toml", "--out", str(out),
+            "--param", "activity.overactivity=5,20", "--param", "activity.width=0.1,0.2"]
+    for s in sets:
+        args += ["--set", s]
+    assert main(args) == 0
+    rows = read_table(out / "sweep.csv")
+    assert (out / "phase_diagram.png").stat().st_size > 5000
+    radius = {(float(r["activity.overactivity"]), float(r["activity.width"])):
+              float(r["final_furrow_radius"]) for r in rows}
+    assert len(radius) == 4 and all(r["outcome"] == "open_at_t_end" for r in rows)
+    assert radius[(20, 0.1)] < radius[(5, 0.1)] and radius[(20, 0.2)] < radius[(5, 0.2)]
+    assert radius[(20, 0.2)] < radius[(20, 0.1)]

@@ -3,7 +3,7 @@
 Each variant is a full run (its own run directory) executed by a Dask worker — a local cluster by
 default, or an existing scheduler given by address. A failed run is a row with its error, never a
 crashed sweep. Results: ``sweep.csv`` (one row per run) and ``bifurcation.png`` (final furrow
-radius against the swept parameter).
+radius against the swept parameter) or, over two parameters, ``phase_diagram.png``.
 """
 
 from __future__ import annotations
@@ -174,6 +174,8 @@ def sweep(config_path: str | Path, params: list[str], out: str | Path, sets: lis
     write_table(out / "sweep.csv", rows, keys)
     if len(keys) == 1:
         plot_bifurcation(out / "bifurcation.png", rows, keys[0], data)
+    elif len(keys) == 2:
+        plot_phase_diagram(out / "phase_diagram.png", rows, keys, data)
     return rows
 
 
@@ -268,24 +270,68 @@ def plot_bifurcation(path: Path, rows: list[dict], key: str, data: dict) -> None
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    basal = float(data.get("activity", {}).get("basal", 1.0))
-    scale = basal if key == "activity.overactivity" and basal else 1.0
+    label, scale = _axis_label(key, data)
     ok = [r for r in rows if not r["error"]]
     x = np.array([r[key] for r in ok]) / scale
     y = np.array([r["final_furrow_radius"] for r in ok])
     outcome = np.array([r["outcome"] for r in ok])
     fig, ax = plt.subplots(figsize=(5, 3.5))
-    for name, marker, label in ((Outcome.OPEN_AT_T_END, "o", "furrow open at t_end"),
-                                (Outcome.THIN_SHELL_LIMIT, "^", "stopped at the thin-shell limit"),
-                                (Outcome.DIVIDED, "s", "division completed")):
+    for name, marker, text in OUTCOME_MARKERS:
         sel = outcome == name
         if sel.any():
-            ax.plot(x[sel], y[sel], marker, label=label)
-    ax.set_xlabel("δζ/ζ0" if scale != 1.0 or key == "activity.overactivity" else key)
+            ax.plot(x[sel], y[sel], marker, label=text)
+    ax.set_xlabel(label)
     ax.set_ylabel("final furrow radius")
     if ok:
         ax.legend()
     ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+OUTCOME_MARKERS = ((Outcome.OPEN_AT_T_END, "o", "furrow open at t_end"),
+                   (Outcome.THIN_SHELL_LIMIT, "^", "stopped at the thin-shell limit"),
+                   (Outcome.DIVIDED, "s", "division completed"))
+
+
+def _axis_label(key: str, data: dict) -> tuple[str, float]:
+    """The axis label of ``key`` and the scale its values are divided by (ζ0 for δζ)."""
+    basal = float(data.get("activity", {}).get("basal", 1.0))
+    if key == "activity.overactivity" and basal:
+        return "δζ/ζ0", basal
+    return key, 1.0
+
+
+def plot_phase_diagram(path: Path, rows: list[dict], keys: list[str], data: dict) -> None:
+    """The final furrow radius over two parameters (colour), each run's outcome (marker)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    (xlabel, xs), (ylabel, ys) = (_axis_label(k, data) for k in keys)
+    ok = [r for r in rows if not r["error"]]
+    x = np.array([r[keys[0]] for r in ok]) / xs
+    y = np.array([r[keys[1]] for r in ok]) / ys
+    radius = np.array([r["final_furrow_radius"] for r in ok], dtype=float)
+    outcome = np.array([r["outcome"] for r in ok])
+    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    for name, marker, label in OUTCOME_MARKERS:
+        sel = outcome == name
+        if sel.any():
+            shown = ax.scatter(x[sel], y[sel], c=radius[sel], marker=marker, s=70,
+                               vmin=np.nanmin(radius), vmax=np.nanmax(radius),
+                               cmap="viridis", edgecolors="k", linewidths=0.4, label=label)
+    failed = [r for r in rows if r["error"]]
+    if failed:
+        ax.scatter([r[keys[0]] / xs for r in failed], [r[keys[1]] / ys for r in failed],
+                   marker="x", c="r", label="failed")
+    if ok:
+        fig.colorbar(shown, ax=ax, label="final furrow radius")
+        ax.legend(fontsize=7, loc="best")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

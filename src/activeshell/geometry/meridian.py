@@ -251,7 +251,7 @@ def furrow(meridian: Meridian, thickness: np.ndarray, center_z: float
             float((1 - w) * thickness[i] + w * thickness[i + 1]))
 
 
-def revolved(meridian: Meridian, sectors: int = 32) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+def revolved(meridian: Meridian, sectors: int = 16) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                               np.ndarray]:
     """The surface of revolution as P2 triangles (for output and rendering).
 
