@@ -215,7 +215,8 @@ class Simulation:
                 "divergence": snap.divergence[index]}
         sectors = triangles.shape[0] // (2 * state.mesh.n_elements)
         cells = {k: np.tile(np.repeat(v, sectors), 2) for k, v in res.densities.items()}
-        run.fields.write(state.step, state.time, nodes, triangles, node, cells)
+        planes = (SymmetryPlane(2, 0.0),) if state.mesh.mirrored else ()
+        run.fields.write(state.step, state.time, nodes, triangles, node, cells, planes)
 
     def run(self, out: str | Path | None = None, callbacks: tuple[Callback, ...] = (),
             state: State | None = None, run_dir: RunDirectory | None = None,

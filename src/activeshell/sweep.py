@@ -329,7 +329,8 @@ def plot_phase_diagram(path: Path, rows: list[dict], keys: list[str], data: dict
                    marker="x", c="r", label="failed")
     if ok:
         fig.colorbar(shown, ax=ax, label="final furrow radius")
-        ax.legend(fontsize=7, loc="best")
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2,
+                  frameon=False)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     fig.tight_layout()

@@ -253,7 +253,7 @@ def furrow(meridian: Meridian, thickness: np.ndarray, center_z: float
 
 def revolved(meridian: Meridian, sectors: int = 16) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                               np.ndarray]:
-    """The surface of revolution as P2 triangles (for output and rendering).
+    """The surface of revolution as P2 triangles (for output and rendering), flat in azimuth.
 
     Returns ``nodes (m, 3)``, ``triangles (k, 6)`` (corners, then the mid-edge nodes of edges
     01, 12, 20), the meridian node of every surface node and its azimuth. Each element ×
@@ -262,7 +262,11 @@ def revolved(meridian: Meridian, sectors: int = 16) -> tuple[np.ndarray, np.ndar
     n = meridian.n_nodes
     phi = np.linspace(0.0, 2.0 * np.pi, 2 * sectors, endpoint=False)
     r, z = meridian.nodes.T
-    nodes = np.stack([r[:, None] * np.cos(phi), r[:, None] * np.sin(phi),
+    # the azimuthal mid-nodes sit on the chords: flat sectors, so that the long thin triangles
+    # of a fine meridian do not fold when a viewer splits them
+    chord = np.where(np.arange(phi.size) % 2, np.cos(np.pi / (2 * sectors)), 1.0)
+    rho = r[:, None] * chord
+    nodes = np.stack([rho * np.cos(phi), rho * np.sin(phi),
                       np.broadcast_to(z[:, None], (n, phi.size))], axis=-1).reshape(-1, 3)
     index = lambda i, j: i * phi.size + j % phi.size  # noqa: E731
     i = 2 * np.arange(meridian.n_elements)[:, None]

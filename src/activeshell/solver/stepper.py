@@ -241,7 +241,7 @@ class Stepper:
         return replace(state, step=state.step + 1, time=state.time + dt, mesh=mesh,
                        thickness=thickness, dt=self.next_dt(snap, dt), remeshed={})
 
-    def new_thickness(self, snap: Snapshot, moved: SurfaceMesh) -> np.ndarray:
+    def new_thickness(self, snap: Snapshot, moved: SurfaceMesh | Meridian) -> np.ndarray:
         """``T_{n+1}`` on the ``moved`` surface: the local update, then the optional diffusion
         step."""
         if self.control.thickness_scheme is ThicknessScheme.CONSERVATIVE:
@@ -278,7 +278,8 @@ class Stepper:
                 "steps or time.thickness_scheme = 'exponential'")
         return (state.thickness + dt * m.polymerization) / denom
 
-    def conservative_thickness(self, snap: Snapshot, moved: SurfaceMesh) -> np.ndarray:
+    def conservative_thickness(self, snap: Snapshot, moved: SurfaceMesh | Meridian
+                               ) -> np.ndarray:
         """``T_{n+1}`` from the cortex per material area, ``Θ = T J`` (J = dA/dA_n):
 
         ``Θ' = -μ Θ + v_p J(t)``, ``μ = k_d + v_p H_n``, is eq:thickness without its
