@@ -238,3 +238,24 @@ def test_meridian_remesh_restores_volume_and_cortex_and_keeps_the_curve():
     lengths = np.linalg.norm(np.diff(nodes, axis=0), axis=1)
     assert lengths[-10:].max() < 0.5 * lengths[:10].min()  # refined where κ is large
     assert np.abs(out.thickness - 0.02 * (1 + 0.3 * nodes[:, 1] ** 2)).max() < 1e-6
+
+
+def test_revolved_output_surface_is_outward_and_has_the_cell_area():
+    # the field files hold the surface of revolution as P2 triangles in the package's node
+    # order; split into flat triangles (as viewers do) every one points outward, and the area
+    # is the meridian's times the polygon factor sin(π/n)/(π/n) of n flat sectors
+    from activeshell.analysis.render import _flat_triangles
+    from activeshell.geometry.meridian import revolved
+
+    meridian = ellipse_meridian(1.0, 1.0, 20, True)
+    sectors = 16
+    nodes, triangles, _, _ = revolved(meridian, sectors)
+    flat = _flat_triangles(triangles)
+    a, b, c = (nodes[flat[:, k]] for k in range(3))
+    normal = np.cross(b - a, c - a)
+    area = np.linalg.norm(normal, axis=1)
+    centre = (a + b + c) / 3
+    assert np.all(np.einsum("ij,ij->i", normal, centre)[area > 1e-14] > 0)
+    polygon = np.sin(np.pi / sectors) / (np.pi / sectors)
+    half_cell = meridian.area() / meridian.multiplicity
+    assert 0.5 * area.sum() == pytest.approx(half_cell * polygon, rel=2e-3)

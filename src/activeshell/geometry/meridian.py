@@ -256,7 +256,7 @@ def revolved(meridian: Meridian, sectors: int = 16) -> tuple[np.ndarray, np.ndar
     """The surface of revolution as P2 triangles (for output and rendering), flat in azimuth.
 
     Returns ``nodes (m, 3)``, ``triangles (k, 6)`` (corners, then the mid-edge nodes of edges
-    01, 12, 20), the meridian node of every surface node and its azimuth. Each element ×
+    12, 20, 01, the package's P2 order), the meridian node of every surface node and its azimuth. Each element ×
     sector is a 3 × 3 grid of nodes split along a diagonal; the triangles at a pole are
     degenerate (zero area), which viewers draw as nothing."""
     n = meridian.n_nodes
@@ -272,8 +272,9 @@ def revolved(meridian: Meridian, sectors: int = 16) -> tuple[np.ndarray, np.ndar
     i = 2 * np.arange(meridian.n_elements)[:, None]
     j = 2 * np.arange(sectors)[None, :]
     g = [[index(i + a, j + b) for b in range(3)] for a in range(3)]   # g[a][b]: (ne, sectors)
-    lower = np.stack([g[0][0], g[2][0], g[2][2], g[1][0], g[2][1], g[1][1]], axis=-1)
-    upper = np.stack([g[0][0], g[2][2], g[0][2], g[1][1], g[1][2], g[0][1]], axis=-1)
+    # corners, then the mid-nodes opposite each corner (edges 12, 20, 01), as in SurfaceMesh
+    lower = np.stack([g[0][0], g[2][0], g[2][2], g[2][1], g[1][1], g[1][0]], axis=-1)
+    upper = np.stack([g[0][0], g[2][2], g[0][2], g[1][2], g[0][1], g[1][1]], axis=-1)
     triangles = np.concatenate([lower.reshape(-1, 6), upper.reshape(-1, 6)])
     return (nodes, triangles, np.repeat(np.arange(n), phi.size),
             np.tile(phi, n))
