@@ -256,9 +256,9 @@ def revolved(meridian: Meridian, sectors: int = 16) -> tuple[np.ndarray, np.ndar
     """The surface of revolution as P2 triangles (for output and rendering), flat in azimuth.
 
     Returns ``nodes (m, 3)``, ``triangles (k, 6)`` (corners, then the mid-edge nodes of edges
-    12, 20, 01, the package's P2 order), the meridian node of every surface node and its azimuth. Each element ×
-    sector is a 3 × 3 grid of nodes split along a diagonal; the triangles at a pole are
-    degenerate (zero area), which viewers draw as nothing."""
+    12, 20, 01, the package's P2 order), the meridian node of every surface node and its
+    azimuth. Each element × sector is a 3 × 3 grid of nodes split along a diagonal; the
+    triangles at a pole are degenerate (zero area), which viewers draw as nothing."""
     n = meridian.n_nodes
     phi = np.linspace(0.0, 2.0 * np.pi, 2 * sectors, endpoint=False)
     r, z = meridian.nodes.T
