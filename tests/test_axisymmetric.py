@@ -259,3 +259,52 @@ def test_revolved_output_surface_is_outward_and_has_the_cell_area():
     polygon = np.sin(np.pi / sectors) / (np.pi / sectors)
     half_cell = meridian.area() / meridian.multiplicity
     assert 0.5 * area.sum() == pytest.approx(half_cell * polygon, rel=2e-3)
+
+
+def test_axisymmetric_tension_stiffness_is_the_hessian_of_the_tension_weighted_area():
+    # uᵀ K_τ v against the central second difference of A_τ(x) = Σ_q τ_q w_q(x) (the Gauss
+    # area with τ carried by the points): the difference converges to it as ε²
+    from activeshell.fem.meridian_elements import meridian_geometry
+    from activeshell.model.axisymmetric_kinematics import axisymmetric_tension_stiffness
+
+    meridian = ellipse_meridian(1.0, 0.8, 12, True)
+    geo = meridian_geometry(meridian.nodes)
+    tension = 1.0 + geo.points[..., 1] ** 2
+    K_e = axisymmetric_tension_stiffness(geo, tension)
+    n = meridian.n_nodes
+    K = np.zeros((2 * n, 2 * n))
+    for e, nodes in enumerate(geo.elements):
+        dofs = (2 * nodes[:, None] + np.arange(2)).ravel()
+        K[np.ix_(dofs, dofs)] += K_e[e]
+    rng = np.random.default_rng(1)
+    u, v = rng.standard_normal((2, n, 2))
+
+    def area(x):
+        return float((meridian_geometry(x).weights * tension).sum())
+
+    x, exact = meridian.nodes, u.ravel() @ K @ v.ravel()
+    errors = []
+    for eps in (1e-4, 1e-5):  # measured relative errors 4.9e-5 and 5.0e-7
+        fd = (area(x + eps * (u + v)) - area(x + eps * (u - v)) - area(x - eps * (u - v))
+              + area(x - eps * (u + v))) / (4 * eps**2)
+        errors.append(abs(fd / exact - 1))
+    assert errors[1] < 2e-6 and 70 < errors[0] / errors[1] < 130, f"errors {errors}"
+    assert np.allclose(K, K.T)
+
+
+def test_axisymmetric_implicit_update_matches_the_3d_implicit_update():
+    # the linearly implicit update at a fixed Δt = 0.02 has a first-order error of its own
+    # (the tension term Δt K_τ U): on the 3D eighth sphere it gives a furrow radius of 0.8833 at
+    # t = 0.5 and 0.7295 at t = 2 (benchmarks/implicit_stability.py, docs/validation.md).
+    # The axisymmetric cell at the same Δt gives 0.8833 and 0.7294: the two tension
+    # stiffnesses agree. 2e-3 is the 3D value's own spatial error
+    from activeshell.io.config import load_config
+    from activeshell.simulation import Simulation
+
+    sets = ["time.adaptive=false", "time.t_end=2.0", 'time.geometry_update="linearly_implicit"',
+            "output.progress=false"]
+    rows = Simulation(load_config(AXI_CYTO, sets)).run(None, progress=False).rows
+    t = np.array([r["time"] for r in rows])
+    r = np.array([r["furrow_radius"] for r in rows])
+    assert np.interp(0.5, t, r) == pytest.approx(0.8833, rel=2e-3)
+    assert np.interp(2.0, t, r) == pytest.approx(0.7295, rel=2e-3)

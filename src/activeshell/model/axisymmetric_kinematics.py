@@ -77,3 +77,23 @@ def axisymmetric_kinematics(geo: MeridianGeometry, vertex_normals: np.ndarray
     curvature[..., 0, 0] = -np.einsum("eqc,eqc->eq", t, d_s)
     curvature[..., 1, 1] = -d[..., 0] / r
     return AxisymmetricKinematics(B, d, curvature)
+
+
+def axisymmetric_tension_stiffness(geo: MeridianGeometry, tension: np.ndarray) -> np.ndarray:
+    """``K_τ (ne, 6, 6)`` on the velocity dofs: the Hessian of ``∫ τ dA`` over the surface of
+    revolution with τ carried by the material points (docs/model.md §7.4).
+
+    Reduced to a swirl-free motion, the second variation of the area element is
+    ``(t·u_{,s})(v_r/r) + (u_r/r)(t·v_{,s}) + (n·u_{,s})(n·v_{,s})``; it is exact for the
+    Gauss-discretised area ``Σ w 2π r |x_ξ|``."""
+    ne, nq = geo.weights.shape
+    t, n, r = geo.tangents, geo.normals, geo.radius
+    along = (geo.dp2[..., :, None] * t[..., None, :]).reshape(ne, nq, 6)    # t·u_s
+    normal = (geo.dp2[..., :, None] * n[..., None, :]).reshape(ne, nq, 6)   # n·u_s
+    hoop = np.zeros((ne, nq, 3, 2))
+    hoop[..., 0] = geo.p2[None] / r[..., None]                              # u_r / r
+    hoop = hoop.reshape(ne, nq, 6)
+    w = (geo.weights * tension)[..., None, None]
+    cross = along[..., :, None] * hoop[..., None, :]
+    K = w * (cross + np.swapaxes(cross, -1, -2) + normal[..., :, None] * normal[..., None, :])
+    return K.sum(axis=1)

@@ -27,11 +27,20 @@ from activeshell.activity import ActivityPattern
 from activeshell.errors import ParameterError, SolverError
 from activeshell.fem.meridian_elements import MeridianGeometry, meridian_geometry
 from activeshell.geometry.meridian import Meridian
-from activeshell.model.axisymmetric_kinematics import axisymmetric_kinematics
+from activeshell.model.axisymmetric_kinematics import (
+    axisymmetric_kinematics,
+    axisymmetric_tension_stiffness,
+)
 from activeshell.model.constitutive import invariants, max_principal_curvature
 from activeshell.model.diagnostics import dissipation_and_power
-from activeshell.model.operator import element_loads, element_matrices, point_model
+from activeshell.model.operator import (
+    ACTIVE_TERMS,
+    element_loads,
+    element_matrices,
+    point_model,
+)
 from activeshell.model.parameters import Material, Terms
+from activeshell.model.tension_stiffness import isotropic_tension
 from activeshell.solver.step import tension_relaxation_time
 from activeshell.solver.volume import pressure_for_target
 
@@ -87,11 +96,8 @@ class AxisymmetricSolver:
         """Solve ``(U, θ, P)`` on ``meridian`` for nodal ``thickness`` and ``activity`` (a
         number, nodal values, or a pattern evaluated at ``(r, 0, z)``). ``volume_rate`` is the
         whole cell's dV/dt (None: no constraint, P = 0); ``volume_target = (V, dt)`` instead
-        chooses P so that ``x + dt U`` encloses exactly V (as the 3D solver does)."""
-        if implicit_dt > 0:
-            raise ParameterError("the linearly implicit geometry update is not available on "
-                                 "the axisymmetric cell yet; use time.geometry_update = "
-                                 "'explicit'")
+        chooses P so that ``x + dt U`` encloses exactly V (as the 3D solver does);
+        ``implicit_dt`` > 0 adds the tension stiffness, the linearly implicit update."""
         start = time.perf_counter()
         T_nodes = _nodal("thickness", thickness, meridian.n_nodes)
         if np.any(T_nodes <= 0):
@@ -102,6 +108,11 @@ class AxisymmetricSolver:
         T, zeta = geo.interpolate(T_nodes), geo.interpolate(zeta_nodes)
         pm = point_model(T, zeta, kin.curvature, self.material, self.terms)
         K_e = element_matrices(kin.B, geo.weights, pm.stiffness)
+        if implicit_dt > 0:  # the active tension's load on the moved surface (§7.4)
+            tension = isotropic_tension({name: sigma for name, sigma in pm.active.items()
+                                         if ACTIVE_TERMS[name][0] == "N"})
+            if tension is not None:
+                K_e[:, :6, :6] += implicit_dt * axisymmetric_tension_stiffness(geo, tension)
         f_e = element_loads(kin.B, geo.weights, pm.sigma_active) if pm.active else None
         g_e = np.zeros((meridian.n_elements, 8))
         g_e[:, :6] = np.einsum("eq,qa,eqc->eac", geo.weights, geo.p2,
