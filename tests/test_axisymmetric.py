@@ -308,3 +308,41 @@ def test_axisymmetric_implicit_update_matches_the_3d_implicit_update():
     r = np.array([r["furrow_radius"] for r in rows])
     assert np.interp(0.5, t, r) == pytest.approx(0.8833, rel=2e-3)
     assert np.interp(2.0, t, r) == pytest.approx(0.7295, rel=2e-3)
+
+
+def test_mirrored_meridian_equals_the_whole_one():
+    # with the equator at a vertex (h = π/100: 50 elements to the mirror, 100 pole to pole) the
+    # whole meridian's discrete problem is the mirror image of itself, so the mirrored run with
+    # u_z = θ = 0 on the equator must give the same time series to round-off (measured 1e-10
+    # in the pressure and Δt, 2e-13 in the furrow radius); the dissipations of the whole cell
+    # are twice those of the half
+    from activeshell.io.config import load_config
+    from activeshell.simulation import Simulation
+
+    runs = {}
+    for mirror in ("true", "false"):
+        sets = [f"geometry.mirror={mirror}", f"geometry.h={np.pi / 100}", "time.t_end=0.5",
+                "output.progress=false"]
+        runs[mirror] = Simulation(load_config(AXI_CYTO, sets)).run(None, progress=False).rows
+    half, whole = runs["true"], runs["false"]
+    assert len(half) == len(whole)
+    for a, b in zip(half, whole, strict=True):
+        for key in ("furrow_radius", "pressure", "thickness_max", "volume", "dt"):
+            assert a[key] == pytest.approx(b[key], rel=1e-8, abs=1e-14), key
+        assert 2 * a["D_stretch"] == pytest.approx(b["D_stretch"], rel=1e-8)
+
+
+def test_meridian_diffusion_step_damps_a_harmonic_exactly_and_keeps_the_cortex():
+    # on the unit sphere T = z is an l = 1 harmonic, -ΔT = 2T, so one backward-Euler step
+    # of size a gives T/(1 + 2a) up to the discretisation error (measured 6.8e-9, 4.3e-10,
+    # 2.7e-11 at 20, 40, 80 elements: fourth order); ∫T dA is kept exactly
+    from activeshell.fem.meridian_elements import diffuse_on_meridian, meridian_geometry
+    from activeshell.geometry.meridian import _cortex
+
+    meridian = ellipse_meridian(1.0, 1.0, 40)
+    geo = meridian_geometry(meridian.nodes)
+    z = meridian.nodes[:, 1]
+    stepped = diffuse_on_meridian(geo, 0.02 + 0.01 * z, 0.3)
+    assert np.abs(stepped - (0.02 + 0.01 * z / 1.6)).max() < 5e-9
+    assert _cortex(meridian, stepped) == pytest.approx(_cortex(meridian, 0.02 + 0.01 * z),
+                                                       rel=1e-12)

@@ -92,15 +92,33 @@ def meridian_geometry(nodes: np.ndarray, n_points: int = 4) -> MeridianGeometry:
                             dp2_ref[None] / jac[..., None], p1, dp1, elements)
 
 
+def _assemble(geo: MeridianGeometry, local: np.ndarray) -> sp.csc_matrix:
+    """The global P2 matrix of element matrices ``local (ne, 3, 3)``."""
+    el = geo.elements
+    n = int(el.max()) + 1
+    rows = np.repeat(el, 3, axis=1).ravel()
+    cols = np.tile(el, (1, 3)).ravel()
+    return sp.csc_matrix((local.ravel(), (rows, cols)), shape=(n, n))
+
+
+def diffuse_on_meridian(geo: MeridianGeometry, values: np.ndarray, dt_diffusivity: float
+                        ) -> np.ndarray:
+    """One backward-Euler step ``(M + Δt D K) T_new = M T`` of surface diffusion of an
+    axisymmetric P2 field (the Laplace–Beltrami stiffness of a field of s alone is
+    ``∫ T_{,s} φ_{,s} dA``); ``1ᵀK = 0`` keeps ``∫T dA`` exactly, and the natural condition
+    is the symmetry condition on the axis and on the mirror."""
+    m_loc = np.einsum("eq,qa,qb->eab", geo.weights, geo.p2, geo.p2)
+    k_loc = np.einsum("eq,eqa,eqb->eab", geo.weights, geo.dp2, geo.dp2)
+    mass = _assemble(geo, m_loc)
+    return spla.splu(_assemble(geo, m_loc + dt_diffusivity * k_loc)).solve(mass @ values)
+
+
 def project_to_nodes(geo: MeridianGeometry, values: np.ndarray) -> np.ndarray:
     """Nodal values ``(n_nodes, k)`` of the L2 projections of point values ``(ne, nq, k)`` on
     the P2 meridian (the area measure 2πr ds, as in 3D)."""
     el = geo.elements
     n = int(el.max()) + 1
-    m_loc = np.einsum("eq,qa,qb->eab", geo.weights, geo.p2, geo.p2)
-    rows = np.repeat(el, 3, axis=1).ravel()
-    cols = np.tile(el, (1, 3)).ravel()
-    mass = sp.csc_matrix((m_loc.ravel(), (rows, cols)), shape=(n, n))
+    mass = _assemble(geo, np.einsum("eq,qa,qb->eab", geo.weights, geo.p2, geo.p2))
     rhs_loc = np.einsum("eq,qa,eqk->eak", geo.weights, geo.p2, values)
     rhs = np.stack([np.bincount(el.ravel(), rhs_loc[..., k].ravel(), minlength=n)
                     for k in range(values.shape[-1])], axis=1)

@@ -226,9 +226,6 @@ class Config(_Section):
             if np.hypot(axis[0], axis[1]) > 1e-12 * np.linalg.norm(axis) or off_axis:
                 raise ValueError("activity: the band must be symmetric about the z axis for "
                                  "shape = 'axisymmetric' (axis = [0, 0, 1], center on the axis)")
-        if self.material.thickness_diffusion > 0:
-            raise ValueError("material.thickness_diffusion is not available with shape = "
-                             "'axisymmetric' yet")
         if self.volume.mode == "none":
             raise ValueError("an axisymmetric cell encloses a volume: choose a volume.mode "
                              "other than 'none'")

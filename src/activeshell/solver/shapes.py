@@ -10,9 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from activeshell.errors import ParameterError
 from activeshell.fem.diffusion import SurfaceDiffusion
-from activeshell.fem.meridian_elements import project_to_nodes
+from activeshell.fem.meridian_elements import diffuse_on_meridian, project_to_nodes
 from activeshell.fem.projection import P2Projector
 from activeshell.fem.topology_cache import TopologyCache
 from activeshell.geometry import meridian as axi
@@ -111,8 +110,7 @@ class MeridianShape(CellShape):
         return axi.dilated_to(mesh, volume)
 
     def diffuse(self, mesh, geo, thickness, amount):
-        raise ParameterError("material.thickness_diffusion is not available on the "
-                             "axisymmetric cell yet")
+        return diffuse_on_meridian(geo, thickness, amount)
 
 
 def mesh_distortion_time(mesh, velocity: np.ndarray) -> float:
