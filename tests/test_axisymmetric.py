@@ -346,3 +346,29 @@ def test_meridian_diffusion_step_damps_a_harmonic_exactly_and_keeps_the_cortex()
     assert np.abs(stepped - (0.02 + 0.01 * z / 1.6)).max() < 5e-9
     assert _cortex(meridian, stepped) == pytest.approx(_cortex(meridian, 0.02 + 0.01 * z),
                                                        rel=1e-12)
+
+
+@pytest.mark.slow
+def test_axisymmetric_neck_matches_the_unremeshed_3d_eighth_sphere():
+    # the 3D eighth sphere as shipped but never remeshed (its mesh lasts to t ≈ 3.1) against
+    # the axisymmetric cell: measured gaps at t = 1 / 2 / 3 of 1.1e-5 / 4.7e-5 / 1.2e-4 in the
+    # furrow radius and 8.8e-4 / 1.8e-4 / 5.0e-4 in the furrow thickness. With remeshing the
+    # 3D neck is 8.8 % thicker at t = 3 (docs/axisymmetric.md §5). Bounds: 5e-4 and 3e-3
+    from activeshell.io.config import load_config
+    from activeshell.simulation import Simulation
+
+    def series(path, sets):
+        rows = Simulation(load_config(path, [*sets, "time.t_end=3.0",
+                                             "output.progress=false"])).run(
+            None, progress=False).rows
+        t = np.array([r["time"] for r in rows])
+        return {key: (lambda s, k=key: np.interp(s, t, [r[k] for r in rows]))
+                for key in ("furrow_radius", "furrow_thickness")}
+
+    axi = series(AXI_CYTO, [])
+    shell = series("examples/cytokinesis_eighth.toml",
+                   ["remeshing.every=0", "remeshing.min_quality=0", "output.fields_every=0"])
+    for t in (1.0, 2.0, 3.0):
+        assert shell["furrow_radius"](t) == pytest.approx(axi["furrow_radius"](t), rel=5e-4)
+        assert shell["furrow_thickness"](t) == pytest.approx(axi["furrow_thickness"](t),
+                                                             rel=3e-3)
