@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from activeshell.fem.element_geometry import ElementGeometry
+from activeshell.model.operator import ACTIVE_TERMS
 
 #: d²(dA) in the rows [t11, t22, t12, t21, n1, n2], t_αβ = e_α·∂_β u and n_β = n·∂_β u
 SECOND_VARIATION = np.zeros((6, 6))
@@ -49,12 +50,15 @@ def tension_stiffness(geo: ElementGeometry, tension: np.ndarray) -> np.ndarray:
                      SG.reshape(ne, nq * 6, 18))
 
 
-def isotropic_tension(active: dict[str, np.ndarray]) -> np.ndarray:
-    """τ = tr N_act / 2 of the in-plane active and turnover resultants (Mandel, ``(ne, nq, 8)``),
-    counted where it pulls (τ > 0): a compressive tension is a physical instability, which an
-    implicit treatment must not hide."""
+def isotropic_tension(active: dict[str, np.ndarray]) -> np.ndarray | None:
+    """τ = tr N_act / 2 of the in-plane (N) active and turnover resultants among ``active``
+    (name -> Mandel ``(ne, nq, 8)``, as in ``PointModel.active``), counted where it pulls
+    (τ > 0): a compressive tension is a physical instability, which an implicit treatment must
+    not hide. None: no in-plane term is on."""
     total = None
-    for sigma in active.values():
+    for name, sigma in active.items():
+        if ACTIVE_TERMS[name][0] != "N":
+            continue
         part = 0.5 * (sigma[..., 0] + sigma[..., 1])
         total = part if total is None else total + part
     if total is None:

@@ -17,7 +17,6 @@ area-weighted mean of ``u_z`` is removed (it has no strain rate and no volume fl
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -30,48 +29,19 @@ from activeshell.geometry.meridian import Meridian
 from activeshell.model.axisymmetric_kinematics import (
     axisymmetric_kinematics,
     axisymmetric_tension_stiffness,
+    perpendicular,
 )
 from activeshell.model.constitutive import invariants, max_principal_curvature
 from activeshell.model.diagnostics import dissipation_and_power
 from activeshell.model.operator import (
-    ACTIVE_TERMS,
     element_loads,
     element_matrices,
     point_model,
 )
 from activeshell.model.parameters import Material, Terms
 from activeshell.model.tension_stiffness import isotropic_tension
-from activeshell.solver.step import tension_relaxation_time
+from activeshell.solver.step import StepResult, nodal_field, tension_relaxation_time
 from activeshell.solver.volume import pressure_for_target
-
-
-@dataclass(eq=False)
-class AxisymmetricResult:
-    """Solution of one axisymmetric step and its diagnostics (as :class:`StepResult`).
-
-    ``velocity (n_nodes, 2)`` as ``(u_r, u_z)``, ``theta (n_vertices,)`` the director rate
-    ``ω = θ p``, ``pressure``, ``volume_rate`` (whole cell), ``strain_rates (ne, nq, 8)``,
-    ``totals`` (integrals over the simulated surface), ``densities`` (element means),
-    ``residual`` (relative residual of the discrete force balance)."""
-
-    velocity: np.ndarray
-    theta: np.ndarray
-    pressure: float
-    volume_rate: float
-    strain_rates: np.ndarray
-    totals: dict[str, float]
-    densities: dict[str, np.ndarray]
-    residual: float
-    n_dofs: int
-    geometry: MeridianGeometry
-    mean_curvature: np.ndarray
-    max_curvature: np.ndarray
-    pressure_rate: float | None = None
-    thickness_curvature_max: float = 0.0
-    #: 1 / (fastest tension-driven relaxation rate of normal modes), docs/model.md §7.3
-    tension_time: float = float("inf")
-    timings: dict[str, float] = field(default_factory=dict)
-    solver: str = "splu"
 
 
 class AxisymmetricSolver:
@@ -92,14 +62,14 @@ class AxisymmetricSolver:
     def solve(self, meridian: Meridian, thickness, activity,
               volume_rate: float | None = 0.0,
               volume_target: tuple[float, float] | None = None,
-              implicit_dt: float = 0.0) -> AxisymmetricResult:
+              implicit_dt: float = 0.0) -> StepResult:
         """Solve ``(U, θ, P)`` on ``meridian`` for nodal ``thickness`` and ``activity`` (a
         number, nodal values, or a pattern evaluated at ``(r, 0, z)``). ``volume_rate`` is the
         whole cell's dV/dt (None: no constraint, P = 0); ``volume_target = (V, dt)`` instead
         chooses P so that ``x + dt U`` encloses exactly V (as the 3D solver does);
         ``implicit_dt`` > 0 adds the tension stiffness, the linearly implicit update."""
         start = time.perf_counter()
-        T_nodes = _nodal("thickness", thickness, meridian.n_nodes)
+        T_nodes = nodal_field("thickness", thickness, meridian)
         if np.any(T_nodes <= 0):
             raise ParameterError(f"thickness must be positive; min is {T_nodes.min():g}")
         zeta_nodes = _activity(activity, meridian)
@@ -109,8 +79,7 @@ class AxisymmetricSolver:
         pm = point_model(T, zeta, kin.curvature, self.material, self.terms)
         K_e = element_matrices(kin.B, geo.weights, pm.stiffness)
         if implicit_dt > 0:  # the active tension's load on the moved surface (§7.4)
-            tension = isotropic_tension({name: sigma for name, sigma in pm.active.items()
-                                         if ACTIVE_TERMS[name][0] == "N"})
+            tension = isotropic_tension(pm.active)
             if tension is not None:
                 K_e[:, :6, :6] += implicit_dt * axisymmetric_tension_stiffness(geo, tension)
         f_e = element_loads(kin.B, geo.weights, pm.sigma_active) if pm.active else None
@@ -145,13 +114,15 @@ class AxisymmetricSolver:
         totals["P_pressure"] = pressure * flux
         H, G = invariants(kin.curvature)
         kappa = max_principal_curvature(H, G)
-        return AxisymmetricResult(
-            x[:layout.n_u].reshape(-1, 2), x[layout.n_u:].copy(), float(pressure),
+        theta = x[layout.n_u:].copy()
+        director_rate = theta[:, None] * perpendicular(meridian.vertex_normals())
+        return StepResult(
+            x[:layout.n_u].reshape(-1, 2), director_rate, theta, float(pressure),
             flux * meridian.multiplicity, E, totals, densities,
-            float(np.linalg.norm(residual) / scale), layout.n_dofs, geo, H, kappa,
-            pressure_rate, float((T * kappa).max()),
+            float(np.linalg.norm(residual) / scale), self.linear_name, layout.n_dofs,
+            {"solve": time.perf_counter() - start}, H, kappa, geo, pressure_rate,
             tension_relaxation_time(T, zeta, H, G, self.material, self.terms.passive_weight),
-            {"solve": time.perf_counter() - start})
+            float((T * kappa).max()))
 
 
 class _Layout:
@@ -222,26 +193,15 @@ def _with_pressure(x_f, x_g, g, volume_rate, multiplicity):
     return x_f + pressure * x_g, pressure, pressure
 
 
-def _nodal(name: str, value, n: int) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim == 0:
-        arr = np.full(n, float(arr))
-    if arr.shape != (n,):
-        raise ParameterError(f"{name} must be a number or an array of {n} nodal values, got "
-                             f"shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ParameterError(f"{name} contains NaN or infinite values")
-    return arr
-
-
 def _activity(activity, meridian: Meridian) -> np.ndarray:
     """Nodal activity; a pattern must be symmetric about the z axis, which is checked by
     evaluating it on three meridian planes."""
     if not isinstance(activity, ActivityPattern):
-        return _nodal("activity", activity, meridian.n_nodes)
+        return nodal_field("activity", activity, meridian)
     r, z = meridian.nodes.T
-    values = [_nodal("activity", activity(np.stack([r * np.cos(a), r * np.sin(a), z], axis=1)),
-                     meridian.n_nodes) for a in (0.0, 2.0, 4.0)]
+    values = [nodal_field("activity", activity(np.stack([r * np.cos(a), r * np.sin(a), z],
+                                                          axis=1)), meridian)
+              for a in (0.0, 2.0, 4.0)]
     scale = max(float(np.abs(values[0]).max()), 1e-300)
     if max(float(np.abs(v - values[0]).max()) for v in values[1:]) > 1e-9 * scale:
         raise ParameterError(f"the activity {activity!r} is not symmetric about the z axis, "

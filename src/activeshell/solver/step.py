@@ -22,6 +22,7 @@ from activeshell.activity import ActivityPattern
 from activeshell.errors import ParameterError, SolverError
 from activeshell.fem.assembly import MatrixPattern, assemble_vector
 from activeshell.fem.element_geometry import ElementGeometry, element_geometry
+from activeshell.fem.meridian_elements import MeridianGeometry
 from activeshell.fem.topology_cache import TopologyCache
 from activeshell.geometry.measures import enclosed_volume
 from activeshell.geometry.normals import edge_frames, nodal_normals
@@ -29,7 +30,6 @@ from activeshell.model.constitutive import invariants, max_principal_curvature
 from activeshell.model.diagnostics import dissipation_and_power
 from activeshell.model.kinematics import build_kinematics
 from activeshell.model.operator import (
-    ACTIVE_TERMS,
     element_loads,
     element_matrices,
     point_model,
@@ -54,6 +54,9 @@ class StepResult:
 
     ``velocity (n_nodes, 3)``, ``director_rate (n_edges, 3)`` (ω at the edge nodes),
     ``theta (n_edges, 2)`` (ω in the edge frames), ``pressure``, ``volume_rate`` (whole cell),
+    (on an axisymmetric meridian: ``velocity (n_nodes, 2)`` as ``(u_r, u_z)``, ``theta
+    (n_vertices,)`` with ``ω = θ p``, ``director_rate (n_vertices, 2)``, and a
+    :class:`~activeshell.fem.meridian_elements.MeridianGeometry`),
     ``strain_rates (ne, nq, 8)`` (Mandel Δ, Ω, γ), ``totals`` (integrals over the simulated
     surface: dissipations ``D_*``, powers ``P_*``), ``densities`` (per-element means),
     ``residual`` (relative residual of the discrete force balance), ``solver``, ``timings``,
@@ -74,7 +77,7 @@ class StepResult:
     timings: dict[str, float] = field(default_factory=dict)
     mean_curvature: np.ndarray | None = None  # H at the quadrature points, (ne, nq)
     max_curvature: np.ndarray | None = None   # κ_max = |H| + sqrt(H² - G) there, (ne, nq)
-    geometry: ElementGeometry | None = None    # the quadrature-point geometry of the solve
+    geometry: ElementGeometry | MeridianGeometry | None = None  # the solve's point geometry
     pressure_rate: float | None = None  # P of the instantaneous constraint ∫U·n = V̇
     #: 1 / (fastest tension-driven relaxation rate of normal modes), docs/model.md §7.3
     tension_time: float = float("inf")
@@ -227,7 +230,7 @@ class ShellSolver:
 
     def _discretise(self, mesh, thickness, activity, volume_rate) -> _Discretisation:
         """Check the inputs; geometry, director frames, kinematics and point fields."""
-        T_nodes = _nodal_field("thickness", thickness, mesh)
+        T_nodes = nodal_field("thickness", thickness, mesh)
         zeta_nodes = _activity_field(activity, mesh)
         if np.any(T_nodes <= 0):
             raise ParameterError(f"thickness must be positive; min is {T_nodes.min():g}")
@@ -249,8 +252,7 @@ class ShellSolver:
         pm = point_model(d.T, d.zeta, d.curvature, self.material, self.terms)
         K_e = element_matrices(d.B, geo.weights, pm.stiffness, topo.work)
         if implicit_dt > 0:
-            tension = isotropic_tension({name: sigma for name, sigma in pm.active.items()
-                                         if ACTIVE_TERMS[name][0] == "N"})
+            tension = isotropic_tension(pm.active)
             if tension is not None:
                 K_e[:, :18, :18] += implicit_dt * tension_stiffness(geo, tension)
         f_e = element_loads(d.B, geo.weights, pm.sigma_active) if pm.active else None
@@ -345,7 +347,8 @@ def _pressure_for_volume(mesh, layout: DofLayout, x_f: np.ndarray, x_g: np.ndarr
         float(g @ x_f) * mesh.multiplicity, float(g @ x_g) * mesh.multiplicity, target, dt)
 
 
-def _nodal_field(name: str, value, mesh) -> np.ndarray:
+def nodal_field(name: str, value, mesh) -> np.ndarray:
+    """``value`` (a number or nodal values) as a checked array of ``mesh.n_nodes`` values."""
     arr = np.asarray(value, dtype=float)
     if arr.ndim == 0:
         arr = np.full(mesh.n_nodes, float(arr))
@@ -359,8 +362,8 @@ def _nodal_field(name: str, value, mesh) -> np.ndarray:
 
 def _activity_field(activity, mesh) -> np.ndarray:
     if isinstance(activity, ActivityPattern):
-        return _nodal_field("activity", activity(mesh.nodes), mesh)
-    return _nodal_field("activity", activity, mesh)
+        return nodal_field("activity", activity(mesh.nodes), mesh)
+    return nodal_field("activity", activity, mesh)
 
 
 def tension_relaxation_time(T, zeta, H, G, material: Material,
