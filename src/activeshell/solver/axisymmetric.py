@@ -74,7 +74,8 @@ class AxisymmetricSolver:
             raise ParameterError(f"thickness must be positive; min is {T_nodes.min():g}")
         zeta_nodes = _activity(activity, meridian)
         geo = meridian_geometry(meridian.nodes, self.n_points)
-        kin = axisymmetric_kinematics(geo, meridian.vertex_normals())
+        normals = meridian.vertex_normals()
+        kin = axisymmetric_kinematics(geo, normals)
         T, zeta = geo.interpolate(T_nodes), geo.interpolate(zeta_nodes)
         pm = point_model(T, zeta, kin.curvature, self.material, self.terms)
         K_e = element_matrices(kin.B, geo.weights, pm.stiffness)
@@ -115,7 +116,7 @@ class AxisymmetricSolver:
         H, G = invariants(kin.curvature)
         kappa = max_principal_curvature(H, G)
         theta = x[layout.n_u:].copy()
-        director_rate = theta[:, None] * perpendicular(meridian.vertex_normals())
+        director_rate = theta[:, None] * perpendicular(normals)
         return StepResult(
             x[:layout.n_u].reshape(-1, 2), director_rate, theta, float(pressure),
             flux * meridian.multiplicity, E, totals, densities,
