@@ -1,8 +1,11 @@
 """Closest points on a P2 surface and evaluation of P2 nodal fields there.
 
 Used to compare solutions on different meshes (convergence studies) and to transfer fields to a
-new mesh (remeshing). Candidates are the elements with the nearest centroids; on each, the flat
-closest point is refined by Gauss–Newton on the curved P2 map and clamped to the triangle.
+new mesh (remeshing). Candidates are the elements with the nearest centroids and every element
+that holds one of the nearest nodes; on each, the flat closest point is refined by Gauss–Newton
+on the curved P2 map and clamped to the triangle. (Centroids alone miss the right element when
+the old mesh is anisotropic — a long thin triangle's centroid can be far from a point inside it,
+as in the flow-compressed neck of a dividing cell.)
 """
 
 from __future__ import annotations
@@ -30,8 +33,23 @@ def _clamp(bary: np.ndarray) -> np.ndarray:
     return b / b.sum(axis=-1, keepdims=True)
 
 
-def locate(mesh, points: np.ndarray, candidates: int = 8, newton_steps: int = 3
-           ) -> SurfaceLocation:
+def node_elements(mesh) -> np.ndarray:
+    """``(n_nodes, d)``: the elements holding each node, padded by repeating the first."""
+    tri = mesh.triangles
+    node = tri.ravel()
+    elem = np.repeat(np.arange(tri.shape[0]), tri.shape[1])
+    order = np.argsort(node, kind="stable")
+    node, elem = node[order], elem[order]
+    count = np.bincount(node, minlength=mesh.n_nodes)
+    start = np.concatenate([[0], np.cumsum(count)[:-1]])
+    slot = np.arange(node.size) - start[node]
+    out = np.repeat(elem[start][:, None], count.max(), axis=1)
+    out[node, slot] = elem
+    return out
+
+
+def locate(mesh, points: np.ndarray, candidates: int = 16, nearest_nodes: int = 4,
+           newton_steps: int = 3) -> SurfaceLocation:
     """Closest point on ``mesh`` of each of ``points (n, 3)``."""
     points = np.asarray(points, dtype=float)
     x = mesh.nodes[mesh.triangles]                            # (ne, 6, 3)
@@ -39,6 +57,11 @@ def locate(mesh, points: np.ndarray, candidates: int = 8, newton_steps: int = 3
     k = min(candidates, mesh.n_elements)
     _, cand = cKDTree(centroids).query(points, k=k)
     cand = cand.reshape(points.shape[0], k)
+    if nearest_nodes:
+        _, near = cKDTree(mesh.nodes).query(points, k=min(nearest_nodes, mesh.n_nodes))
+        held = node_elements(mesh)[near.reshape(points.shape[0], -1)]
+        cand = np.concatenate([cand, held.reshape(points.shape[0], -1)], axis=1)
+    k = cand.shape[1]
     xe = x[cand]                                              # (n, k, 6, 3)
     p = points[:, None, :]
 
