@@ -102,3 +102,36 @@ def test_curvature_sizes_resolve_a_catenoid_like_neck(make):
     assert np.abs(nodal[: neck.n_vertices][waist, 0]).max() < 0.06  # H ≈ 0 at the saddle
     sizes = curvature_sizes(neck, nodal[:, 1], hsiz=0.1, hmin=0.005, points_per_radius=6.0)
     assert sizes[waist] == pytest.approx(1.0 / (6.0 * 2.0), rel=0.03)
+
+
+def _compressed_toward_the_equator(mesh, power=2.0):
+    """Latitudes λ → (π/2)(2λ/π)^power on the unit sphere: rows of thin triangles along the
+    equator, as the inflow into a furrow makes them (aspect ratios up to ~40 here)."""
+    x = mesh.nodes
+    lat = np.arcsin(np.clip(x[:, 2], -1.0, 1.0))
+    new = 0.5 * np.pi * np.sign(lat) * (np.abs(lat) / (0.5 * np.pi)) ** power
+    rho = np.linalg.norm(x[:, :2], axis=1)
+    out = np.empty_like(x)
+    out[:, :2] = x[:, :2] * (np.cos(new) / np.where(rho > 0, rho, 1.0))[:, None]
+    out[:, 2] = np.sin(new)
+    return mesh.with_nodes(out)
+
+
+def test_closest_points_are_found_on_a_mesh_of_thin_triangles():
+    # the closest point on the P2 surface, against a search over every element: on thin
+    # triangles the element with the nearest centroid is often not the one under the point
+    from activeshell.geometry.closest_point import locate
+
+    mesh = _compressed_toward_the_equator(eighth_mesh(0.05))
+    rng = np.random.default_rng(1)
+    n = 600
+    phi, z = rng.uniform(0, 0.5 * np.pi, n), rng.uniform(0, 0.03, n)
+    r = np.sqrt(1 - z**2) * rng.uniform(0.999, 1.001, n)
+    points = np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+    exact = np.concatenate([locate(mesh, chunk, candidates=mesh.n_elements,
+                                   nearest_nodes=0).distance
+                            for chunk in np.array_split(points, 30)])
+    found = locate(mesh, points).distance
+    assert np.abs(found - exact).max() < 1e-12
+    centroids_only = locate(mesh, points, candidates=8, nearest_nodes=0).distance
+    assert (centroids_only - exact).max() > 1e-4   # what the earlier search got wrong
