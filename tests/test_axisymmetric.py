@@ -352,8 +352,8 @@ def test_meridian_diffusion_step_damps_a_harmonic_exactly_and_keeps_the_cortex()
 def test_axisymmetric_neck_matches_the_unremeshed_3d_eighth_sphere():
     # the 3D eighth sphere as shipped but never remeshed (its mesh lasts to t ≈ 3.1) against
     # the axisymmetric cell: measured gaps at t = 1 / 2 / 3 of 1.1e-5 / 4.7e-5 / 1.2e-4 in the
-    # furrow radius and 8.8e-4 / 1.8e-4 / 5.0e-4 in the furrow thickness. With remeshing the
-    # 3D neck is 8.8 % thicker at t = 3 (docs/axisymmetric.md §5). Bounds: 5e-4 and 3e-3
+    # furrow radius and 8.8e-4 / 1.8e-4 / 5.0e-4 in the furrow thickness. Remeshed as shipped
+    # the 3D neck is 8.8 % thicker at t = 3 (docs/axisymmetric.md §5). Bounds: 5e-4 and 3e-3
     from activeshell.io.config import load_config
     from activeshell.simulation import Simulation
 
@@ -372,3 +372,30 @@ def test_axisymmetric_neck_matches_the_unremeshed_3d_eighth_sphere():
         assert shell["furrow_radius"](t) == pytest.approx(axi["furrow_radius"](t), rel=5e-4)
         assert shell["furrow_thickness"](t) == pytest.approx(axi["furrow_thickness"](t),
                                                              rel=3e-3)
+
+
+@pytest.mark.slow
+def test_axisymmetric_neck_matches_the_3d_eighth_sphere_remeshed_with_furrow_refinement():
+    # the 3D eighth sphere as shipped plus remeshing.furrow_size = 0.003 within 0.03 of the
+    # plane, against the axisymmetric cell: measured thickness gaps at t = 1 / 2 / 2.5 of
+    # 3e-4 / 1.0e-3 / 2.8e-3, radius gaps below 3e-4. Without the furrow refinement the gaps
+    # are 4.7e-3 / 1.9e-2 / 4.3e-2 (docs/axisymmetric.md §5). Bounds: 5e-4 (radius), 5e-3
+    from activeshell.io.config import load_config
+    from activeshell.simulation import Simulation
+
+    def series(path, sets):
+        rows = Simulation(load_config(path, [*sets, "time.t_end=2.5",
+                                             "output.progress=false"])).run(
+            None, progress=False).rows
+        t = np.array([r["time"] for r in rows])
+        return {key: (lambda s, k=key: np.interp(s, t, [r[k] for r in rows]))
+                for key in ("furrow_radius", "furrow_thickness")}
+
+    axi = series(AXI_CYTO, [])
+    shell = series("examples/cytokinesis_eighth.toml",
+                   ["remeshing.furrow_size=0.003", "remeshing.furrow_width=0.03",
+                    "output.fields_every=0"])
+    for t in (1.0, 2.0, 2.5):
+        assert shell["furrow_radius"](t) == pytest.approx(axi["furrow_radius"](t), rel=5e-4)
+        assert shell["furrow_thickness"](t) == pytest.approx(axi["furrow_thickness"](t),
+                                                             rel=5e-3)

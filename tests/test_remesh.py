@@ -135,3 +135,69 @@ def test_closest_points_are_found_on_a_mesh_of_thin_triangles():
     assert np.abs(found - exact).max() < 1e-12
     centroids_only = locate(mesh, points, candidates=8, nearest_nodes=0).distance
     assert (centroids_only - exact).max() > 1e-4   # what the earlier search got wrong
+
+
+def test_furrow_refinement_resolves_a_creased_neck():
+    # a broad pinch with a narrow crease at the equator, r = (1 - A e^{-z²/0.1})(1 - a e^{-z²/2s²})
+    # √(1 - z²): the crease (depth 0.006, width s = 0.025) more than doubles H at the ring, as
+    # the V-shaped neck of a dividing cell does (docs/axisymmetric.md §5). Exact H(0) =
+    # (r''(0) - 1/r(0))/2. Measured errors 7.2 %, 2.0 %, 0.51 % at furrow sizes 0.01, 0.005,
+    # 0.0025: second order in the furrow size (39 % at the uniform size 0.1)
+    from activeshell.fem.projection import P2Projector
+    from activeshell.geometry.remesh import furrow_sizes
+    from activeshell.solver.step import solve_step
+
+    A, a, s = 0.3, 0.006, 0.025
+    r0 = (1 - A) * (1 - a)
+    r2 = 20 * A * (1 - a) + (1 - A) * a / s**2 - r0
+    exact = 0.5 * (r2 - 1 / r0)
+    base = eighth_mesh(0.1)
+    errors = []
+    for size in (0.01, 0.005, 0.0025):
+        def cap(points, size=size):
+            return furrow_sizes(points, (0, 0, 1), (0, 0, 0), 0.05, size)
+
+        mesh = remesh(base, {}, 0.001, 0.1, 1.3, conserve=(), size_cap=cap).mesh
+        x = mesh.nodes / np.linalg.norm(mesh.nodes, axis=1)[:, None]
+        z = x[:, 2:3]
+        x[:, :2] *= (1 - A * np.exp(-z**2 / 0.1)) * (1 - a * np.exp(-z**2 / (2 * s**2)))
+        mesh = mesh.with_nodes(x)
+        res = solve_step(mesh, 0.01, 1.0)
+        H = P2Projector(mesh)(res.geometry, res.mean_curvature[..., None])[:, 0]
+        errors.append(abs(H[mesh.nodes[:, 2] == 0].mean() / exact - 1))
+    assert errors[-1] < 0.01
+    assert errors[0] / errors[1] > 3 and errors[1] / errors[2] > 3  # order 2 gives 4
+
+
+def test_the_remesher_refines_the_furrow_on_both_kinds_of_cell():
+    # sizes are capped at furrow_size within furrow_width of the furrow plane, in 3D (MMG sizes
+    # are targets: measured median 0.0109 and 99th percentile 0.0146 for a size of 0.01) and
+    # along the meridian (exact lengths)
+    from types import SimpleNamespace
+
+    from activeshell.geometry.meridian import ellipse_meridian
+    from activeshell.solver.remeshing import Remesher, RemeshPolicy
+    from activeshell.solver.state import State
+
+    policy = RemeshPolicy(furrow_size=0.01, furrow_width=0.05, hsiz=0.1)
+    remesher = Remesher(policy, 0.1)
+    mesh = eighth_mesh(0.1)
+    new = remesher.apply(State(0, 0.0, mesh, np.full(mesh.n_nodes, 0.02), 0.01),
+                         SimpleNamespace(snapshot=None)).mesh
+    x = new.nodes[: new.n_vertices]
+    a, b = new.edges.T
+    length = np.linalg.norm(x[a] - x[b], axis=1)
+    near = np.maximum(np.abs(x[a, 2]), np.abs(x[b, 2])) < 0.04
+    far = np.minimum(np.abs(x[a, 2]), np.abs(x[b, 2])) > 0.3
+    assert np.percentile(length[near], 99) < 0.015
+    assert np.median(length[near]) < 0.0125
+    assert np.median(length[far]) > 4 * np.median(length[near])
+
+    meridian = ellipse_meridian(1.0, 1.0, 20, True)
+    record = SimpleNamespace(snapshot=SimpleNamespace(max_curvature=None))
+    new = remesher.apply(State(0, 0.0, meridian, np.full(meridian.n_nodes, 0.02), 0.01),
+                         record).mesh
+    chords = np.linalg.norm(np.diff(new.nodes[::2], axis=0), axis=1)
+    mid_z = 0.5 * (new.nodes[:-2:2, 1] + new.nodes[2::2, 1])
+    assert chords[mid_z < 0.04].max() < 0.0101
+    assert chords[mid_z > 0.3].min() > 0.09

@@ -151,7 +151,7 @@ class Simulation:
         self.stepper = Stepper(self.solver, config.activity,
                                make_volume_program(config.volume.mode, config.volume.formula),
                                self.control, config.stop, furrow_plane(config))
-        self.remesher = Remesher(config.remeshing, config.geometry.h)
+        self.remesher = Remesher(config.remeshing, config.geometry.h, furrow_plane(config))
 
     @property
     def activity(self) -> ActivityPattern:
@@ -185,6 +185,7 @@ class Simulation:
         if cfg.output.furrow_center is None:
             cfg.output.furrow_center = center
         self.stepper.furrow_plane = (axis, center)
+        self.remesher.furrow_plane = (axis, center)
 
     def write_fields(self, run: RunDirectory, record: StepRecord) -> None:
         state, snap, res = record.state, record.snapshot, record.result

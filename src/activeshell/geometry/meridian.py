@@ -7,6 +7,7 @@ mid-node, vertex along the arc, so element ``e`` has nodes ``2e, 2e + 1, 2e + 2`
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -321,9 +322,11 @@ class MeridianRemesh:
 
 def remesh_meridian(meridian: Meridian, thickness: np.ndarray, size: float, hmin: float,
                     points_per_radius: float = 0.0, curvature: np.ndarray | None = None,
+                    size_cap: Callable[[np.ndarray], np.ndarray] | None = None,
                     samples: int = 16) -> MeridianRemesh:
     """Redistribute the nodes along the arc, with element lengths
-    ``h = clip(1 / (points_per_radius κ), hmin, size)`` (uniform ``size`` without curvature).
+    ``h = clip(1 / (points_per_radius κ), hmin, size)`` (uniform ``size`` without curvature),
+    and at most ``size_cap((r, z) points)`` where that is given (the furrow refinement).
 
     The new nodes lie on the old P2 curve (found by arc length on ``samples`` points per
     element), the thickness is its P2 interpolant there, the cell is dilated back onto its
@@ -337,6 +340,8 @@ def remesh_meridian(meridian: Meridian, thickness: np.ndarray, size: float, hmin
         kappa = np.abs(_on_curve(meridian, xi, curvature)[1])
         with np.errstate(divide="ignore"):
             h = np.clip(1.0 / (points_per_radius * kappa), hmin, size)
+    if size_cap is not None:
+        h = np.minimum(h, size_cap(points))
     density = np.concatenate([[0.0], np.cumsum(np.diff(arc) * 0.5 * (1 / h[1:] + 1 / h[:-1]))])
     n = max(4, int(np.ceil(density[-1])))
     targets = np.interp(np.linspace(0.0, density[-1], 2 * n + 1), density, arc)

@@ -12,9 +12,11 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from activeshell.errors import MeshError, ParameterError
 from activeshell.fem.element_geometry import element_geometry
@@ -55,6 +57,18 @@ def curvature_sizes(mesh: SurfaceMesh, max_curvature: np.ndarray, hsiz: float,
     return np.clip(h, hmin, hsiz)
 
 
+def furrow_sizes(points: np.ndarray, axis, center, width: float, size: float) -> np.ndarray:
+    """``size`` at the points within ``width`` of the furrow plane ``n·(x − c) = 0``, ∞ elsewhere.
+
+    The neck of a dividing cell has a meridional curvature peak far narrower than its radius
+    of curvature, so the curvature sizes alone leave it under-resolved (docs/axisymmetric.md
+    §5); this cap resolves it."""
+    n = np.asarray(axis, dtype=float)
+    n = n / np.linalg.norm(n)
+    distance = np.abs((np.asarray(points, dtype=float) - np.asarray(center, dtype=float)) @ n)
+    return np.where(distance <= width, size, np.inf)
+
+
 def _integral(mesh: SurfaceMesh, nodal: np.ndarray) -> float:
     geo = element_geometry(mesh)
     return geo.integrate(geo.interpolate(nodal))
@@ -62,8 +76,16 @@ def _integral(mesh: SurfaceMesh, nodal: np.ndarray) -> float:
 
 def remesh(mesh: SurfaceMesh, fields: dict[str, np.ndarray], hausd: float, hsiz: float,
            hgrad: float = 1.3, sizes: np.ndarray | None = None,
-           conserve: tuple[str, ...] = ("thickness",)) -> RemeshResult:
-    """Remesh ``mesh`` and carry ``fields`` (nodal, ``(n_nodes, ...)``) over to the new mesh."""
+           conserve: tuple[str, ...] = ("thickness",),
+           size_cap: Callable[[np.ndarray], np.ndarray] | None = None,
+           cap_passes: int = 3) -> RemeshResult:
+    """Remesh ``mesh`` and carry ``fields`` (nodal, ``(n_nodes, ...)``) over to the new mesh.
+
+    ``size_cap(points)`` bounds the sizes where it is finite (the furrow refinement). A size
+    map lives on the old vertices, so a zone narrower than the old spacing is only reached by
+    interpolation; MMG is run again on its own output (the old sizes carried over by the
+    nearest old vertex, the cap evaluated at the new vertices) until a pass changes the number
+    of vertices by less than 5 %, at most ``cap_passes`` times."""
     import mmgpy
 
     if hausd <= 0 or hsiz <= 0 or hgrad < 1:
@@ -71,18 +93,21 @@ def remesh(mesh: SurfaceMesh, fields: dict[str, np.ndarray], hausd: float, hsiz:
                              f"{hsiz}, {hgrad})")
     corners = np.ascontiguousarray(mesh.nodes[: mesh.n_vertices])
     tri = np.ascontiguousarray(mesh.triangles[:, :3].astype(np.int32))
-    mm = mmgpy.MmgMeshS(corners, tri)
-    options = {"hausd": hausd, "hgrad": hgrad, "verbose": -1}
-    if sizes is not None:
-        mm.set_field("metric", np.ascontiguousarray(sizes, dtype=float).reshape(-1, 1))
+    if size_cap is None:
+        corners, tri = _mmg_pass(mmgpy, corners, tri, hausd, hsiz, hgrad, sizes)
+        corners = _snap_boundary(corners, tri, mesh)
     else:
-        options["hsiz"] = hsiz
-    report = mm.remesh(**options)
-    if report.get("return_code", 0) != 0:
-        raise MeshError(f"MMG remeshing failed: {report}")
-    new_corners = np.asarray(mm.get_vertices(), dtype=float)
-    new_tri = np.asarray(mm.get_triangles(), dtype=np.int64)
-    new_corners = _snap_boundary(new_corners, new_tri, mesh)
+        base = np.full(mesh.n_vertices, hsiz) if sizes is None else np.asarray(sizes, float)
+        nearest_old = cKDTree(corners)
+        for _ in range(cap_passes):
+            carried = base[nearest_old.query(corners)[1]]
+            count = corners.shape[0]
+            corners, tri = _mmg_pass(mmgpy, corners, tri, hausd, hsiz, hgrad,
+                                     np.minimum(carried, size_cap(corners)))
+            corners = _snap_boundary(corners, tri, mesh)
+            if abs(corners.shape[0] / count - 1) < 0.05:   # the cap is met: nothing to add
+                break
+    new_corners, new_tri = corners, tri.astype(np.int64)
     candidate = from_linear(new_corners, new_tri, mesh.symmetry_planes, closed=True)
 
     # every new node onto the old curved surface, then back onto its mirror plane
@@ -108,6 +133,23 @@ def remesh(mesh: SurfaceMesh, fields: dict[str, np.ndarray], hausd: float, hsiz:
             errors[key] = after / before - 1.0
             moved[key] = moved[key] * (before / after)
     return RemeshResult(new, moved, float(volume_error), errors)
+
+
+def _mmg_pass(mmgpy, corners: np.ndarray, tri: np.ndarray, hausd: float, hsiz: float,
+              hgrad: float, sizes: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """One MMG surface remeshing of a corner triangulation: ``(vertices, triangles)``."""
+    mm = mmgpy.MmgMeshS(np.ascontiguousarray(corners, dtype=float),
+                        np.ascontiguousarray(tri, dtype=np.int32))
+    options = {"hausd": hausd, "hgrad": hgrad, "verbose": -1}
+    if sizes is not None:
+        mm.set_field("metric", np.ascontiguousarray(sizes, dtype=float).reshape(-1, 1))
+    else:
+        options["hsiz"] = hsiz
+    report = mm.remesh(**options)
+    if report.get("return_code", 0) != 0:
+        raise MeshError(f"MMG remeshing failed: {report}")
+    return (np.asarray(mm.get_vertices(), dtype=float),
+            np.asarray(mm.get_triangles(), dtype=np.int32))
 
 
 def _snap_boundary(corners: np.ndarray, tri: np.ndarray, mesh: SurfaceMesh) -> np.ndarray:
