@@ -83,16 +83,14 @@ def test_axisymmetric_power_balance_holds_to_round_off(formulation):
     assert res.volume_rate == pytest.approx(0.3, rel=1e-12)
 
 
-def test_axisymmetric_band_matches_the_3d_solver_as_the_3d_mesh_is_refined():
-    # One solve of the cytokinesis band (δζ = 20, w = 0.15, T = 0.02, conserved volume) on the
-    # whole sphere. The axisymmetric solution at 400 elements is converged to 4e-5 in the
-    # furrow speed; the 3D one differs by its own discretisation error, which must fall with
-    # h. Measured gaps (relative) at h = 0.1 / 0.07: furrow speed 7.4e-3 / 2.9e-3, D_stretch
-    # 1.1e-3 / 4.2e-4, P_contractility 9.8e-4 / 3.4e-4; the pressure agrees to 1e-6
+def _band_gaps_to_the_3d_solver(sizes):
+    """Relative gaps (furrow speed, D_stretch, P_contractility) between one solve of the
+    cytokinesis band on the axisymmetric cell (200 elements of the half meridian, converged
+    to 4e-5) and on the whole 3D sphere at each mesh size; the pressures must agree."""
     axi = AxisymmetricSolver(PAPER).solve(ellipse_meridian(1.0, 1.0, 200, True), 0.02, BAND, 0.0)
     axi_speed = -axi.velocity[-1, 0]
     gaps = []
-    for h in (0.1, 0.07):
+    for h in sizes:
         mesh = sphere_mesh(h)
         res = ShellSolver(PAPER).solve(mesh, 0.02, BAND, 0.0)
         x = mesh.nodes
@@ -104,9 +102,19 @@ def test_axisymmetric_band_matches_the_3d_solver_as_the_3d_mesh_is_refined():
                      abs(res.totals["P_contractility"] / (2 * axi.totals["P_contractility"])
                          - 1)])
         assert res.pressure == pytest.approx(axi.pressure, rel=1e-4)
-    coarse, fine = np.array(gaps)
-    assert np.all(fine < 0.5 * coarse), f"gaps {gaps}: not falling with the 3D mesh"
-    assert np.all(fine < 5e-3), f"gaps {gaps}"
+    return np.array(gaps)
+
+
+def test_axisymmetric_band_matches_the_3d_solver_as_the_3d_mesh_is_refined():
+    # One solve of the cytokinesis band (δζ = 20, w = 0.15, T = 0.02, conserved volume) on the
+    # whole sphere; the 3D solution differs by its own discretisation error, which must fall
+    # with h. Measured gaps (relative) at h = 0.07 / 0.05 / 0.035: furrow speed 2.9e-3 /
+    # 1.2e-3 / 6.7e-4, D_stretch 4.2e-4 / 1.7e-4 / 7.0e-5, P_contractility 3.4e-4 / 1.3e-4 /
+    # 5.2e-5 (ratios 1.8–2.6 per refinement by 1.4; second order gives 2); the pressure
+    # agrees to 1e-6. Each refinement must cut every gap by at least 1.6
+    gaps = _band_gaps_to_the_3d_solver((0.07, 0.05, 0.035))
+    assert np.all(gaps[1] < gaps[0] / 1.6) and np.all(gaps[2] < gaps[1] / 1.6), f"gaps {gaps}"
+    assert np.all(gaps[2] < 1e-3), f"gaps {gaps}"
 
 
 def test_meridian_volume_and_area_converge_at_fourth_order():
