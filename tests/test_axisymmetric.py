@@ -385,14 +385,15 @@ def test_axisymmetric_neck_matches_the_unremeshed_3d_eighth_sphere():
 @pytest.mark.slow
 def test_axisymmetric_neck_matches_the_3d_eighth_sphere_remeshed_with_furrow_refinement():
     # the 3D eighth sphere as shipped plus remeshing.furrow_size = 0.003 within 0.03 of the
-    # plane, against the axisymmetric cell: measured thickness gaps at t = 1 / 2 / 2.5 of
-    # 3e-4 / 1.0e-3 / 2.8e-3, radius gaps below 3e-4. Without the furrow refinement the gaps
-    # are 4.7e-3 / 1.9e-2 / 4.3e-2 (docs/axisymmetric.md §5). Bounds: 5e-4 (radius), 5e-3
+    # plane, against the axisymmetric cell: measured thickness gaps at t = 1 / 1.5 / 2 of
+    # 2.1e-4 / 3.7e-4 / 8.7e-4, radius gaps below 2e-5. Remeshed as shipped (no furrow
+    # refinement) the thickness gaps are 4.6e-3 / 9.3e-3 / 1.9e-2 (docs/axisymmetric.md §5).
+    # Bounds: 5e-4 (radius), 3e-3 (thickness), which the shipped remeshing fails from t = 1
     from activeshell.io.config import load_config
     from activeshell.simulation import Simulation
 
     def series(path, sets):
-        rows = Simulation(load_config(path, [*sets, "time.t_end=2.5",
+        rows = Simulation(load_config(path, [*sets, "time.t_end=2.0",
                                              "output.progress=false"])).run(
             None, progress=False).rows
         t = np.array([r["time"] for r in rows])
@@ -403,7 +404,7 @@ def test_axisymmetric_neck_matches_the_3d_eighth_sphere_remeshed_with_furrow_ref
     shell = series("examples/cytokinesis_eighth.toml",
                    ["remeshing.furrow_size=0.003", "remeshing.furrow_width=0.03",
                     "output.fields_every=0"])
-    for t in (1.0, 2.0, 2.5):
+    for t in (1.0, 1.5, 2.0):
         assert shell["furrow_radius"](t) == pytest.approx(axi["furrow_radius"](t), rel=5e-4)
         assert shell["furrow_thickness"](t) == pytest.approx(axi["furrow_thickness"](t),
-                                                             rel=5e-3)
+                                                             rel=3e-3)
