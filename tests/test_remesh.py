@@ -106,7 +106,7 @@ def test_curvature_sizes_resolve_a_catenoid_like_neck(make):
 
 def _compressed_toward_the_equator(mesh, power=2.0):
     """Latitudes λ → (π/2)(2λ/π)^power on the unit sphere: rows of thin triangles along the
-    equator, as the inflow into a furrow makes them (aspect ratios up to ~40 here)."""
+    equator, as the inflow into a furrow makes them (longest edge over height up to 88 here)."""
     x = mesh.nodes
     lat = np.arcsin(np.clip(x[:, 2], -1.0, 1.0))
     new = 0.5 * np.pi * np.sign(lat) * (np.abs(lat) / (0.5 * np.pi)) ** power
