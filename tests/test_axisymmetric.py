@@ -356,26 +356,28 @@ def test_meridian_diffusion_step_damps_a_harmonic_exactly_and_keeps_the_cortex()
                                                        rel=1e-12)
 
 
+def _furrow_curves(path, sets, t_end):
+    """Furrow radius and thickness of a run of ``path`` to ``t_end``, as functions of time."""
+    from activeshell.io.config import load_config
+    from activeshell.simulation import Simulation
+
+    rows = Simulation(load_config(path, [*sets, f"time.t_end={t_end}",
+                                         "output.progress=false"])).run(None, progress=False).rows
+    t = np.array([r["time"] for r in rows])
+    return {key: (lambda s, k=key: np.interp(s, t, [r[k] for r in rows]))
+            for key in ("furrow_radius", "furrow_thickness")}
+
+
 @pytest.mark.slow
 def test_axisymmetric_neck_matches_the_unremeshed_3d_eighth_sphere():
     # the 3D eighth sphere as shipped but never remeshed (its mesh lasts to t ≈ 3.1) against
     # the axisymmetric cell: measured gaps at t = 1 / 2 / 3 of 1.1e-5 / 4.7e-5 / 1.2e-4 in the
     # furrow radius and 8.8e-4 / 1.8e-4 / 5.0e-4 in the furrow thickness. Remeshed as shipped
     # the 3D neck is 8.8 % thicker at t = 3 (docs/axisymmetric.md §5). Bounds: 5e-4 and 3e-3
-    from activeshell.io.config import load_config
-    from activeshell.simulation import Simulation
-
-    def series(path, sets):
-        rows = Simulation(load_config(path, [*sets, "time.t_end=3.0",
-                                             "output.progress=false"])).run(
-            None, progress=False).rows
-        t = np.array([r["time"] for r in rows])
-        return {key: (lambda s, k=key: np.interp(s, t, [r[k] for r in rows]))
-                for key in ("furrow_radius", "furrow_thickness")}
-
-    axi = series(AXI_CYTO, [])
-    shell = series("examples/cytokinesis_eighth.toml",
-                   ["remeshing.every=0", "remeshing.min_quality=0", "output.fields_every=0"])
+    axi = _furrow_curves(AXI_CYTO, [], 3.0)
+    shell = _furrow_curves("examples/cytokinesis_eighth.toml",
+                           ["remeshing.every=0", "remeshing.min_quality=0",
+                            "output.fields_every=0"], 3.0)
     for t in (1.0, 2.0, 3.0):
         assert shell["furrow_radius"](t) == pytest.approx(axi["furrow_radius"](t), rel=5e-4)
         assert shell["furrow_thickness"](t) == pytest.approx(axi["furrow_thickness"](t),
@@ -389,21 +391,10 @@ def test_axisymmetric_neck_matches_the_3d_eighth_sphere_remeshed_with_furrow_ref
     # 2.1e-4 / 3.7e-4 / 8.7e-4, radius gaps below 2e-5. Remeshed as shipped (no furrow
     # refinement) the thickness gaps are 4.6e-3 / 9.3e-3 / 1.9e-2 (docs/axisymmetric.md §5).
     # Bounds: 5e-4 (radius), 3e-3 (thickness), which the shipped remeshing fails from t = 1
-    from activeshell.io.config import load_config
-    from activeshell.simulation import Simulation
-
-    def series(path, sets):
-        rows = Simulation(load_config(path, [*sets, "time.t_end=2.0",
-                                             "output.progress=false"])).run(
-            None, progress=False).rows
-        t = np.array([r["time"] for r in rows])
-        return {key: (lambda s, k=key: np.interp(s, t, [r[k] for r in rows]))
-                for key in ("furrow_radius", "furrow_thickness")}
-
-    axi = series(AXI_CYTO, [])
-    shell = series("examples/cytokinesis_eighth.toml",
-                   ["remeshing.furrow_size=0.003", "remeshing.furrow_width=0.03",
-                    "output.fields_every=0"])
+    axi = _furrow_curves(AXI_CYTO, [], 2.0)
+    shell = _furrow_curves("examples/cytokinesis_eighth.toml",
+                           ["remeshing.furrow_size=0.003", "remeshing.furrow_width=0.03",
+                            "output.fields_every=0"], 2.0)
     for t in (1.0, 1.5, 2.0):
         assert shell["furrow_radius"](t) == pytest.approx(axi["furrow_radius"](t), rel=5e-4)
         assert shell["furrow_thickness"](t) == pytest.approx(axi["furrow_thickness"](t),

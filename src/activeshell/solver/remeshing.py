@@ -46,10 +46,8 @@ class Remesher:
         self.furrow_plane = furrow_plane
 
     def _furrow_cap(self, points: np.ndarray) -> np.ndarray:
-        """The furrow size cap at ``points (n, 3)`` (∞ without ``furrow_size``)."""
+        """The furrow size cap at ``points (n, 3)`` (used when ``furrow_size`` is set)."""
         p = self.policy
-        if p.furrow_size is None:
-            return np.full(points.shape[0], np.inf)
         return furrow_sizes(points, *self.furrow_plane, p.furrow_width, p.furrow_size)
 
     def due(self, state: State) -> bool:
@@ -81,11 +79,13 @@ class Remesher:
         """Nodes redistributed along the meridian (MMG's Hausdorff and gradation settings do
         not apply to a curve)."""
         p = self.policy
+
         def cap(rz: np.ndarray) -> np.ndarray:   # the meridian's (r, z) in the plane y = 0
             return self._furrow_cap(np.column_stack([rz[:, 0], np.zeros(len(rz)), rz[:, 1]]))
 
         out = remesh_meridian(state.mesh, state.thickness, self.size, p.hmin or self.size / 4,
-                              p.points_per_radius, record.snapshot.max_curvature, cap)
+                              p.points_per_radius, record.snapshot.max_curvature,
+                              cap if p.furrow_size is not None else None)
         info = {"remeshed": 1.0, "remesh_volume_error": out.volume_error,
                 "remesh_cortex_error": out.cortex_error}
         return State(state.step, state.time, out.meridian, out.thickness, state.dt, info)
