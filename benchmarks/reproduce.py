@@ -24,6 +24,7 @@ EXAMPLES = {
     "hypo_osmotic": ["time.t_end=0.5"],
     "hyper_osmotic": ["time.t_end=0.3"],
     "cytokinesis": ["time.t_end=0.1"],
+    "cytokinesis_axisymmetric": [],
 }
 IGNORED = {"wall_time"}
 
