@@ -11,6 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+#: the division plane ``(axis, center)`` when nothing gives one: normal to z, through the origin
+DEFAULT_FURROW_PLANE: tuple[tuple[float, float, float], tuple[float, float, float]] = (
+    (0.0, 0.0, 1.0), (0.0, 0.0, 0.0))
+
 
 @dataclass(frozen=True)
 class FurrowMeasures:
@@ -28,7 +32,7 @@ def _edge_crossings(mesh, s: np.ndarray):
     return a[cross], b[cross], w
 
 
-def furrow_measures(mesh, thickness: np.ndarray, axis, center=(0.0, 0.0, 0.0)
+def furrow_measures(mesh, thickness: np.ndarray, axis, center=DEFAULT_FURROW_PLANE[1]
                     ) -> FurrowMeasures:
     """Furrow radius, length and thickness of ``mesh`` for the division plane (axis, center)."""
     n = np.asarray(axis, dtype=float)

@@ -41,7 +41,7 @@ from activeshell.enums import (
 )
 from activeshell.errors import ActiveShellError, ParameterError
 from activeshell.formula import Formula
-from activeshell.model.parameters import Material, Terms
+from activeshell.model.parameters import Material, Terms, check_thin_shell
 from activeshell.settings import Settings, problem
 from activeshell.solver.remeshing import RemeshPolicy
 from activeshell.solver.stepper import StopRule
@@ -205,13 +205,14 @@ class Config(_Section):
     def _cross_checks(self):
         T0 = self.material.initial_thickness
         g = self.geometry
-        if isinstance(T0, float) and g.shape.spherical and T0 >= g.radius:
-            raise ValueError(f"material.initial_thickness = {T0} must be smaller than the "
-                             f"radius {g.radius} (thin shell)")
-        kd = self.material.depolymerization
-        if kd > 0 and self.time.dt * kd > 1.0:
-            raise ValueError(f"time.dt = {self.time.dt} is too large: it exceeds the turnover "
-                             f"time 1/k_d = {1 / kd:g}")
+        try:  # the rules live on the runtime objects; here they are worded with the file's keys
+            if isinstance(T0, float) and g.shape.spherical:
+                check_thin_shell(T0, g.radius, keys={"thickness": "material.initial_thickness",
+                                                     "radius": "geometry.radius"})
+            self.time.check_turnover(self.material_parameters(), keys={
+                "dt": "time.dt", "depolymerization": MATERIAL_KEYS["depolymerization"]})
+        except ParameterError as exc:
+            raise ValueError(str(exc)) from None
         try:
             self.terms()  # the rules live in Terms; here they are worded with the file's keys
         except ParameterError as exc:
@@ -242,23 +243,54 @@ class Config(_Section):
                              "other than 'none'")
 
     def material_parameters(self) -> Material:
-        """The cortex parameters of this configuration."""
-        m = self.material
-        return Material(viscosity=m.viscosity, depolymerization=m.depolymerization,
-                        polymerization=m.polymerization, thickness_diffusion=m.thickness_diffusion,
-                        shear_penalty=self.numerics.shear_penalty)
+        """The cortex parameters of this configuration: every field of :class:`Material`, read
+        from its key (:data:`MATERIAL_KEYS`)."""
+        return Material(**self._values(MATERIAL_KEYS))
 
     def terms(self) -> Terms:
-        """The constitutive terms and the force balance of this configuration."""
-        n = self.numerics
-        return Terms(formulation=self.model.formulation, term_set=self.model.term_set,
-                     coupling=n.coupling,
-                     cross_curvature_limit=n.cross_curvature_limit,
-                     **dict.fromkeys(n.terms_off, False))
+        """The constitutive terms and the force balance of this configuration: the options of
+        :class:`Terms` read from their keys (:data:`TERMS_KEYS`), the switches from
+        ``numerics.terms_off``."""
+        return Terms(**self._values(TERMS_KEYS),
+                     **dict.fromkeys(self.numerics.terms_off, False))
+
+    def _values(self, keys: dict[str, str]) -> dict:
+        """``{field: value}`` of the keys ``{field: "section.key"}``."""
+        values = {}
+        for name, key in keys.items():
+            section, item = key.split(".")
+            values[name] = getattr(getattr(self, section), item)
+        return values
 
     def to_toml(self) -> str:
         """The resolved configuration (every default filled in) as TOML text."""
         return tomli_w.dumps(_without_none(self.model_dump(mode="json")))
+
+
+def _file_keys(model: type[Settings], sections: tuple[str, ...],
+               skip: tuple[str, ...] = ()) -> dict[str, str]:
+    """The key (``"material.viscosity"``) of every field of ``model`` but ``skip``: the one of
+    ``sections`` that declares a field of that name. A field with no key, or with a key in two
+    sections, is a TypeError when this module is imported, so a new field cannot be
+    forgotten in the file."""
+    keys = {}
+    for name in model.model_fields:
+        if name in skip:
+            continue
+        homes = [s for s in sections if name in Config.model_fields[s].annotation.model_fields]
+        if len(homes) != 1:
+            where = " and ".join(f"[{s}]" for s in homes) or "none of " + ", ".join(
+                f"[{s}]" for s in sections)
+            raise TypeError(f"{model.__name__}.{name} must be a key of exactly one section "
+                            f"of the configuration file; it is in {where}")
+        keys[name] = f"{homes[0]}.{name}"
+    return keys
+
+
+#: the key of each :class:`Material` field in the configuration file
+MATERIAL_KEYS = _file_keys(Material, ("material", "numerics"))
+#: the key of each :class:`Terms` option (the switches are ``numerics.terms_off``)
+TERMS_KEYS = _file_keys(Terms, ("model", "numerics"), skip=Terms.switch_names())
 
 
 def _format_errors(exc: ValidationError) -> str:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 from pydantic import Field, model_validator
 
@@ -35,6 +36,18 @@ class Material(Settings):
             raise ParameterError(
                 f"no steady thickness: k_d R = {self.depolymerization * radius} <= v_p")
         return radius * self.polymerization / denom
+
+
+def check_thin_shell(thickness: float, radius: float, *,
+                     keys: Mapping[str, str] | None = None) -> None:
+    """The shell is thin: its (largest) thickness is smaller than the cell's radius, else
+    :class:`ParameterError`. ``keys`` names ``thickness`` and ``radius`` in the message as a
+    configuration file does (``{"thickness": "material.initial_thickness"}``)."""
+    if thickness >= radius:
+        name = (keys or {}).get
+        raise ParameterError(
+            f"{name('thickness', 'thickness')} = {thickness} must be smaller than the radius "
+            f"({name('radius', 'radius')} = {radius}): the shell must be thin")
 
 
 class Terms(Settings):

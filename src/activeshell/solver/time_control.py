@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 from pydantic import Field, model_validator
 
 from activeshell.enums import GeometryUpdate, ThicknessScheme, TimeScheme
+from activeshell.errors import ParameterError
+from activeshell.model.parameters import Material
 from activeshell.settings import Settings
 
 
@@ -60,6 +64,18 @@ class TimeControl(Settings):
         if self.dt > self.t_end:
             raise ValueError(f"dt = {self.dt} is larger than t_end = {self.t_end}")
         return self
+
+    def check_turnover(self, material: Material, *,
+                       keys: Mapping[str, str] | None = None) -> None:
+        """The (largest) step is at most the turnover time 1/k_d of ``material``, else
+        :class:`ParameterError`. ``keys`` names ``dt`` and ``depolymerization`` in the message
+        as a configuration file does (``{"dt": "time.dt"}``)."""
+        kd = material.depolymerization
+        if kd > 0 and self.dt * kd > 1.0:
+            name = (keys or {}).get
+            raise ParameterError(
+                f"{name('dt', 'dt')} = {self.dt} is too large: it exceeds the turnover time "
+                f"1/k_d = {1 / kd:g} ({name('depolymerization', 'depolymerization')} = {kd})")
 
     @property
     def doubles_steps(self) -> bool:
