@@ -1,12 +1,16 @@
 """One step's velocity, director rate and pressure on a surface of revolution.
 
-The same saddle point as the 3D step (:mod:`activeshell.solver.step`): the discrete force
-balance of the chosen formulation with the constitutive point model of
-:mod:`activeshell.model.operator` (every term of eq:N_composite and eq:M_composite), on the
-axisymmetric strain rates of :mod:`activeshell.model.axisymmetric_kinematics`, plus the volume
-constraint ``∫ U·n dA = V̇`` with the pressure as multiplier::
+The meridian kind of the shared saddle point (:mod:`activeshell.solver.saddle`, the same
+pipeline as the 3D step of :mod:`activeshell.solver.step`): the discrete force balance of the
+chosen formulation with the constitutive point model of :mod:`activeshell.model.operator`
+(every term of eq:N_composite and eq:M_composite), on the axisymmetric strain rates of
+:mod:`activeshell.model.axisymmetric_kinematics`, plus the volume constraint ``∫ U·n dA = V̇``
+with the pressure as multiplier::
 
     K x - P g = -f,    gᵀ x = V̇
+
+Only the discretisation is this module's: the meridian's geometry and kinematics, its dof
+layout, the constraints below, one sparse LU, and the removal of the axial translation.
 
 Regularity on the axis: ``u_r = 0`` and ``θ = 0`` at a pole (a radial velocity or a director
 rate there would not be single-valued). On the equatorial mirror: ``u_z = 0`` and ``θ = 0``.
@@ -17,12 +21,14 @@ area-weighted mean of ``u_z`` is removed (it has no strain rate and no volume fl
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from activeshell.activity import ActivityPattern
+from activeshell.enums import ThinCheck
 from activeshell.errors import ParameterError, SolverError
 from activeshell.fem.meridian_elements import MeridianGeometry, meridian_geometry, p2_chain
 from activeshell.geometry.meridian import Meridian
@@ -31,17 +37,18 @@ from activeshell.model.axisymmetric_kinematics import (
     axisymmetric_tension_stiffness,
     perpendicular,
 )
-from activeshell.model.constitutive import invariants, max_principal_curvature
-from activeshell.model.diagnostics import dissipation_and_power
-from activeshell.model.operator import (
-    element_loads,
-    element_matrices,
-    point_model,
-)
+from activeshell.model.constitutive import invariants
 from activeshell.model.parameters import Material, Terms
-from activeshell.model.tension_stiffness import isotropic_tension
-from activeshell.solver.step import StepResult, nodal_field, tension_relaxation_time
-from activeshell.solver.volume import pressure_for_target
+from activeshell.solver.saddle import (
+    Activity,
+    Discretisation,
+    Nodal,
+    StepResult,
+    System,
+    nodal_field,
+    nodal_thickness,
+    solve_saddle,
+)
 
 
 class AxisymmetricSolver:
@@ -58,8 +65,12 @@ class AxisymmetricSolver:
 
     #: the linear solver (recorded in the run manifest)
     linear_name = "splu"
+    #: a thickness reaching the radius of curvature is reported (T·κ_max), never rejected
+    thin_check = ThinCheck.WARN
+    #: the element Hessian of ∫ τ dA on the 6 velocity dofs of a meridian element
+    tension_stiffness = staticmethod(axisymmetric_tension_stiffness)
 
-    def solve(self, meridian: Meridian, thickness, activity,
+    def solve(self, meridian: Meridian, thickness: Nodal, activity: Activity,
               volume_rate: float | None = 0.0,
               volume_target: tuple[float, float] | None = None,
               implicit_dt: float = 0.0) -> StepResult:
@@ -68,62 +79,62 @@ class AxisymmetricSolver:
         whole cell's dV/dt (None: no constraint, P = 0); ``volume_target = (V, dt)`` instead
         chooses P so that ``x + dt U`` encloses exactly V (as the 3D solver does);
         ``implicit_dt`` > 0 adds the tension stiffness, the linearly implicit update."""
-        start = time.perf_counter()
-        T_nodes = nodal_field("thickness", thickness, meridian)
-        if np.any(T_nodes <= 0):
-            raise ParameterError(f"thickness must be positive; min is {T_nodes.min():g}")
+        return solve_saddle(self, meridian, thickness, activity, volume_rate, volume_target,
+                            implicit_dt)
+
+    def discretise(self, meridian: Meridian, thickness: Nodal, activity: Activity
+                   ) -> _MeridianDiscretisation:
+        """Check the inputs; the meridian's geometry, kinematics, dof map and point fields."""
+        T_nodes = nodal_thickness(thickness, meridian)
         zeta_nodes = _activity(activity, meridian)
         geo = meridian_geometry(meridian.nodes, self.n_points)
         normals = meridian.vertex_normals()
         kin = axisymmetric_kinematics(geo, normals)
-        T, zeta = geo.interpolate(T_nodes), geo.interpolate(zeta_nodes)
-        pm = point_model(T, zeta, kin.curvature, self.material, self.terms)
-        K_e = element_matrices(kin.B, geo.weights, pm.stiffness)
-        if implicit_dt > 0:  # the active tension's load on the moved surface (§7.4)
-            tension = isotropic_tension(pm.active)
-            if tension is not None:
-                K_e[:, :6, :6] += implicit_dt * axisymmetric_tension_stiffness(geo, tension)
-        f_e = element_loads(kin.B, geo.weights, pm.sigma_active) if pm.active else None
-        g_e = np.zeros((meridian.n_elements, 8))
-        g_e[:, :6] = np.einsum("eq,qa,eqc->eac", geo.weights, geo.p2,
-                               geo.normals).reshape(-1, 6)
-        layout = _Layout(meridian)
-        K = layout.assemble_matrix(K_e)
-        f = layout.assemble_vector(f_e) if f_e is not None else np.zeros(layout.n_dofs)
-        g = layout.assemble_vector(g_e)
-        x_f, x_g = layout.solve_constrained(K, np.stack([-f, g], axis=1)).T
-        x, pressure, pressure_rate = _with_pressure(x_f, x_g, g, volume_rate,
-                                                    meridian.multiplicity)
-        if volume_target is not None:
-            m = meridian.multiplicity
-            pressure = pressure_for_target(
-                meridian.volume, meridian.nodes, x_f[:layout.n_u].reshape(-1, 2),
-                x_g[:layout.n_u].reshape(-1, 2), float(g @ x_f) * m, float(g @ x_g) * m,
-                *volume_target)
-            x = x_f + pressure * x_g
-        x = layout.without_translation(x, geo)
-        x_loc = x[layout.l2g]
-        r_e = np.einsum("eij,ej->ei", K_e, x_loc) - pressure * g_e
-        if f_e is not None:
-            r_e += f_e
-        residual = layout.assemble_vector(r_e)
-        residual[layout.fixed] = 0.0
-        scale = max(np.linalg.norm(f), abs(pressure) * np.linalg.norm(g), 1e-300)
-        E = np.einsum("eqki,ei->eqk", kin.B, x_loc)
-        totals, densities = dissipation_and_power(E, pm, geo)
-        flux = float(g @ x)
-        totals["P_pressure"] = pressure * flux
         H, G = invariants(kin.curvature)
-        kappa = max_principal_curvature(H, G)
-        theta = x[layout.n_u:].copy()
-        director_rate = theta[:, None] * perpendicular(normals)
-        return StepResult(
-            x[:layout.n_u].reshape(-1, 2), director_rate, theta, float(pressure),
-            flux * meridian.multiplicity, E, totals, densities,
-            float(np.linalg.norm(residual) / scale), self.linear_name, layout.n_dofs,
-            {"solve": time.perf_counter() - start}, H, kappa, geo, pressure_rate,
-            tension_relaxation_time(T, zeta, H, G, self.material, self.terms.passive_weight),
-            float((T * kappa).max()))
+        layout = _Layout(meridian)
+        return _MeridianDiscretisation(
+            surface=meridian, geo=geo, B=kin.B, T=geo.interpolate(T_nodes),
+            zeta=geo.interpolate(zeta_nodes), curvature=kin.curvature, H=H, G=G, l2g=layout.l2g,
+            n_dofs=layout.n_dofs, held=layout.fixed, volume=meridian.volume, work=None,
+            layout=layout, normals=normals)
+
+    def assemble_matrix(self, d: _MeridianDiscretisation, K_e: np.ndarray) -> sp.csr_matrix:
+        """Sum the element matrices (duplicates summed by scipy)."""
+        return d.layout.assemble_matrix(K_e)
+
+    def constrain(self, d: _MeridianDiscretisation, system: System, repin: bool = False
+                  ) -> tuple[sp.csc_matrix, np.ndarray]:
+        """The regularity and mirror dofs held at zero: identity rows and columns in K.
+        Returns the constrained matrix and the mask of free dofs (``repin`` is not needed:
+        the fixed dofs do not depend on the surface)."""
+        return d.layout.constrained(system.K)
+
+    def solve_linear(self, d: _MeridianDiscretisation, system: System,
+                     constrained: tuple[sp.csc_matrix, np.ndarray], rhs: np.ndarray,
+                     timings: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
+        """One sparse LU, both columns solved with the fixed dofs at zero."""
+        A, free = constrained
+        try:
+            t0 = time.perf_counter()
+            lu = spla.splu(A)
+            t1 = time.perf_counter()
+            x = lu.solve(rhs * free[:, None])
+        except RuntimeError as exc:
+            raise SolverError(f"the axisymmetric system is singular: {exc}") from None
+        timings.update(factor=t1 - t0, solve=time.perf_counter() - t1)
+        return x[:, 0], x[:, 1]
+
+    def without_rigid_motion(self, d: _MeridianDiscretisation, x: np.ndarray) -> np.ndarray:
+        """A whole cell without its translation along the axis (a mirrored one has none)."""
+        return d.layout.without_translation(x, d.geo)
+
+    def fields(self, d: _MeridianDiscretisation, x: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``U (n_nodes, 2)`` as ``(u_r, u_z)``, ``ω = θ p (n_vertices, 2)``, ``θ
+        (n_vertices,)``."""
+        n_u = d.layout.n_u
+        theta = x[n_u:].copy()
+        return x[:n_u].reshape(-1, 2), theta[:, None] * perpendicular(d.normals), theta
 
 
 class _Layout:
@@ -152,24 +163,15 @@ class _Layout:
         cols = np.tile(self.l2g, (1, self.l2g.shape[1])).ravel()
         return sp.csr_matrix((K_e.ravel(), (rows, cols)), shape=(self.n_dofs, self.n_dofs))
 
-    def assemble_vector(self, v_e: np.ndarray) -> np.ndarray:
-        return np.bincount(self.l2g.ravel(), v_e.ravel(), minlength=self.n_dofs)
-
-    def solve_constrained(self, K: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray:
-        """Solve with the fixed dofs set to zero (identity rows and columns)."""
+    def constrained(self, K: sp.csr_matrix) -> tuple[sp.csc_matrix, np.ndarray]:
+        """K with identity rows and columns (scaled by the mean diagonal) at the fixed dofs,
+        and the mask of the free dofs."""
         free = np.ones(self.n_dofs, dtype=bool)
         free[self.fixed] = False
         scale = float(np.abs(K.diagonal()).mean())
         keep = sp.diags(free.astype(float))
         A = (keep @ K @ keep + sp.diags(scale * (~free).astype(float))).tocsc()
-        b = rhs * free[:, None]
-        try:
-            x = spla.splu(A).solve(b)
-        except RuntimeError as exc:
-            raise SolverError(f"the axisymmetric system is singular: {exc}") from None
-        if not np.all(np.isfinite(x)):
-            raise SolverError("the linear solve returned non-finite values")
-        return x
+        return A, free
 
     def without_translation(self, x: np.ndarray, geo: MeridianGeometry) -> np.ndarray:
         """Remove the area-weighted mean of ``u_z`` (a rigid translation) from a whole cell."""
@@ -181,20 +183,15 @@ class _Layout:
         return x
 
 
-def _with_pressure(x_f, x_g, g, volume_rate, multiplicity):
-    """``x = x_f + P x_g`` with the pressure of the volume constraint (Schur complement)."""
-    if volume_rate is None:
-        return x_f, 0.0, None
-    if not np.isfinite(volume_rate):
-        raise ParameterError(f"volume_rate must be finite, got {volume_rate!r}")
-    stiffness = float(g @ x_g)
-    if stiffness <= 0:
-        raise SolverError("volume constraint is degenerate (g·K⁻¹g <= 0)")
-    pressure = (volume_rate / multiplicity - float(g @ x_f)) / stiffness
-    return x_f + pressure * x_g, pressure, pressure
+@dataclass(eq=False)
+class _MeridianDiscretisation(Discretisation):
+    """The shared discretisation plus the meridian's dof layout and vertex normals."""
+
+    layout: _Layout
+    normals: np.ndarray
 
 
-def _activity(activity, meridian: Meridian) -> np.ndarray:
+def _activity(activity: Activity, meridian: Meridian) -> np.ndarray:
     """Nodal activity; a pattern must be symmetric about the z axis, which is checked by
     evaluating it on three meridian planes."""
     if not isinstance(activity, ActivityPattern):
