@@ -74,3 +74,42 @@ def test_every_package_is_in_a_layer():
     tops = {p.relative_to(PACKAGE).parts[0].removesuffix(".py") for p in MODULES}
     for top in tops:
         _layer(top)
+
+
+#: the modules that may name a kind of cell: the kinds themselves and the one factory
+KIND_MODULES = {"solver/cells/__init__.py", "solver/cells/base.py",
+                "solver/cells/triangulated.py", "solver/cells/axisymmetric.py"}
+MESH_TYPES = {"Meridian", "SurfaceMesh", "TriangulatedCell", "AxisymmetricCell"}
+
+
+def _kind_tests(tree: ast.AST):
+    """(line, what) for each test of the kind of cell: an isinstance against a mesh or cell
+    type, a comparison with ``Shape.AXISYMMETRIC``, a checkpoint key of one kind."""
+    for node in ast.walk(tree):
+        if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+                and node.func.id == "isinstance" and len(node.args) == 2):
+            named = {n.id for n in ast.walk(node.args[1]) if isinstance(n, ast.Name)}
+            if named & MESH_TYPES:
+                yield node.lineno, f"isinstance(..., {sorted(named & MESH_TYPES)})"
+        if (isinstance(node, ast.Attribute) and node.attr == "AXISYMMETRIC"
+                and isinstance(node.value, ast.Name) and node.value.id == "Shape"):
+            yield node.lineno, "Shape.AXISYMMETRIC"
+        if isinstance(node, ast.Constant) and node.value == "meridian_mirrored":
+            yield node.lineno, "the checkpoint key 'meridian_mirrored'"
+
+
+@pytest.mark.parametrize("path", MODULES, ids=[str(p.relative_to(PACKAGE)) for p in MODULES])
+def test_no_module_tests_the_kind_of_cell_outside_the_kinds(path):
+    rel = path.relative_to(PACKAGE).as_posix()
+    if rel in KIND_MODULES:
+        return
+    found = list(_kind_tests(ast.parse(path.read_text(encoding="utf-8"))))
+    assert not found, f"{rel} tests the kind of cell: " + ", ".join(
+        f"line {line}: {what}" for line, what in found)
+
+
+def test_the_kind_test_finds_what_it_looks_for():
+    # the check above must be able to fail: each form it forbids is found in a sample
+    sample = ast.parse("isinstance(m, Meridian)\nif s is Shape.AXISYMMETRIC: pass\n"
+                       "'meridian_mirrored' in d\nisinstance(m, (SurfaceMesh, int))\n")
+    assert sorted(line for line, _ in _kind_tests(sample)) == [1, 2, 3, 4]

@@ -84,6 +84,19 @@ MISTAKES = [
                                        r"paper_code \(got 'paper'\)"),
     ({"numerics": {"coupling": "symmetric"}}, r"numerics\.coupling has no meaning under "
                                               r"model\.formulation = 'rayleighian'"),
+    # a key the kind of cell does not use would be ignored silently: refused instead
+    ({"geometry": {"shape": "sphere", "mirror": True}},
+     r"geometry\.mirror is not used with shape = 'sphere'; remove it"),
+    ({"geometry": {"shape": "axisymmetric", "symmetry": ["z"]}},
+     r"geometry\.symmetry is not used with shape = 'axisymmetric'"),
+    ({"geometry": {"shape": "axisymmetric"}, "numerics": {"solver": "scipy"}},
+     r"numerics\.solver is not used with shape = 'axisymmetric'"),
+    ({"geometry": {"shape": "axisymmetric"}, "numerics": {"quadrature_degree": 5}},
+     r"numerics\.quadrature_degree is not used with shape = 'axisymmetric'"),
+    ({"geometry": {"shape": "axisymmetric"}, "remeshing": {"hausd": 0.01}},
+     r"remeshing\.hausd is not used with shape = 'axisymmetric'"),
+    ({"geometry": {"shape": "axisymmetric"}, "remeshing": {"hgrad": 2.0}},
+     r"remeshing\.hgrad is not used with shape = 'axisymmetric'"),
 ]
 
 

@@ -232,7 +232,7 @@ def test_thickness_diffusion_selects_the_wavelength(formulation):
 def test_mesh_distortion_time_ignores_rigid_motion_and_sees_stretching():
     # a translation never tangles a Lagrangian mesh; a uniform dilation U = s x moves every
     # node pair apart at rate s, so the distortion time is exactly 1/s
-    from activeshell.solver.shapes import mesh_distortion_time
+    from activeshell.solver.cells import mesh_distortion_time
 
     mesh = sphere_mesh(0.3)
     assert mesh_distortion_time(mesh, np.tile([0.3, -1.0, 2.0], (mesh.n_nodes, 1))) == np.inf

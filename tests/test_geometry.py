@@ -134,7 +134,7 @@ def test_seed_noise_is_the_same_field_on_the_eighth_and_the_full_sphere():
     # the seed's wavelengths and amplitude scale with the whole cell's size, so a reduced
     # domain gets the restriction of the full cell's field (up to the node sampling of its
     # mean and RMS, a few per cent at h = 0.05)
-    from activeshell.simulation import cell_half_size, perturb
+    from activeshell.geometry.perturb import cell_half_size, perturb
 
     full, eighth = sphere_mesh(0.05), ash.eighth_sphere(1.0, 0.05)
     assert cell_half_size(full) == pytest.approx(1.0, abs=1e-3)

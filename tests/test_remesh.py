@@ -176,14 +176,15 @@ def test_the_remesher_refines_the_furrow_on_both_kinds_of_cell():
     from types import SimpleNamespace
 
     from activeshell.geometry.meridian import ellipse_meridian
+    from activeshell.solver.cells import AxisymmetricCell, TriangulatedCell
     from activeshell.solver.remeshing import Remesher, RemeshPolicy
     from activeshell.solver.state import State
 
     policy = RemeshPolicy(furrow_size=0.01, furrow_width=0.05, hsiz=0.1)
-    remesher = Remesher(policy, 0.1)
+    record = SimpleNamespace(snapshot=SimpleNamespace(max_curvature=None))
     mesh = eighth_mesh(0.1)
-    new = remesher.apply(State(0, 0.0, mesh, np.full(mesh.n_nodes, 0.02), 0.01),
-                         SimpleNamespace(snapshot=None)).mesh
+    new = Remesher(policy, 0.1, TriangulatedCell()).apply(
+        State(0, 0.0, mesh, np.full(mesh.n_nodes, 0.02), 0.01), record).mesh
     x = new.nodes[: new.n_vertices]
     a, b = new.edges.T
     length = np.linalg.norm(x[a] - x[b], axis=1)
@@ -194,9 +195,8 @@ def test_the_remesher_refines_the_furrow_on_both_kinds_of_cell():
     assert np.median(length[far]) > 4 * np.median(length[near])
 
     meridian = ellipse_meridian(1.0, 1.0, 20, True)
-    record = SimpleNamespace(snapshot=SimpleNamespace(max_curvature=None))
-    new = remesher.apply(State(0, 0.0, meridian, np.full(meridian.n_nodes, 0.02), 0.01),
-                         record).mesh
+    new = Remesher(policy, 0.1, AxisymmetricCell()).apply(
+        State(0, 0.0, meridian, np.full(meridian.n_nodes, 0.02), 0.01), record).mesh
     chords = np.linalg.norm(np.diff(new.nodes[::2], axis=0), axis=1)
     mid_z = 0.5 * (new.nodes[:-2:2, 1] + new.nodes[2::2, 1])
     assert chords[mid_z < 0.04].max() < 0.0101

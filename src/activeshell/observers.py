@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import time
 import warnings
-from collections.abc import Callable
 
+from activeshell.activity import ActivityPattern
 from activeshell.enums import RunStatus
-from activeshell.geometry.meridian import Meridian
 from activeshell.io.config import OutputConfig
 from activeshell.io.run import RunDirectory
+from activeshell.solver.cells import CellKind
 from activeshell.solver.loop import Observer
 from activeshell.solver.record import StepRecord
 from activeshell.solver.state import State
@@ -80,13 +80,15 @@ class RunWriter(Observer):
     """Writes a run directory: a row per step, fields and checkpoints at their intervals, the
     manifest at every checkpoint and on every way a run can end.
 
-    ``write_fields(run_dir, record)`` writes one frame; ``info`` goes into the manifest."""
+    The ``cell`` gives the dof count, the checkpoint arrays and the output frame (with the
+    ``activity`` pattern evaluated on it); ``info`` goes into the manifest."""
 
-    def __init__(self, run_dir: RunDirectory, output: OutputConfig,
-                 write_fields: Callable[[RunDirectory, StepRecord], None], info: dict) -> None:
+    def __init__(self, run_dir: RunDirectory, output: OutputConfig, cell: CellKind,
+                 activity: ActivityPattern, info: dict) -> None:
         self.run = run_dir
         self.output = output
-        self.write_fields = write_fields
+        self.cell = cell
+        self.activity = activity
         self.info = info
         self.written: set[int] = set()
         self.start = time.perf_counter()
@@ -94,9 +96,7 @@ class RunWriter(Observer):
 
     def started(self, state: State) -> None:
         self.start = time.perf_counter()
-        mesh = state.mesh
-        self.run.manifest["n_dofs"] = (mesh.n_dofs if isinstance(mesh, Meridian)
-                                       else 3 * mesh.n_nodes + 2 * mesh.n_edges)
+        self.run.manifest["n_dofs"] = self.cell.n_dofs(state.mesh)
         self.run.manifest.update(self.info)
 
     def recorded(self, record: StepRecord) -> None:
@@ -115,7 +115,7 @@ class RunWriter(Observer):
         every = self.output.checkpoint_every
         if every and state.step % every == 0:
             with timed_phase(self.output_time, "output"):
-                self.run.save_checkpoint(state)
+                self.run.save_checkpoint(state, self.cell)
                 self.run.manifest["steps"] = state.step
                 self.run.write_manifest()
 
@@ -124,14 +124,14 @@ class RunWriter(Observer):
         self.output_time.clear()
 
     def finished(self, state: State, record: StepRecord) -> None:
-        self.run.save_checkpoint(state)
+        self.run.save_checkpoint(state, self.cell)
         self.run.manifest.update({"status": str(record.stop.status),
                                   "stop_reason": str(record.stop), "steps": state.step,
                                   "final_time": state.time})
         self._close_manifest()
 
     def interrupted(self, state: State) -> None:
-        self.run.save_checkpoint(state)
+        self.run.save_checkpoint(state, self.cell)
         self.run.manifest["status"] = str(RunStatus.INTERRUPTED)
         self.run.manifest["steps"] = state.step
         self._close_manifest()
@@ -147,7 +147,12 @@ class RunWriter(Observer):
         self.run.write_manifest()
 
     def _fields(self, record: StepRecord) -> None:
-        self.write_fields(self.run, record)
+        state, snap, res = record.state, record.snapshot, record.result
+        nodal = {"velocity": res.velocity, "thickness": state.thickness,
+                 "mean_curvature": snap.mean_curvature, "divergence": snap.divergence}
+        frame = self.cell.frame(state.mesh, nodal, res.densities, self.activity)
+        self.run.fields.write(state.step, state.time, frame.nodes, frame.triangles,
+                              frame.node_fields, frame.cell_fields, frame.planes)
         self.written.add(record.state.step)
 
     def _close_manifest(self) -> None:

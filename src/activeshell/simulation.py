@@ -19,33 +19,20 @@ from pathlib import Path
 import numpy as np
 
 from activeshell.activity import ActivityPattern, GaussianBand
-from activeshell.enums import Profile, RunStatus, Shape, StopReason, ThinCheck
+from activeshell.enums import RunStatus, StopReason
 from activeshell.errors import ParameterError, RunDirectoryError
 from activeshell.formula import Formula
-from activeshell.geometry import eighth_sphere, ellipsoid, load_mesh, sphere
-from activeshell.geometry.generate import flat_patch
-from activeshell.geometry.measures import surface_centroid
-from activeshell.geometry.meridian import (
-    Meridian,
-    axis_centroid,
-    ellipse_meridian,
-    profile_meridian,
-    read_profile,
-    revolved,
-)
-from activeshell.geometry.normals import nodal_normals
-from activeshell.geometry.symmetry import SymmetryPlane
+from activeshell.geometry.furrow import DEFAULT_FURROW_PLANE
 from activeshell.io.config import Config, load_config, load_run_config
 from activeshell.io.results import read_manifest
 from activeshell.io.run import RunDirectory, load_checkpoint
-from activeshell.model.parameters import Material
+from activeshell.model.parameters import Material, check_thin_shell
 from activeshell.observers import Callbacks, Progress, RowCollector, RunWriter, ThinShellWarning
-from activeshell.solver.axisymmetric import AxisymmetricSolver
+from activeshell.solver.cells import CellKind, cell_kind
 from activeshell.solver.loop import run_loop
 from activeshell.solver.record import StepRecord
 from activeshell.solver.remeshing import Remesher
 from activeshell.solver.state import State
-from activeshell.solver.step import ShellSolver
 from activeshell.solver.stepper import Stepper
 from activeshell.solver.volume import make_volume_program
 
@@ -67,96 +54,59 @@ class RunSummary:
                 f"stop_reason={self.stop_reason!r})")
 
 
-def build_mesh(config: Config):
-    """The initial surface of ``config.geometry`` (with its optional random noise), or the
-    meridian of an axisymmetric cell."""
-    g = config.geometry
-    if g.shape is Shape.AXISYMMETRIC:
-        return build_meridian(config)
-    if g.shape is Shape.SPHERE:
-        mesh = sphere(g.radius, g.h)
-    elif g.shape is Shape.EIGHTH_SPHERE:
-        mesh = eighth_sphere(g.radius, g.h)
-    elif g.shape is Shape.ELLIPSOID:
-        mesh = ellipsoid(g.semi_axes, g.h)
-    elif g.shape is Shape.FLAT_PATCH:
-        mesh = flat_patch(g.size, g.h)
-    else:
-        planes = tuple(SymmetryPlane.parse(p) for p in g.symmetry)
-        mesh = load_mesh(g.path, symmetry_planes=planes)
-    return perturb(mesh, g.noise, g.seed) if g.noise > 0 else mesh
+def centred(config: Config, centroid: tuple[float, float, float]) -> Config:
+    """A copy of ``config`` whose band (with no ``center``) and furrow measures (with no
+    ``output.furrow_axis`` / ``furrow_center``) are resolved about ``centroid``, the initial
+    cell's centroid. The resolved configuration is what a run directory records, so that a
+    resumed run (whose mesh has moved) keeps the same band and the same measures."""
+    update = {}
+    act = config.activity
+    if isinstance(act, GaussianBand) and act.center is None:
+        update["activity"] = act.model_copy(update={"center": tuple(centroid)})
+    axis, center = furrow_plane(config, centroid)
+    out = config.output
+    if out.furrow_axis is None or out.furrow_center is None:
+        update["output"] = out.model_copy(update={"furrow_axis": out.furrow_axis or axis,
+                                                  "furrow_center": out.furrow_center or center})
+    return config.model_copy(update=update) if update else config
 
 
-def build_meridian(config: Config) -> Meridian:
-    """The initial meridian: elements of arc length about ``geometry.h``."""
-    g = config.geometry
-    turn = 0.5 * np.pi if g.mirror else np.pi
-    if g.profile is Profile.SPHERE:
-        return ellipse_meridian(g.radius, g.radius, _elements(turn * g.radius, g.h), g.mirror)
-    if g.profile is Profile.ELLIPSOID:
-        a, c = g.semi_axes[0], g.semi_axes[2]
-        return ellipse_meridian(a, c, _elements(turn * max(a, c), g.h), g.mirror)
-    points = read_profile(g.path)
-    arc = float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
-    return profile_meridian(points, _elements(arc, g.h), g.mirror)
-
-
-def _elements(arc: float, h: float) -> int:
-    return max(4, int(np.ceil(arc / h)))
-
-
-def perturb(mesh, amplitude: float, seed: int = 0, modes: int = 24, k_max: float = 6.0):
-    """Move the nodes along their normals by a smooth random field of RMS ``amplitude × size``.
-
-    The field is a sum of ``modes`` products ``cos(k_x x) cos(k_y y) cos(k_z z)`` with random
-    wavenumbers up to ``k_max / size`` — smooth (mesh independent) and even in every coordinate,
-    so it is the same on a full cell and on its mirror-reduced domains (``size`` is that of the
-    whole cell, :func:`cell_half_size`; the RMS is taken over the simulated nodes).
-    """
-    rng = np.random.default_rng(seed)
-    size = cell_half_size(mesh)
-    k = rng.uniform(0.0, k_max / size, size=(modes, 3))
-    a = rng.standard_normal(modes)
-    x = mesh.nodes
-    field = (a[None, :] * np.prod(np.cos(x[:, None, :] * k[None, :, :]), axis=2)).sum(axis=1)
-    field -= field.mean()
-    field *= amplitude * size / np.sqrt(np.mean(field**2))
-    return mesh.with_nodes(x + field[:, None] * nodal_normals(mesh))
-
-
-def cell_half_size(mesh) -> float:
-    """Half the largest extent of the whole cell: along an axis with a mirror plane, the
-    largest distance to the plane (the mirrored cell reaches as far on the other side)."""
-    x = mesh.nodes
-    half = 0.5 * np.ptp(x, axis=0)
-    for plane in mesh.symmetry_planes:
-        half[plane.axis] = np.abs(x[:, plane.axis] - plane.offset).max()
-    return float(half.max())
+def needs_centre(config: Config) -> bool:
+    """Whether the band or the furrow measures still wait for the initial cell's centroid."""
+    act, out = config.activity, config.output
+    band = isinstance(act, GaussianBand) and act.center is None
+    return band or out.furrow_axis is None or out.furrow_center is None
 
 
 class Simulation:
-    """Configuration -> mesh, solver, volume program, stepper; ``run`` drives the time loop."""
+    """Configuration -> kind of cell, mesh, solver, volume program, stepper, remesher; ``run``
+    drives the time loop.
+
+    A band with no ``center`` and furrow measures with no plane are resolved about the
+    initial cell's centroid (:func:`centred`) before anything else is built, so what a step
+    computes does not depend on the order of calls."""
 
     def __init__(self, config: Config) -> None:
+        self.cell = cell_kind(config.geometry.shape)
+        self._initial_mesh = None
+        if needs_centre(config):
+            self._initial_mesh = self.cell.initial_mesh(config.geometry)
+            config = centred(config, self.cell.centroid(self._initial_mesh))
         self.config = config
-        n = config.numerics
         self.material = config.material_parameters()
         self.terms = config.terms()
         self.control = config.time
-        if config.geometry.shape is Shape.AXISYMMETRIC:
-            self.solver = AxisymmetricSolver(self.material, self.terms)
-        else:
-            self.solver = ShellSolver(self.material, self.terms, n.solver, n.quadrature_degree,
-                                      planar=config.geometry.shape is Shape.FLAT_PATCH,
-                                      thin_check=ThinCheck.WARN)
-        self.stepper = Stepper(self.solver, config.activity,
+        self.solver = self.cell.make_solver(self.material, self.terms, config.numerics,
+                                            config.geometry)
+        plane = furrow_plane(config)
+        self.stepper = Stepper(self.cell, self.solver, config.activity,
                                make_volume_program(config.volume.mode, config.volume.formula),
-                               self.control, config.stop, furrow_plane(config))
-        self.remesher = Remesher(config.remeshing, config.geometry.h, furrow_plane(config))
+                               self.control, config.stop, plane)
+        self.remesher = Remesher(config.remeshing, config.geometry.h, self.cell, plane)
 
     @property
     def activity(self) -> ActivityPattern:
-        """The activity pattern the steps use (the band centred once the mesh is known)."""
+        """The activity pattern the steps use (a band centred on the initial cell)."""
         return self.stepper.activity
 
     @classmethod
@@ -164,61 +114,10 @@ class Simulation:
         return cls(load_config(path, overrides))
 
     def initial_state(self) -> State:
-        """The state at t = 0. A band with no ``center``, and furrow measures with no
-        ``output.furrow_center``, are centred on the initial cell's centroid; the centre is
-        written into the configuration, so that a resumed run (whose mesh has moved) keeps the
-        same band and the same measures."""
-        mesh = build_mesh(self.config)
-        centroid = (axis_centroid(mesh) if isinstance(mesh, Meridian)
-                    else tuple(float(c) for c in surface_centroid(mesh)))
-        self._centre_on(centroid)
-        thickness = initial_thickness(self.config, self.material, mesh)
+        """The state at t = 0."""
+        mesh = self._initial_mesh or self.cell.initial_mesh(self.config.geometry)
+        thickness = initial_thickness(self.config, self.material, self.cell, mesh)
         return State(0, 0.0, mesh, thickness, self.control.dt)
-
-    def _centre_on(self, centroid: tuple[float, float, float]) -> None:
-        cfg = self.config
-        if isinstance(cfg.activity, GaussianBand) and cfg.activity.center is None:
-            cfg.activity = cfg.activity.model_copy(update={"center": centroid})
-            self.stepper.activity = cfg.activity
-        axis, center = furrow_plane(cfg, centroid)
-        if cfg.output.furrow_axis is None:
-            cfg.output.furrow_axis = axis
-        if cfg.output.furrow_center is None:
-            cfg.output.furrow_center = center
-        self.stepper.furrow_plane = (axis, center)
-        self.remesher.furrow_plane = (axis, center)
-
-    def write_fields(self, run: RunDirectory, record: StepRecord) -> None:
-        state, snap, res = record.state, record.snapshot, record.result
-        mesh = state.mesh
-        if isinstance(mesh, Meridian):
-            self._write_revolved(run, record)
-            return
-        node = {"velocity": res.velocity, "director": nodal_normals(mesh),
-                "thickness": state.thickness, "activity": self.activity(mesh.nodes),
-                "mean_curvature": snap.mean_curvature, "divergence": snap.divergence}
-        run.fields.write(state.step, state.time, mesh.nodes, mesh.triangles, node,
-                         dict(res.densities), mesh.symmetry_planes)
-
-    def _write_revolved(self, run: RunDirectory, record: StepRecord) -> None:
-        """The fields of an axisymmetric cell on its surface of revolution."""
-        state, snap, res = record.state, record.snapshot, record.result
-        nodes, triangles, index, phi = revolved(state.mesh)
-        u = res.velocity[index]
-        d = state.mesh.vertex_normals()
-        director = np.zeros((state.mesh.n_nodes, 2))
-        director[state.mesh.vertex_nodes] = d
-        director[1::2] = 0.5 * (d[:-1] + d[1:])
-        d = director[index]
-        node = {"velocity": np.stack([u[:, 0] * np.cos(phi), u[:, 0] * np.sin(phi), u[:, 1]], 1),
-                "director": np.stack([d[:, 0] * np.cos(phi), d[:, 0] * np.sin(phi), d[:, 1]], 1),
-                "thickness": state.thickness[index], "activity": self.activity(nodes),
-                "mean_curvature": snap.mean_curvature[index],
-                "divergence": snap.divergence[index]}
-        sectors = triangles.shape[0] // (2 * state.mesh.n_elements)
-        cells = {k: np.tile(np.repeat(v, sectors), 2) for k, v in res.densities.items()}
-        planes = (SymmetryPlane(2, 0.0),) if state.mesh.mirrored else ()
-        run.fields.write(state.step, state.time, nodes, triangles, node, cells, planes)
 
     def run(self, out: str | Path | None = None, callbacks: tuple[Callback, ...] = (),
             state: State | None = None, run_dir: RunDirectory | None = None,
@@ -240,7 +139,8 @@ class Simulation:
                      Progress(self.control.t_end, state.time, show)]
         if run_dir is not None:
             info = {"solver": self.solver.linear_name, "formulation": str(self.terms.formulation)}
-            observers.insert(1, RunWriter(run_dir, self.config.output, self.write_fields, info))
+            observers.insert(1, RunWriter(run_dir, self.config.output, self.cell, self.activity,
+                                          info))
         start = time.perf_counter()
         last, record = run_loop(self.stepper, state, (self.remesher,), tuple(observers))
         return RunSummary(run_dir.path if run_dir else None, last.step, last.time,
@@ -252,33 +152,35 @@ def furrow_plane(config: Config, centroid=(0.0, 0.0, 0.0)):
     else the z axis through ``centroid``."""
     out, act = config.output, config.activity
     band = isinstance(act, GaussianBand)
-    axis = out.furrow_axis or (act.axis if band else (0.0, 0.0, 1.0))
+    axis = out.furrow_axis or (act.axis if band else DEFAULT_FURROW_PLANE[0])
     center = out.furrow_center or (act.center if band and act.center is not None else centroid)
     return tuple(axis), tuple(center)
 
 
-def initial_thickness(config: Config, material: Material, mesh) -> np.ndarray:
-    """The nodal thickness at t = 0: the configured number or formula, else the steady
-    thickness (eq:ode_T) of a sphere, else v_p / k_d."""
+def initial_thickness(config: Config, material: Material, cell: CellKind, mesh) -> np.ndarray:
+    """The nodal thickness at t = 0: the configured number or formula of (x, y, z), else the
+    steady thickness (eq:ode_T) of a sphere, else v_p / k_d. On a sphere it must be smaller
+    than the radius (thin shell)."""
     T0 = config.material.initial_thickness
+    g = config.geometry
+    spherical = cell.starts_spherical(g)
     if T0 is None:
-        g = config.geometry
-        if g.shape.spherical or (g.shape is Shape.AXISYMMETRIC and g.profile is Profile.SPHERE):
+        if spherical:
             T0 = material.steady_thickness(g.radius)
         elif material.depolymerization > 0:
             T0 = material.polymerization / material.depolymerization
         else:
             raise ParameterError("material.initial_thickness is required when k_d = 0")
     if isinstance(T0, str):
-        x = mesh.nodes
-        if isinstance(mesh, Meridian):  # the meridian lies in the plane y = 0
-            x = np.stack([x[:, 0], np.zeros(mesh.n_nodes), x[:, 1]], axis=1)
+        x = cell.points(mesh)
         values = Formula(T0, ("x", "y", "z"))(x=x[:, 0], y=x[:, 1], z=x[:, 2])
         thickness = np.broadcast_to(values, (mesh.n_nodes,)).astype(float)
     else:
         thickness = np.full(mesh.n_nodes, float(T0))
     if not np.all(np.isfinite(thickness)) or thickness.min() <= 0:
         raise ParameterError("material.initial_thickness must be positive everywhere")
+    if spherical:
+        check_thin_shell(float(thickness.max()), g.radius)
     return thickness
 
 
@@ -291,7 +193,7 @@ def resume(path: str | Path, progress: bool | None = None) -> RunSummary:
     config = load_run_config(run_dir.path / "config.toml")
     ckpt = run_dir.latest_checkpoint()
     sim = Simulation(config)
-    state = sim.initial_state() if ckpt is None else load_checkpoint(ckpt)
+    state = sim.initial_state() if ckpt is None else load_checkpoint(ckpt, sim.cell)
     run_dir.reopen(state.step)
     return sim.run(state=state, run_dir=run_dir, progress=progress)
 

@@ -16,7 +16,6 @@ import tomllib
 from pathlib import Path
 from typing import Annotated, Literal, Union
 
-import numpy as np
 import tomli_w
 from pydantic import (
     ConfigDict,
@@ -28,7 +27,7 @@ from pydantic import (
     model_validator,
 )
 
-from activeshell.activity import ACTIVITY_KINDS, GaussianBand, Uniform
+from activeshell.activity import ACTIVITY_KINDS, Uniform
 from activeshell.enums import (
     Axis,
     Coupling,
@@ -43,6 +42,7 @@ from activeshell.errors import ActiveShellError, ParameterError
 from activeshell.formula import Formula
 from activeshell.model.parameters import Material, Terms, check_thin_shell
 from activeshell.settings import Settings, problem
+from activeshell.solver.cells import cell_kind
 from activeshell.solver.remeshing import RemeshPolicy
 from activeshell.solver.stepper import StopRule
 from activeshell.solver.time_control import TimeControl
@@ -92,21 +92,18 @@ class GeometryConfig(_Section):
 
     @model_validator(mode="after")
     def _check(self):
-        from_file = self.shape is Shape.FILE or (self.shape is Shape.AXISYMMETRIC
-                                                 and self.profile is Profile.FILE)
+        cell = cell_kind(self.shape)
+        from_file = cell.reads_file(self)
         if from_file and not self.path:
             raise ValueError(f"shape = '{self.shape}' (profile '{self.profile}') needs "
                              "geometry.path")
         if not from_file and self.path:
             raise ValueError(f"geometry.path is only used with shape = 'file' or an "
                              f"axisymmetric profile = 'file' (shape is '{self.shape}')")
-        if self.shape is Shape.AXISYMMETRIC:
-            if self.profile is Profile.ELLIPSOID and self.semi_axes[0] != self.semi_axes[1]:
-                raise ValueError(f"an axisymmetric spheroid needs semi_axes (a, a, c), got "
-                                 f"{self.semi_axes}: it is not symmetric about the z axis")
-            if self.noise > 0:
-                raise ValueError("geometry.noise would break the axial symmetry; it is not "
-                                 "used with shape = 'axisymmetric'")
+        try:
+            cell.check_geometry(self)
+        except ParameterError as exc:
+            raise ValueError(str(exc)) from None
         if min(self.semi_axes) <= 0 or min(self.size) <= 0:
             raise ValueError("semi_axes and size must be positive")
         return self
@@ -223,24 +220,23 @@ class Config(_Section):
                     "coupling choice); remove it, or set model.formulation = 'virtual_power'"
                 ) from None
             raise ValueError(str(exc)) from None
-        if g.shape is Shape.FLAT_PATCH and self.volume.mode is not VolumeMode.NONE:
-            raise ValueError("a flat patch encloses no volume: set volume.mode = 'none'")
-        if g.shape is Shape.AXISYMMETRIC:
-            self._check_axisymmetric()
+        try:
+            cell_kind(g.shape).check_setup(g, self.activity, self.volume.mode)
+        except ParameterError as exc:
+            raise ValueError(str(exc)) from None
+        self._check_used()
         return self
 
-    def _check_axisymmetric(self) -> None:
-        """What an axisymmetric cell cannot do (yet), worded with the file's keys."""
-        act = self.activity
-        if isinstance(act, GaussianBand):
-            axis = np.asarray(act.axis, dtype=float)
-            off_axis = act.center is not None and np.hypot(*act.center[:2]) > 0
-            if np.hypot(axis[0], axis[1]) > 1e-12 * np.linalg.norm(axis) or off_axis:
-                raise ValueError("activity: the band must be symmetric about the z axis for "
-                                 "shape = 'axisymmetric' (axis = [0, 0, 1], center on the axis)")
-        if self.volume.mode is VolumeMode.NONE:
-            raise ValueError("an axisymmetric cell encloses a volume: choose a volume.mode "
-                             "other than 'none'")
+    def _check_used(self) -> None:
+        """Refuse a key that the kind of cell of ``geometry.shape`` does not use, when it is
+        set to anything but its default (it would be silently ignored)."""
+        for key in cell_kind(self.geometry.shape).ignored_settings:
+            section_name, name = key.split(".")
+            section = getattr(self, section_name)
+            default = type(section).model_fields[name].get_default(call_default_factory=True)
+            if getattr(section, name) != default:
+                raise ValueError(f"{key} is not used with shape = '{self.geometry.shape}'; "
+                                 "remove it")
 
     def material_parameters(self) -> Material:
         """The cortex parameters of this configuration: every field of :class:`Material`, read

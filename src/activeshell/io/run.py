@@ -16,6 +16,7 @@ import io
 import json
 import platform
 import time
+from dataclasses import asdict
 from importlib import metadata
 from pathlib import Path
 
@@ -23,13 +24,11 @@ import numpy as np
 
 from activeshell.enums import RunStatus
 from activeshell.errors import RunDirectoryError
-from activeshell.geometry.meridian import Meridian
-from activeshell.geometry.mesh import SurfaceMesh
-from activeshell.geometry.symmetry import plane_rows, planes_from_rows
 from activeshell.io.atomic import atomic_write, atomic_write_text
 from activeshell.io.fields import FieldWriter
 from activeshell.io.results import TIMESERIES, read_manifest, read_timeseries
-from activeshell.solver.state import State
+from activeshell.solver.cells import CellKind
+from activeshell.solver.state import RemeshDiagnostics, State
 
 #: the files a run writes (patterns relative to the run directory)
 RUN_FILES = ("manifest.json", "config.toml", TIMESERIES, "fields.xdmf", "fields_*.h5",
@@ -143,22 +142,15 @@ class RunDirectory:
             acc[key] = acc.get(key, 0.0) + float(value)
 
     # -- checkpoints --------------------------------------------------------------------------
-    def save_checkpoint(self, state: State) -> Path:
-        mesh = state.mesh
+    def save_checkpoint(self, state: State, cell: CellKind) -> Path:
+        """Save ``state`` (its mesh as the ``cell`` writes it); the two newest are kept."""
         path = self.checkpoints / f"step_{state.step:06d}.npz"
         arrays = {
             "step": np.array(state.step), "time": np.array(state.time),
-            "dt": np.array(state.dt), "thickness": state.thickness, "nodes": mesh.nodes,
-            "remeshed": np.array(json.dumps(state.remeshed)),
+            "dt": np.array(state.dt), "thickness": state.thickness,
+            "remeshed": np.array(json.dumps(asdict(state.remeshed))),
+            **cell.checkpoint_arrays(state.mesh),
         }
-        if isinstance(mesh, Meridian):
-            arrays["meridian_mirrored"] = np.array(mesh.mirrored)
-        else:
-            arrays.update({
-                "triangles": mesh.triangles, "n_vertices": np.array(mesh.n_vertices),
-                "edges": mesh.edges, "element_edges": mesh.element_edges,
-                "edge_elements": mesh.edge_elements,
-                "planes": plane_rows(mesh.symmetry_planes)})
 
         def write(tmp: Path) -> None:
             with tmp.open("wb") as f:
@@ -174,15 +166,11 @@ class RunDirectory:
         return found[-1] if found else None
 
 
-def load_checkpoint(path: Path) -> State:
-    """Rebuild the :class:`~activeshell.solver.state.State` saved in ``path``."""
+def load_checkpoint(path: Path, cell: CellKind) -> State:
+    """Rebuild the :class:`~activeshell.solver.state.State` saved in ``path`` by a run whose
+    kind of cell is ``cell``."""
     with np.load(path) as d:
-        if "meridian_mirrored" in d:
-            mesh = Meridian(d["nodes"].copy(), bool(d["meridian_mirrored"]))
-        else:
-            mesh = SurfaceMesh(d["nodes"], d["triangles"], int(d["n_vertices"]), d["edges"],
-                               d["element_edges"], d["edge_elements"],
-                               planes_from_rows(d["planes"]))
+        mesh = cell.mesh_from_checkpoint(d)
         remeshed = json.loads(str(d["remeshed"])) if "remeshed" in d else {}
         return State(int(d["step"]), float(d["time"]), mesh, d["thickness"].copy(),
-                     float(d["dt"]), remeshed)
+                     float(d["dt"]), RemeshDiagnostics(**remeshed))

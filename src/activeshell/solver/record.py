@@ -12,13 +12,9 @@ from dataclasses import asdict, dataclass, field, fields
 import numpy as np
 
 from activeshell.enums import StopReason
-from activeshell.geometry import meridian as axi
-from activeshell.geometry.furrow import furrow_measures
-from activeshell.geometry.measures import surface_centroid
-from activeshell.geometry.meridian import Meridian
-from activeshell.geometry.remesh import element_quality
 from activeshell.model.diagnostics import group_powers
 from activeshell.model.operator import ACTIVE_TERMS
+from activeshell.solver.cells import CellKind
 from activeshell.solver.state import State
 from activeshell.solver.step import StepResult
 
@@ -114,9 +110,9 @@ class StepRecord:
         return self.snapshot.result
 
 
-def measure(snap: Snapshot, furrow_axis, furrow_center, wall_time: float) -> StepRow:
-    """The time-series row of ``snap``: integrals, shares, extremes and the furrow measures
-    about the plane ``(furrow_axis, furrow_center)``."""
+def measure(snap: Snapshot, cell: CellKind, furrow_plane, wall_time: float) -> StepRow:
+    """The time-series row of ``snap``: integrals, shares, extremes and the ``cell``'s furrow
+    measures about ``furrow_plane = (axis, center)``."""
     state, res, mesh = snap.state, snap.result, snap.state.mesh
     geo = res.geometry
     t = res.totals
@@ -124,7 +120,8 @@ def measure(snap: Snapshot, furrow_axis, furrow_center, wall_time: float) -> Ste
     powers.update(group_powers(t))
     Tq = geo.interpolate(state.thickness)
     cortex = geo.integrate(Tq)
-    radii, furrow, quality = _shape_measures(mesh, state.thickness, furrow_axis, furrow_center)
+    shape = cell.furrow(mesh, state.thickness, *furrow_plane)
+    radii = shape.radii
     return StepRow(
         time=state.time, step=state.step, dt=snap.dt, volume=snap.volume, area=snap.area,
         pressure=res.pressure, volume_rate=res.volume_rate,
@@ -143,27 +140,11 @@ def measure(snap: Snapshot, furrow_axis, furrow_center, wall_time: float) -> Ste
         radius_spread=float((radii.max() - radii.min()) / radii.mean()),
         thickness_curvature_max=res.thickness_curvature_max,
         residual=res.residual, wall_time=wall_time,
-        furrow_radius=furrow[0], length=furrow[1], furrow_thickness=furrow[2],
+        furrow_radius=shape.furrow_radius, length=shape.length,
+        furrow_thickness=shape.furrow_thickness,
         turnover_power_share=_turnover_share(powers["P_turnover_tension"],
                                              powers["P_contractility"]),
-        min_quality=quality, **state.remeshed)
-
-
-def _shape_measures(mesh, thickness, furrow_axis, furrow_center
-                    ) -> tuple[np.ndarray, tuple[float, float, float], float]:
-    """Vertex distances to the cell's centre, the furrow's (radius, length, thickness) and the
-    worst element quality, for a triangulated surface or an axisymmetric meridian (whose
-    furrow plane is ``z = furrow_center[2]``)."""
-    if isinstance(mesh, Meridian):
-        vertices = mesh.nodes[mesh.vertex_nodes]
-        centre_z = 0.0 if mesh.mirrored else float(vertices[:, 1].mean())
-        radii = np.hypot(vertices[:, 0], vertices[:, 1] - centre_z)
-        return (radii, axi.furrow(mesh, thickness, float(furrow_center[2])),
-                float(axi.element_quality(mesh).min()))
-    radii = np.linalg.norm(mesh.nodes[: mesh.n_vertices] - surface_centroid(mesh), axis=1)
-    furrow = furrow_measures(mesh, thickness, furrow_axis, furrow_center)
-    return (radii, (furrow.radius, furrow.length, furrow.thickness),
-            float(element_quality(mesh).min()))
+        min_quality=shape.min_quality, **asdict(state.remeshed))
 
 
 def _share(part: float, total: float) -> float:

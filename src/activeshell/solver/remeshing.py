@@ -2,27 +2,31 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from pydantic import Field
 
-from activeshell.geometry import meridian as axi
-from activeshell.geometry.meridian import Meridian, remesh_meridian
-from activeshell.geometry.remesh import curvature_sizes, element_quality, furrow_sizes, remesh
+from activeshell.geometry.furrow import DEFAULT_FURROW_PLANE
+from activeshell.geometry.remesh import furrow_sizes
 from activeshell.settings import Settings
+from activeshell.solver.cells import CellKind, RemeshRequest
 from activeshell.solver.record import StepRecord
 from activeshell.solver.state import State
 
 
 class RemeshPolicy(Settings):
-    """Remesh every ``every`` steps and whenever the worst triangle quality falls below
+    """Remesh every ``every`` steps and whenever the worst element quality falls below
     ``min_quality``; sizes from the principal curvatures when ``points_per_radius > 0``."""
 
     every: int = Field(0, ge=0, description="remesh every N steps (0: only on the quality bound)")
-    hausd: float = Field(0.002, gt=0, description="MMG Hausdorff distance")
+    hausd: float = Field(0.002, gt=0, description="MMG Hausdorff distance (triangulated "
+                         "surfaces only)")
     hsiz: float | None = Field(None, gt=0, description="target size (default geometry.h)")
-    hgrad: float = Field(1.3, ge=1.0, description="MMG size gradation")
+    hgrad: float = Field(1.3, ge=1.0, description="MMG size gradation (triangulated surfaces "
+                         "only)")
     min_quality: float = Field(0.0, ge=0, lt=1.0,
-                               description="remesh when the worst triangle quality is below")
+                               description="remesh when the worst element quality is below")
     points_per_radius: float = Field(0.0, ge=0, description="refine where curved: size <= "
                                      "1/(points_per_radius κ) (0: uniform size)")
     hmin: float | None = Field(None, gt=0, description="smallest curvature-based size "
@@ -34,15 +38,16 @@ class RemeshPolicy(Settings):
 
 
 class Remesher:
-    """Applies a :class:`RemeshPolicy` to the state after each step; ``size`` is the target
-    size when the policy gives none (the initial mesh's)."""
+    """Applies a :class:`RemeshPolicy` to the state after each step, through the ``cell``'s own
+    remeshing; ``size`` is the target size when the policy gives none (the initial mesh's)."""
 
     name = "remesh"
 
-    def __init__(self, policy: RemeshPolicy, size: float,
-                 furrow_plane=((0.0, 0.0, 1.0), (0.0, 0.0, 0.0))) -> None:
+    def __init__(self, policy: RemeshPolicy, size: float, cell: CellKind,
+                 furrow_plane=DEFAULT_FURROW_PLANE) -> None:
         self.policy = policy
         self.size = policy.hsiz or size
+        self.cell = cell
         self.furrow_plane = furrow_plane
 
     def _furrow_cap(self, points: np.ndarray) -> np.ndarray:
@@ -54,38 +59,16 @@ class Remesher:
         p = self.policy
         if p.every and state.step % p.every == 0:
             return True
-        quality = (axi.element_quality if isinstance(state.mesh, Meridian)
-                   else element_quality)(state.mesh)
-        return bool(p.min_quality) and float(quality.min()) < p.min_quality
+        return bool(p.min_quality) and float(self.cell.quality(state.mesh).min()) < p.min_quality
 
     def apply(self, state: State, record: StepRecord) -> State:
         """A new mesh for ``state``, sized by the curvature of the step just taken, with the
-        thickness carried over (see geometry.remesh)."""
+        thickness carried over."""
         p = self.policy
-        if isinstance(state.mesh, Meridian):
-            return self._meridian(state, record)
-        sizes = None
-        if p.points_per_radius > 0:
-            sizes = curvature_sizes(state.mesh, record.snapshot.max_curvature, self.size,
-                                    p.hmin or self.size / 4, p.points_per_radius)
-        cap = self._furrow_cap if p.furrow_size is not None else None
-        out = remesh(state.mesh, {"thickness": state.thickness}, p.hausd, self.size, p.hgrad,
-                     sizes, size_cap=cap)
-        info = {"remeshed": 1.0, "remesh_volume_error": out.volume_error,
-                "remesh_cortex_error": out.integral_errors.get("thickness", 0.0)}
-        return State(state.step, state.time, out.mesh, out.fields["thickness"], state.dt, info)
-
-    def _meridian(self, state: State, record: StepRecord) -> State:
-        """Nodes redistributed along the meridian (MMG's Hausdorff and gradation settings do
-        not apply to a curve)."""
-        p = self.policy
-
-        def cap(rz: np.ndarray) -> np.ndarray:   # the meridian's (r, z) in the plane y = 0
-            return self._furrow_cap(np.column_stack([rz[:, 0], np.zeros(len(rz)), rz[:, 1]]))
-
-        out = remesh_meridian(state.mesh, state.thickness, self.size, p.hmin or self.size / 4,
-                              p.points_per_radius, record.snapshot.max_curvature,
-                              cap if p.furrow_size is not None else None)
-        info = {"remeshed": 1.0, "remesh_volume_error": out.volume_error,
-                "remesh_cortex_error": out.cortex_error}
-        return State(state.step, state.time, out.meridian, out.thickness, state.dt, info)
+        request = RemeshRequest(self.size, p.hmin or self.size / 4, p.points_per_radius,
+                                p.hausd, p.hgrad,
+                                self._furrow_cap if p.furrow_size is not None else None)
+        out = self.cell.remesh(state.mesh, state.thickness, record.snapshot.max_curvature,
+                               request)
+        return replace(state, mesh=out.mesh, thickness=out.thickness,
+                       remeshed=out.diagnostics())

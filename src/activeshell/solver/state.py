@@ -7,7 +7,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from activeshell.geometry.meridian import Meridian
 from activeshell.geometry.mesh import SurfaceMesh
+
+
+@dataclass(frozen=True)
+class RemeshDiagnostics:
+    """How a remeshing changed the cell (its time-series columns; all 0: not remeshed)."""
+
+    remeshed: float = 0.0
+    remesh_volume_error: float = 0.0     # relative change of the enclosed volume
+    remesh_cortex_error: float = 0.0     # relative change of the cortex volume ∫T dA
 
 
 @dataclass(frozen=True, eq=False)
@@ -17,7 +27,7 @@ class State:
 
     step: int
     time: float
-    mesh: SurfaceMesh
+    mesh: SurfaceMesh | Meridian
     thickness: np.ndarray
     dt: float
-    remeshed: dict = field(default_factory=dict)
+    remeshed: RemeshDiagnostics = field(default_factory=RemeshDiagnostics)

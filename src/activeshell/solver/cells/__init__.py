@@ -1,0 +1,23 @@
+"""The kinds of discretised cell, and the one map from ``geometry.shape`` to a kind."""
+
+from __future__ import annotations
+
+from activeshell.enums import Shape
+from activeshell.solver.cells.axisymmetric import AxisymmetricCell
+from activeshell.solver.cells.base import (
+    CellKind,
+    FieldFrame,
+    FurrowMeasures,
+    RemeshOutcome,
+    RemeshRequest,
+)
+from activeshell.solver.cells.triangulated import TriangulatedCell, mesh_distortion_time
+
+__all__ = ["AxisymmetricCell", "CellKind", "FieldFrame", "FurrowMeasures", "RemeshOutcome",
+           "RemeshRequest", "TriangulatedCell", "cell_kind", "mesh_distortion_time"]
+
+
+def cell_kind(shape: Shape) -> CellKind:
+    """A new kind-of-cell object for ``geometry.shape`` (each run holds its own: the kinds keep
+    caches keyed by the mesh connectivity)."""
+    return AxisymmetricCell() if Shape(shape) is Shape.AXISYMMETRIC else TriangulatedCell()

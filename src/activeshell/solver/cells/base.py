@@ -1,0 +1,179 @@
+"""What the rest of the package needs to know of one kind of discretised cell.
+
+A run holds one :class:`CellKind`, chosen once from ``geometry.shape`` by
+:func:`activeshell.solver.cells.cell_kind`. Every time scheme, thickness scheme, volume program,
+stop rule, remeshing policy, checkpoint and field writer is written once against this interface;
+only the kinds themselves (:mod:`.triangulated`, :mod:`.axisymmetric`) know their mesh type.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from activeshell.enums import VolumeMode
+from activeshell.geometry.symmetry import SymmetryPlane
+from activeshell.model.parameters import Material, Terms
+from activeshell.solver.state import RemeshDiagnostics
+
+
+@dataclass(frozen=True)
+class FurrowMeasures:
+    """The shape measures of one time-series row."""
+
+    radii: np.ndarray         # vertex distances to the cell's centre
+    furrow_radius: float
+    length: float             # extent of the cell along the furrow axis
+    furrow_thickness: float
+    min_quality: float        # the worst element quality
+
+
+@dataclass(frozen=True)
+class RemeshOutcome:
+    """A remeshed cell, its thickness carried over, and the diagnostics of the transfer."""
+
+    mesh: Any
+    thickness: np.ndarray
+    volume_error: float
+    cortex_error: float
+
+    def diagnostics(self) -> RemeshDiagnostics:
+        """What the remeshing changed, for the time series."""
+        return RemeshDiagnostics(1.0, self.volume_error, self.cortex_error)
+
+
+@dataclass(frozen=True)
+class FieldFrame:
+    """One frame of output fields on a triangulated surface in 3D (what ParaView opens)."""
+
+    nodes: np.ndarray
+    triangles: np.ndarray
+    node_fields: dict[str, np.ndarray]
+    cell_fields: dict[str, np.ndarray]
+    planes: tuple[SymmetryPlane, ...] = field(default=())
+
+
+@dataclass(frozen=True)
+class RemeshRequest:
+    """What a remeshing asks of the kind: the target size, the curvature sizing, the MMG
+    settings (triangulated surfaces only) and an optional size cap ``cap(points (n, 3))``."""
+
+    size: float
+    hmin: float
+    points_per_radius: float
+    hausd: float
+    hgrad: float
+    cap: Any = None
+
+
+class CellKind(ABC):
+    """One kind of discretised cell: its measures, furrow, quality, remeshing, checkpoint,
+    output fields, dof count, initial mesh and step solver. ``mesh`` arguments are the kind's
+    own mesh type."""
+
+    #: the configuration keys this kind does not use (a file that changes one is refused)
+    ignored_settings: tuple[str, ...] = ()
+
+    # -- building -----------------------------------------------------------------------------
+    @abstractmethod
+    def initial_mesh(self, geometry) -> Any:
+        """The mesh at t = 0 of a ``[geometry]`` section."""
+
+    @abstractmethod
+    def starts_spherical(self, geometry) -> bool:
+        """Whether the initial cell is a sphere of ``geometry.radius`` (or a part of one)."""
+
+    @abstractmethod
+    def reads_file(self, geometry) -> bool:
+        """Whether the initial cell is read from ``geometry.path``."""
+
+    def check_geometry(self, geometry) -> None:  # noqa: B027 - most kinds build any geometry
+        """Refuse (:class:`~activeshell.errors.ParameterError`) a ``[geometry]`` this kind of
+        cell cannot build."""
+
+    @abstractmethod
+    def check_setup(self, geometry, activity, volume_mode: VolumeMode) -> None:
+        """Refuse (:class:`~activeshell.errors.ParameterError`) an activity or a volume
+        program this kind of cell cannot carry."""
+
+    @abstractmethod
+    def make_solver(self, material: Material, terms: Terms, numerics, geometry) -> Any:
+        """The step solver of this kind (``solve(mesh, thickness, activity, ...)``)."""
+
+    # -- measures of the stepper --------------------------------------------------------------
+    @abstractmethod
+    def volume(self, mesh) -> float:
+        """The whole cell's enclosed volume."""
+
+    @abstractmethod
+    def area(self, mesh) -> float:
+        """The whole cell's area."""
+
+    @abstractmethod
+    def encloses_volume(self, mesh) -> bool:
+        """Whether the mesh closes a volume (a flat patch does not)."""
+
+    @abstractmethod
+    def project(self, mesh, geo, values: np.ndarray) -> np.ndarray:
+        """Nodal L2 projections ``(n_nodes, k)`` of point values ``(ne, nq, k)``."""
+
+    @abstractmethod
+    def area_ratio(self, mesh, new_nodes: np.ndarray) -> np.ndarray:
+        """The nodal ratio dA(new) / dA(mesh) of two configurations."""
+
+    @abstractmethod
+    def distortion_time(self, mesh, velocity: np.ndarray) -> float:
+        """The time in which the flow would move some node pair by its own distance."""
+
+    @abstractmethod
+    def dilated_to(self, mesh, volume: float) -> np.ndarray:
+        """The nodes dilated about a point of the mirror planes to enclose ``volume``."""
+
+    @abstractmethod
+    def diffuse(self, mesh, geo, thickness: np.ndarray, amount: float) -> np.ndarray:
+        """One backward-Euler step ``(M + amount K) T = M T*`` of thickness diffusion."""
+
+    # -- measures of a row, remeshing ---------------------------------------------------------
+    @abstractmethod
+    def centroid(self, mesh) -> tuple[float, float, float]:
+        """The whole cell's centroid in 3D."""
+
+    @abstractmethod
+    def points(self, mesh) -> np.ndarray:
+        """The nodes as points ``(n_nodes, 3)`` in 3D (for formulas and patterns)."""
+
+    @abstractmethod
+    def furrow(self, mesh, thickness: np.ndarray, axis, center) -> FurrowMeasures:
+        """The furrow measures about the plane ``(axis, center)``."""
+
+    @abstractmethod
+    def quality(self, mesh) -> np.ndarray:
+        """Element qualities in (0, 1]."""
+
+    @abstractmethod
+    def remesh(self, mesh, thickness: np.ndarray, max_curvature: np.ndarray,
+               request: RemeshRequest) -> RemeshOutcome:
+        """A new mesh of the same cell, with the thickness carried over."""
+
+    # -- output -------------------------------------------------------------------------------
+    @abstractmethod
+    def n_dofs(self, mesh) -> int:
+        """Unknowns of one solve."""
+
+    @abstractmethod
+    def frame(self, mesh, fields: dict[str, np.ndarray], densities: dict[str, np.ndarray],
+              activity) -> FieldFrame:
+        """The output frame of nodal ``fields`` (velocity as the solver returns it, thickness,
+        mean curvature, divergence) and per-element ``densities``; the director and the
+        ``activity`` pattern are evaluated here."""
+
+    @abstractmethod
+    def checkpoint_arrays(self, mesh) -> dict[str, np.ndarray]:
+        """The arrays that rebuild ``mesh`` (saved in a checkpoint)."""
+
+    @abstractmethod
+    def mesh_from_checkpoint(self, arrays) -> Any:
+        """The mesh saved by :meth:`checkpoint_arrays`."""

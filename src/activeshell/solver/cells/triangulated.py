@@ -1,0 +1,163 @@
+"""A cell as a P2 triangulated surface (:class:`~activeshell.geometry.mesh.SurfaceMesh`),
+whole or reduced by mirror planes; a flat periodic patch is one too."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from activeshell.enums import Shape, ThinCheck, VolumeMode
+from activeshell.errors import ParameterError
+from activeshell.fem.diffusion import SurfaceDiffusion
+from activeshell.fem.projection import P2Projector
+from activeshell.fem.topology_cache import TopologyCache
+from activeshell.geometry import eighth_sphere, ellipsoid, load_mesh, sphere
+from activeshell.geometry.furrow import furrow_measures
+from activeshell.geometry.generate import flat_patch
+from activeshell.geometry.measures import enclosed_volume, surface_area, surface_centroid
+from activeshell.geometry.mesh import SurfaceMesh
+from activeshell.geometry.normals import nodal_area_ratio, nodal_normals
+from activeshell.geometry.perturb import perturb
+from activeshell.geometry.remesh import curvature_sizes, element_quality, remesh
+from activeshell.geometry.symmetry import SymmetryPlane, plane_rows, planes_from_rows
+from activeshell.model.parameters import Material, Terms
+from activeshell.solver.cells.base import (
+    CellKind,
+    FieldFrame,
+    FurrowMeasures,
+    RemeshOutcome,
+    RemeshRequest,
+)
+from activeshell.solver.step import ShellSolver
+
+_GENERATED = {Shape.SPHERE: lambda g: sphere(g.radius, g.h),
+              Shape.EIGHTH_SPHERE: lambda g: eighth_sphere(g.radius, g.h),
+              Shape.ELLIPSOID: lambda g: ellipsoid(g.semi_axes, g.h),
+              Shape.FLAT_PATCH: lambda g: flat_patch(g.size, g.h)}
+
+
+class TriangulatedCell(CellKind):
+    """A triangulated surface, solved by :class:`~activeshell.solver.step.ShellSolver`."""
+
+    ignored_settings = ("geometry.profile", "geometry.mirror")
+
+    def __init__(self) -> None:
+        self._cache = TopologyCache()
+
+    # -- building -----------------------------------------------------------------------------
+    def initial_mesh(self, geometry) -> SurfaceMesh:
+        """The generated shape or the mesh file, with the optional random normal noise."""
+        build = _GENERATED.get(geometry.shape)
+        if build is not None:
+            mesh = build(geometry)
+        else:
+            planes = tuple(SymmetryPlane.parse(p) for p in geometry.symmetry)
+            mesh = load_mesh(geometry.path, symmetry_planes=planes)
+        return perturb(mesh, geometry.noise, geometry.seed) if geometry.noise > 0 else mesh
+
+    def reads_file(self, geometry) -> bool:
+        return geometry.shape is Shape.FILE
+
+    def check_setup(self, geometry, activity, volume_mode: VolumeMode) -> None:
+        if geometry.shape is Shape.FLAT_PATCH and volume_mode is not VolumeMode.NONE:
+            raise ParameterError("a flat patch encloses no volume: set volume.mode = 'none'")
+
+    def starts_spherical(self, geometry) -> bool:
+        return geometry.shape.spherical
+
+    def make_solver(self, material: Material, terms: Terms, numerics, geometry) -> ShellSolver:
+        return ShellSolver(material, terms, numerics.solver, numerics.quadrature_degree,
+                           planar=geometry.shape is Shape.FLAT_PATCH, thin_check=ThinCheck.WARN)
+
+    # -- measures of the stepper --------------------------------------------------------------
+    def volume(self, mesh: SurfaceMesh) -> float:
+        return enclosed_volume(mesh)
+
+    def area(self, mesh: SurfaceMesh) -> float:
+        return surface_area(mesh) * mesh.multiplicity
+
+    def encloses_volume(self, mesh: SurfaceMesh) -> bool:
+        return mesh.encloses_volume
+
+    def project(self, mesh: SurfaceMesh, geo, values: np.ndarray) -> np.ndarray:
+        return self._cache.get(P2Projector, mesh, P2Projector)(geo, values)
+
+    def area_ratio(self, mesh: SurfaceMesh, new_nodes: np.ndarray) -> np.ndarray:
+        return nodal_area_ratio(mesh, new_nodes)
+
+    def distortion_time(self, mesh: SurfaceMesh, velocity: np.ndarray) -> float:
+        return mesh_distortion_time(mesh, velocity)
+
+    def dilated_to(self, mesh: SurfaceMesh, volume: float) -> np.ndarray:
+        centre = mesh.nodes.mean(axis=0)
+        for plane in mesh.symmetry_planes:
+            centre[plane.axis] = plane.offset
+        scale = (volume / enclosed_volume(mesh)) ** (1.0 / 3.0)
+        return centre + scale * (mesh.nodes - centre)
+
+    def diffuse(self, mesh: SurfaceMesh, geo, thickness: np.ndarray, amount: float
+                ) -> np.ndarray:
+        return self._cache.get(SurfaceDiffusion, mesh, SurfaceDiffusion)(geo, thickness, amount)
+
+    # -- measures of a row, remeshing ---------------------------------------------------------
+    def centroid(self, mesh: SurfaceMesh) -> tuple[float, float, float]:
+        return tuple(float(c) for c in surface_centroid(mesh))
+
+    def points(self, mesh: SurfaceMesh) -> np.ndarray:
+        return mesh.nodes
+
+    def furrow(self, mesh: SurfaceMesh, thickness: np.ndarray, axis, center) -> FurrowMeasures:
+        radii = np.linalg.norm(mesh.nodes[: mesh.n_vertices] - surface_centroid(mesh), axis=1)
+        f = furrow_measures(mesh, thickness, axis, center)
+        return FurrowMeasures(radii, f.radius, f.length, f.thickness,
+                              float(self.quality(mesh).min()))
+
+    def quality(self, mesh: SurfaceMesh) -> np.ndarray:
+        return element_quality(mesh)
+
+    def remesh(self, mesh: SurfaceMesh, thickness: np.ndarray, max_curvature: np.ndarray,
+               request: RemeshRequest) -> RemeshOutcome:
+        """MMG on the surface, sized by the curvature of the step just taken (see
+        :mod:`activeshell.geometry.remesh`)."""
+        r = request
+        sizes = None
+        if r.points_per_radius > 0:
+            sizes = curvature_sizes(mesh, max_curvature, r.size, r.hmin, r.points_per_radius)
+        out = remesh(mesh, {"thickness": thickness}, r.hausd, r.size, r.hgrad, sizes,
+                     size_cap=r.cap)
+        return RemeshOutcome(out.mesh, out.fields["thickness"], out.volume_error,
+                             out.integral_errors.get("thickness", 0.0))
+
+    # -- output -------------------------------------------------------------------------------
+    def n_dofs(self, mesh: SurfaceMesh) -> int:
+        return 3 * mesh.n_nodes + 2 * mesh.n_edges
+
+    def frame(self, mesh: SurfaceMesh, fields: dict[str, np.ndarray],
+              densities: dict[str, np.ndarray], activity) -> FieldFrame:
+        node = {"velocity": fields["velocity"], "director": nodal_normals(mesh),
+                "thickness": fields["thickness"], "activity": activity(mesh.nodes),
+                "mean_curvature": fields["mean_curvature"], "divergence": fields["divergence"]}
+        return FieldFrame(mesh.nodes, mesh.triangles, node, dict(densities),
+                          mesh.symmetry_planes)
+
+    def checkpoint_arrays(self, mesh: SurfaceMesh) -> dict[str, np.ndarray]:
+        return {"nodes": mesh.nodes, "triangles": mesh.triangles,
+                "n_vertices": np.array(mesh.n_vertices), "edges": mesh.edges,
+                "element_edges": mesh.element_edges, "edge_elements": mesh.edge_elements,
+                "planes": plane_rows(mesh.symmetry_planes)}
+
+    def mesh_from_checkpoint(self, arrays) -> SurfaceMesh:
+        d = arrays
+        return SurfaceMesh(d["nodes"], d["triangles"], int(d["n_vertices"]), d["edges"],
+                           d["element_edges"], d["edge_elements"], planes_from_rows(d["planes"]))
+
+
+def mesh_distortion_time(mesh: SurfaceMesh, velocity: np.ndarray) -> float:
+    """``min |x_a - x_b| / |U_a - U_b|`` over the half-edges (corner to mid-edge node) of the
+    P2 mesh: the time in which the flow would move some node pair by its own distance."""
+    mid = mesh.n_vertices + np.arange(mesh.n_edges)
+    a = np.concatenate([mesh.edges[:, 0], mesh.edges[:, 1]])
+    b = np.concatenate([mid, mid])
+    length = np.linalg.norm(mesh.nodes[a] - mesh.nodes[b], axis=1)
+    rel = np.linalg.norm(velocity[a] - velocity[b], axis=1)
+    with np.errstate(divide="ignore"):
+        return float(np.min(np.where(rel > 0, length / rel, np.inf)))

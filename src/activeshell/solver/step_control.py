@@ -1,0 +1,172 @@
+"""How a step is taken and sized: once (fixed or adaptive Δt), or against two half steps
+(step doubling: error control, Richardson extrapolation).
+
+A controller turns the solve at a state (a :class:`~activeshell.solver.record.Snapshot`) into
+the next state through the stepper's ``snapshot(state, dt)`` and ``update(snap)``, and reports
+every solve it took, so that the record accounts for all of their time.
+"""
+
+from __future__ import annotations
+
+import time
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, replace
+from typing import Protocol
+
+import numpy as np
+
+from activeshell.enums import TimeScheme
+from activeshell.errors import ParameterError
+from activeshell.solver.cells import CellKind
+from activeshell.solver.record import Snapshot
+from activeshell.solver.state import State
+from activeshell.solver.thickness import ThicknessUpdate
+from activeshell.solver.time_control import TimeControl
+
+
+class Steps(Protocol):
+    """What a controller needs of the stepper."""
+
+    cell: CellKind
+    thickness: ThicknessUpdate
+
+    def snapshot(self, state: State, dt: float) -> Snapshot: ...
+
+    def update(self, snap: Snapshot) -> State: ...
+
+    @property
+    def volume_constrained(self) -> bool: ...
+
+
+@dataclass(frozen=True, eq=False)
+class Advance:
+    """The outcome of a controlled step."""
+
+    snapshot: Snapshot                 # the accepted solve at the state
+    state: State                       # the next state, with the next Δt
+    solves: tuple[Snapshot, ...] = ()  # every further solve taken (half steps, retries)
+    update_time: float = 0.0           # wall time of the updates and the extrapolation
+    error: float = 0.0                 # the step-doubling estimate / tolerance
+    rejected: int = 0                  # attempts rejected before this one
+
+
+class StepController(ABC):
+    """Takes a step from a snapshot, and proposes the next step size."""
+
+    def __init__(self, control: TimeControl) -> None:
+        self.control = control
+
+    @abstractmethod
+    def advance(self, steps: Steps, snap: Snapshot) -> Advance:
+        """The next state from the solve ``snap`` (whose ``dt`` is the step tried first)."""
+
+    def next_dt(self, steps: Steps, snap: Snapshot, dt: float) -> float:
+        """The next step: ``time.dt``, or with adaptive steps the largest within the limits of
+        :class:`~activeshell.solver.time_control.TimeControl` (half-edge CFL, tension limit
+        unless the geometry update is linearly implicit, thickness change, 1.5× growth)."""
+        c = self.control
+        if not c.adaptive:
+            return c.dt
+        rate = float(np.abs(steps.thickness.rate(snap) / snap.state.thickness).max())
+        mesh = snap.state.mesh
+        limits = [c.dt, 1.5 * max(dt, c.dt_min),
+                  c.cfl * steps.cell.distortion_time(mesh, snap.result.velocity)]
+        if not c.implicit_geometry:
+            limits.append(c.tension_cfl * snap.result.tension_time)
+        if rate > 0:
+            limits.append(c.max_thickness_change / rate)
+        return max(min(limits), c.dt_min)
+
+
+class SingleStep(StepController):
+    """One first-order step (eq:thickness_discrete and eq:geometry-update)."""
+
+    def advance(self, steps: Steps, snap: Snapshot) -> Advance:
+        t0 = time.perf_counter()
+        following = steps.update(snap)
+        return Advance(snap, following, update_time=time.perf_counter() - t0)
+
+
+class DoublingStep(StepController):
+    """The step against two half steps. The result is the half-step state (``euler``) or the
+    extrapolation of the two (``extrapolated``). With a tolerance, the error estimate is the
+    difference of the two relative to it; above 1 the step is retried with
+    ``Δt · max(0.2, 0.9/√e)`` (the local error of a first-order step is O(Δt²))."""
+
+    def advance(self, steps: Steps, snap: Snapshot) -> Advance:
+        state, c = snap.state, self.control
+        solves: list[Snapshot] = []
+        spent = 0.0
+        rejected = 0
+        while True:
+            dt = snap.dt
+            t0 = time.perf_counter()
+            full = steps.update(snap)
+            spent += time.perf_counter() - t0
+            middle_snap = steps.snapshot(state, 0.5 * dt)
+            t0 = time.perf_counter()
+            middle = steps.update(middle_snap)
+            spent += time.perf_counter() - t0
+            half_snap = steps.snapshot(middle, 0.5 * dt)
+            t0 = time.perf_counter()
+            half = steps.update(half_snap)
+            following = (self.extrapolated(steps, full, half)
+                         if c.scheme is TimeScheme.EXTRAPOLATED else half)
+            spent += time.perf_counter() - t0
+            solves += [middle_snap, half_snap]
+            error = 0.0 if c.tolerance is None else self.doubling_error(full, half)
+            if following is None:  # the extrapolated thickness is not positive
+                if c.tolerance is None:
+                    raise _positivity_error(state, dt)
+                error = max(error, 4.0)
+            if c.tolerance is None or error <= 1.0 or dt <= c.dt_min:
+                break
+            rejected += 1
+            snap = steps.snapshot(state, max(dt * max(0.2, 0.9 / np.sqrt(error)), c.dt_min))
+            solves.append(snap)
+        if following is None:
+            raise _positivity_error(state, dt)
+        next_dt = full.dt
+        if c.tolerance is not None:
+            grow = min(2.0, 0.9 / np.sqrt(error)) if error > 0 else 2.0
+            next_dt = max(min(full.dt, dt * grow), c.dt_min)
+        following = replace(following, step=state.step + 1, time=state.time + dt, dt=next_dt)
+        return Advance(snap, following, tuple(solves), spent, float(error), rejected)
+
+    @staticmethod
+    def extrapolated(steps: Steps, full: State, half: State) -> State | None:
+        """Richardson extrapolation ``2 y_half - y_full`` of the nodes and the thickness.
+
+        Both first-order results have an error expansion ``C Δt + O(Δt²)`` with the same C
+        (the linearly implicit Euler step, exact or approximate Jacobian alike), so the
+        extrapolation is second order. The surface is then dilated about a point of the
+        mirror planes so that it encloses the volume of the half-step surface, which the
+        volume program prescribes exactly (the extrapolation misses it at O(Δt⁴)). None: the
+        extrapolated thickness is not positive somewhere."""
+        thickness = 2.0 * half.thickness - full.thickness
+        if np.any(thickness <= 0):
+            return None
+        nodes = 2.0 * half.mesh.nodes - full.mesh.nodes
+        cell = steps.cell
+        if cell.encloses_volume(half.mesh) and steps.volume_constrained:
+            nodes = cell.dilated_to(half.mesh.with_nodes(nodes), cell.volume(half.mesh))
+        return replace(half, mesh=half.mesh.with_nodes(nodes), thickness=thickness)
+
+    def doubling_error(self, full: State, half: State) -> float:
+        """``max(|x_full - x_half| / L, |T_full - T_half| / T_half) / tolerance``, L the
+        largest extent of the cell."""
+        size = float(np.ptp(half.mesh.nodes, axis=0).max())
+        dx = float(np.abs(full.mesh.nodes - half.mesh.nodes).max()) / size
+        dT = float(np.abs(full.thickness / half.thickness - 1.0).max())
+        return max(dx, dT) / self.control.tolerance
+
+
+def step_controller(control: TimeControl) -> StepController:
+    """The controller of ``control``: step doubling for a tolerance or the extrapolation."""
+    return DoublingStep(control) if control.doubles_steps else SingleStep(control)
+
+
+def _positivity_error(state: State, dt: float) -> ParameterError:
+    return ParameterError(
+        f"time step {dt:g} too large at t = {state.time:g}: the extrapolated thickness is "
+        "not positive (strong compression); reduce time.dt or set time.tolerance")

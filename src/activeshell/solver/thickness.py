@@ -1,0 +1,95 @@
+"""The thickness update of one step (eq:thickness), in the scheme ``time.thickness_scheme``.
+
+Every scheme integrates ``Ṫ = -T a:Δ - T k_d + v_p (1 - H T)`` over the step with the nodal
+a:Δ and H of the step's solve (the nodes move with the material, so this is the material
+derivative); with a thickness diffusion D > 0 a backward-Euler diffusion step
+``(M + ΔtDK) T_{n+1} = M T*`` follows on the surface ``x_n`` (Lie splitting).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from activeshell.enums import ThicknessScheme
+from activeshell.errors import ParameterError
+from activeshell.model.parameters import Material
+from activeshell.solver.cells import CellKind
+from activeshell.solver.record import Snapshot
+
+
+class ThicknessUpdate:
+    """``T_{n+1}`` of a snapshot's step on the moved surface, for one scheme and material."""
+
+    def __init__(self, scheme: ThicknessScheme, material: Material, cell: CellKind) -> None:
+        self.scheme = ThicknessScheme(scheme)
+        self.material = material
+        self.cell = cell
+
+    def rate(self, snap: Snapshot) -> np.ndarray:
+        """``Ṫ = -T a:Δ - T k_d + v_p (1 - H T)`` at the nodes (eq:thickness)."""
+        T = snap.state.thickness
+        m = self.material
+        return (-T * snap.divergence - T * m.depolymerization
+                + m.polymerization * (1.0 - snap.mean_curvature * T))
+
+    def __call__(self, snap: Snapshot, moved_nodes: np.ndarray) -> np.ndarray:
+        """The local update of the scheme, then the optional diffusion step."""
+        if self.scheme is ThicknessScheme.CONSERVATIVE:
+            thickness = self.conservative(snap, moved_nodes)
+        else:
+            thickness = self.local(snap)
+        diffusivity = self.material.thickness_diffusion
+        if diffusivity > 0 and snap.dt > 0:
+            mesh = snap.state.mesh
+            thickness = self.cell.diffuse(mesh, snap.result.geometry, thickness,
+                                          snap.dt * diffusivity)
+        return thickness
+
+    def local(self, snap: Snapshot) -> np.ndarray:
+        """``T*`` from ``Ṫ = -λ T + v_p``, ``λ = a:Δ_{n+1} + k_d + v_p H_n``.
+
+        ``semi_implicit`` is eq:thickness_discrete, ``T_{n+1} = (T_n + Δt v_p)/(1 + Δt λ)``;
+        ``exponential`` integrates the same linear equation exactly over the step,
+        ``T_{n+1} = T_n e^{-λΔt} + v_p Δt φ(-λΔt)`` with ``φ(z) = (e^z - 1)/z`` — same data,
+        a smaller first-order error, and positive for any Δt.
+        """
+        state, dt, m = snap.state, snap.dt, self.material
+        lam = snap.divergence + m.depolymerization + m.polymerization * snap.mean_curvature
+        if self.scheme is ThicknessScheme.EXPONENTIAL:
+            z = -lam * dt
+            small = np.abs(z) < 1e-8
+            phi = np.where(small, 1.0 + 0.5 * z, np.expm1(z) / np.where(small, 1.0, z))
+            return state.thickness * np.exp(z) + dt * m.polymerization * phi
+        denom = 1.0 + dt * lam
+        if np.any(denom <= 0):
+            raise ParameterError(
+                f"time step {dt:g} too large at t = {state.time:g}: the semi-implicit thickness "
+                "update loses positivity (strong compression); reduce time.dt, use adaptive "
+                "steps or time.thickness_scheme = 'exponential'")
+        return (state.thickness + dt * m.polymerization) / denom
+
+    def conservative(self, snap: Snapshot, moved_nodes: np.ndarray) -> np.ndarray:
+        """``T_{n+1}`` from the cortex per material area, ``Θ = T J`` (J = dA/dA_n):
+
+        ``Θ' = -μ Θ + v_p J(t)``, ``μ = k_d + v_p H_n``, is eq:thickness without its
+        divergence term, because ``J' = J a:Δ`` exactly. J comes from the two surfaces
+        (the cell's nodal area ratio), taken linear over the step, and the linear equation is
+        integrated exactly:
+        ``Θ_{n+1} = T_n e^{-μΔt} + v_p Δt (φ1(-μΔt) + (J_{n+1} - 1) φ2(-μΔt))``.
+        The stretching of the surface is thus carried to round-off at any Δt; what remains is
+        the first-order error of holding H at H_n over the step."""
+        state, dt, m = snap.state, snap.dt, self.material
+        J = self.cell.area_ratio(state.mesh, moved_nodes)
+        z = -(m.depolymerization + m.polymerization * snap.mean_curvature) * dt
+        phi1, phi2 = _phi(z)
+        theta = state.thickness * np.exp(z) + m.polymerization * dt * (phi1 + (J - 1.0) * phi2)
+        return theta / J
+
+
+def _phi(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``φ1(z) = (e^z - 1)/z`` and ``φ2(z) = (e^z - 1 - z)/z²``, by series where z is small."""
+    small = np.abs(z) < 1e-3
+    safe = np.where(small, 1.0, z)
+    phi1 = np.where(small, 1.0 + z / 2 + z * z / 6, np.expm1(safe) / safe)
+    phi2 = np.where(small, 0.5 + z / 6 + z * z / 24, (np.expm1(safe) - safe) / (safe * safe))
+    return phi1, phi2
