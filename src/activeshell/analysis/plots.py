@@ -63,6 +63,28 @@ def panels_for(run_dir: Path, data: dict[str, np.ndarray]) -> list[tuple]:
             if all(k in data for k in p[0])]
 
 
+def _draw_panel(ax, t: np.ndarray, data: dict, keys, label: str, legend) -> None:
+    """One panel: the columns ``keys`` against time; a conserved quantity is drawn as a flat
+    line at its value (no 1e-12 offset axis)."""
+    from matplotlib.ticker import ScalarFormatter
+
+    for i, key in enumerate(keys):
+        ax.plot(t, data[key], label=legend[i] if legend else None)
+    values = np.concatenate([data[k] for k in keys])
+    span = float(np.ptp(values))
+    if span <= 1e-9 * max(float(np.abs(values).max()), 1e-300):
+        centre = float(values.mean())
+        pad = 0.05 * abs(centre) if centre else 1.0
+        ax.set_ylim(centre - pad, centre + pad)
+    formatter = ScalarFormatter(useOffset=False)
+    formatter.set_powerlimits((-3, 4))
+    ax.yaxis.set_major_formatter(formatter)
+    ax.set_ylabel(label)
+    if legend:
+        ax.legend()
+    ax.grid(alpha=0.3)
+
+
 def plot_run(run_dir: str | Path, out: str | Path | None = None,
              fmt: FigureFormat | str = FigureFormat.PNG) -> Path:
     """Draw the standard panels of a run (default ``RUN_DIR/timeseries.<fmt>``; png, pdf or
@@ -70,7 +92,6 @@ def plot_run(run_dir: str | Path, out: str | Path | None = None,
     drawn flat with a readable axis."""
     import matplotlib
     from matplotlib.figure import Figure
-    from matplotlib.ticker import ScalarFormatter
 
     try:
         fmt = FigureFormat(fmt)
@@ -90,22 +111,7 @@ def plot_run(run_dir: str | Path, out: str | Path | None = None,
         fig = Figure(figsize=(11, 3.0 * nrows))
         axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False)
         for ax, (keys, label, legend) in zip(axes.ravel(), panels, strict=False):
-            for i, key in enumerate(keys):
-                ax.plot(t, data[key], label=legend[i] if legend else None)
-            values = np.concatenate([data[k] for k in keys])
-            span = float(np.ptp(values))
-            if span <= 1e-9 * max(float(np.abs(values).max()), 1e-300):
-                # a conserved quantity: a flat line at its value, no 1e-12 offset axis
-                centre = float(values.mean())
-                pad = 0.05 * abs(centre) if centre else 1.0
-                ax.set_ylim(centre - pad, centre + pad)
-            formatter = ScalarFormatter(useOffset=False)
-            formatter.set_powerlimits((-3, 4))
-            ax.yaxis.set_major_formatter(formatter)
-            ax.set_ylabel(label)
-            if legend:
-                ax.legend()
-            ax.grid(alpha=0.3)
+            _draw_panel(ax, t, data, keys, label, legend)
         for ax in axes.ravel()[len(panels):]:
             ax.set_visible(False)
         for ax in axes.ravel()[-ncols:]:

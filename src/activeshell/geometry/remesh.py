@@ -107,9 +107,14 @@ def remesh(mesh: SurfaceMesh, fields: dict[str, np.ndarray], hausd: float, hsiz:
             corners = _snap_boundary(corners, tri, mesh)
             if abs(corners.shape[0] / count - 1) < 0.05:   # the cap is met: nothing to add
                 break
-    new_corners, new_tri = corners, tri.astype(np.int64)
-    candidate = from_linear(new_corners, new_tri, mesh.symmetry_planes, closed=True)
+    candidate = from_linear(corners, tri.astype(np.int64), mesh.symmetry_planes, closed=True)
+    return _transfer(mesh, candidate, fields, conserve)
 
+
+def _transfer(mesh: SurfaceMesh, candidate: SurfaceMesh, fields: dict[str, np.ndarray],
+              conserve: tuple[str, ...]) -> RemeshResult:
+    """The new mesh on the old curved surface, its enclosed volume restored, and the fields
+    carried over (the ``conserve`` ones rescaled to keep their integral)."""
     # every new node onto the old curved surface, then back onto its mirror plane
     loc = locate(mesh, candidate.nodes)
     nodes = _snap(evaluate_p2(mesh, loc, mesh.nodes), mesh)
