@@ -128,6 +128,11 @@ class AxisymmetricSolver:
         """A whole cell without its translation along the axis (a mirrored one has none)."""
         return d.layout.without_translation(x, d.geo)
 
+    @staticmethod
+    def apply(A: np.ndarray, x_loc: np.ndarray) -> np.ndarray:
+        """``A x`` per element, by einsum."""
+        return np.einsum("e...i,ei->e...", A, x_loc)
+
     def fields(self, d: _MeridianDiscretisation, x: np.ndarray
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``U (n_nodes, 2)`` as ``(u_r, u_z)``, ``ω = θ p (n_vertices, 2)``, ``θ

@@ -161,6 +161,11 @@ class Kind(Protocol):
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(velocity, director_rate, theta)`` read off ``x``."""
 
+    def apply(self, A: np.ndarray, x_loc: np.ndarray) -> np.ndarray:
+        """Element arrays ``A (ne, ..., i)`` applied to the element dofs ``x_loc (ne, i)``:
+        ``K_e x`` and the strain rates ``B x`` (each kind keeps its own summation order, so
+        that its results do not move in the last bit)."""
+
 
 def solve_saddle(kind: Kind, surface: Any, thickness: Nodal, activity: Activity,
                  volume_rate: float | None = 0.0,
@@ -257,10 +262,10 @@ def pressure_for_volume(d: Discretisation, x_f: np.ndarray, x_g: np.ndarray, g: 
         target, dt)
 
 
-def relative_residual(d: Discretisation, system: System, x_loc: np.ndarray,
+def relative_residual(d: Discretisation, kind: Kind, system: System, x_loc: np.ndarray,
                       pressure: float) -> float:
     """``|K x - P g + f| / max(|f|, |P g|)`` over the dofs the constraints do not replace."""
-    r_e = np.matmul(system.K_e, x_loc[..., None])[..., 0] - pressure * system.g_e
+    r_e = kind.apply(system.K_e, x_loc) - pressure * system.g_e
     if system.f_e is not None:
         r_e += system.f_e
     residual_vec = assemble_vector(d.l2g, r_e, d.n_dofs)
@@ -274,8 +279,8 @@ def diagnose(d: Discretisation, kind: Kind, system: System, x: np.ndarray, press
     """Residual of the discrete balance, strain rates, dissipation and power terms (the
     pressure's power ``P ∫U·n dA`` among them), curvature and the tension time scale."""
     x_loc = x[d.l2g]
-    residual = relative_residual(d, system, x_loc, pressure)
-    E = np.matmul(d.B, x_loc[:, None, :, None])[..., 0]   # (ne, nq, 8)
+    residual = relative_residual(d, kind, system, x_loc, pressure)
+    E = kind.apply(d.B, x_loc)   # (ne, nq, 8)
     totals, densities = dissipation_and_power(E, system.pm, d.geo)
     flux = float(system.g @ x)
     totals["P_pressure"] = pressure * flux

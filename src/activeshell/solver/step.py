@@ -205,6 +205,12 @@ class ShellSolver:
         """``x`` itself: the rigid modes are projected out of ``x_f`` and ``x_g`` already."""
         return x
 
+    @staticmethod
+    def apply(A: np.ndarray, x_loc: np.ndarray) -> np.ndarray:
+        """``A x`` per element, by batched matrix products."""
+        lead = (slice(None),) + (None,) * (A.ndim - 3)
+        return np.matmul(A, x_loc[lead + (slice(None), None)])[..., 0]
+
     def fields(self, d: _Surface, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``U (n_nodes, 3)``, ``ω (n_edges, 3)`` at the edge nodes, ``θ (n_edges, 2)``."""
         U, theta = d.topo.layout.split(x)
