@@ -114,6 +114,7 @@ class MaterialConfig(_Section):
     depolymerization: float = _same(Material, "depolymerization")
     polymerization: float = _same(Material, "polymerization")
     thickness_diffusion: float = _same(Material, "thickness_diffusion")
+    bending_rigidity: float = _same(Material, "bending_rigidity")
     initial_thickness: float | str | None = Field(
         None, description="number, formula in x, y, z, or None for the steady thickness")
 

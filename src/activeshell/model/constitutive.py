@@ -146,3 +146,21 @@ def turnover_moment(mu, T, k_d, v_p, b, H) -> np.ndarray:
 def active_moment(T, zeta, b, H) -> np.ndarray:
     """M ∋ T³/12 ζ D_b:Q (eq:M_composite)."""
     return (T**3 / 12.0 * zeta)[..., None, None] * Db_contract_Q(b, H)
+
+
+# --- elastic bending (Helfrich, zero spontaneous curvature; not in the paper) ----------------
+
+def elastic_bending_energy_density(k_b: float, H: np.ndarray) -> np.ndarray:
+    """``W = k_b/2 (2H)²`` per unit area: the energy ``E = ∫ W dA`` (docs/model.md §8)."""
+    return 0.5 * k_b * (2.0 * H) ** 2
+
+
+def elastic_bending_tension(k_b: float, b: np.ndarray, H: np.ndarray) -> np.ndarray:
+    """N ∋ k_b [(2H)²/2 a - 2(2H) b] = 2 ∂W/∂a_αβ + W a^αβ (docs/model.md §8)."""
+    two_h = (2.0 * H)[..., None, None]
+    return k_b * (0.5 * two_h**2 * I2 - 2.0 * two_h * b)
+
+
+def elastic_bending_moment(k_b: float, H: np.ndarray) -> np.ndarray:
+    """M ∋ k_b (2H) a = ∂W/∂b_αβ (docs/model.md §8)."""
+    return (k_b * 2.0 * H)[..., None, None] * I2

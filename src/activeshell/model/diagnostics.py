@@ -12,6 +12,11 @@ the real velocity as test function the force balance gives
 with w = 2 under the rayleighian and 1 under virtual power (docs/model.md §3.5). The paper's
 P_t and P_c ("Cell division") are -½ of ``P_turnover_tension`` and ``P_contractility``; their
 ratio, the turnover share, is the same.
+
+The elastic bending resultants (``Material.bending_rigidity`` k_b > 0) are terms of the sum like
+the active ones: their group ``P_bending_elastic = -∫ (N_el:Δ + M_el:Ω) = -dE/dt``, the rate at
+which the energy ``E = ∫ k_b/2 (2H)² dA`` is released into the flow (docs/model.md §8), so the
+balance reads ``w ΣD + dE/dt = Σ_active P_term + P V̇``.
 """
 
 from __future__ import annotations

@@ -8,7 +8,10 @@ balances of :class:`~activeshell.model.parameters.Terms` assemble
   σ_act·E) dA``, element matrix ``∫ Bᵀ (D + Dᵀ) B`` — the passive stresses count twice;
 * ``virtual_power`` (eq:weak_form): ``∫ σ·δE dA``, element matrix ``∫ Bᵀ D B`` — once;
 
-and in both the element load ``∫ Bᵀ σ_act`` (docs/model.md §2).
+and in both the element load ``∫ Bᵀ σ_act`` (docs/model.md §2). The elastic bending resultants
+of ``Material.bending_rigidity`` (docs/model.md §8) are loads of the same kind: explicit in the
+geometry and independent of the velocity, they sit in :data:`ACTIVE_TERMS` beside the active
+ones and enter both balances once.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ class PointFields(NamedTuple):
     mu: float
     kd: float
     vp: float
+    kb: float
     T: np.ndarray
     zeta: np.ndarray
     b: np.ndarray
@@ -45,14 +49,18 @@ class PointFields(NamedTuple):
 
 @dataclass(frozen=True)
 class ActiveTerm:
-    """An active or turnover term of the composite laws: the resultant it enters, its formula
-    (for people), the power group its power is summed into (None: reported alone) and its
-    resultant at the points (a symmetric 2×2 tensor per point)."""
+    """An active or turnover term of the composite laws (or a load like them: the elastic
+    bending resultants): the resultant it enters, its formula (for people), the power group its
+    power is summed into (None: reported alone), its resultant at the points (a symmetric 2×2
+    tensor per point) and ``coefficient``, the :class:`Material` field it is proportional to
+    (None: none). A term whose coefficient is 0 is left out (not evaluated, no power
+    reported), so that it changes nothing, bit for bit, until it is given a value."""
 
     resultant: Resultant
     formula: str
     group: str | None
     law: Callable[[PointFields], np.ndarray]
+    coefficient: str | None = None
 
 
 #: the active terms, by the name of their switch in :class:`Terms` (and of their power
@@ -75,6 +83,13 @@ ACTIVE_TERMS = {
     "active_moment": ActiveTerm(
         Resultant.M, "T³/12 ζ D_b:Q", "active_bending",
         lambda p: law.active_moment(p.T, p.zeta, p.b, p.H)),
+    # the variation of E = ∫ k_b/2 (2H)² dA (docs/model.md §8): P_bending_elastic = -dE/dt
+    "bending_elastic_tension": ActiveTerm(
+        Resultant.N, "k_b [(2H)²/2 a - 2(2H) b]", "bending_elastic",
+        lambda p: law.elastic_bending_tension(p.kb, p.b, p.H), "bending_rigidity"),
+    "bending_elastic_moment": ActiveTerm(
+        Resultant.M, "k_b (2H) a", "bending_elastic",
+        lambda p: law.elastic_bending_moment(p.kb, p.H), "bending_rigidity"),
 }
 #: sums of active terms reported beside them (``P_<group>``): group -> its terms, from the
 #: ``group`` of each term
@@ -90,7 +105,8 @@ class PointModel:
     ``D (ne, nq, 8, 8)`` the passive modulus of the laws (``σ_passive = D E``; with the paper's
     coupling its cross block sits above the diagonal only); ``stiffness (ne, nq, 8, 8)`` the
     modulus the element matrices use (``D + Dᵀ`` under the rayleighian, ``D`` otherwise);
-    ``active (name -> (ne, nq, 8))`` the active and turnover resultants.
+    ``active (name -> (ne, nq, 8))`` the active and turnover resultants (and the elastic
+    bending ones when ``k_b > 0``).
     """
 
     D: np.ndarray
@@ -132,10 +148,11 @@ def point_model(T: np.ndarray, zeta: np.ndarray, curvature: np.ndarray, material
         D[..., 6, 6] = D[..., 7, 7] = material.shear_penalty * mu * T
     stiffness = D + np.swapaxes(D, -1, -2) if terms.rayleighian else D
 
-    fields = PointFields(mu, kd, vp, T, zeta, b, H, G, forms)
+    fields = PointFields(mu, kd, vp, material.bending_rigidity, T, zeta, b, H, G, forms)
     active = {}
     for name, term in ACTIVE_TERMS.items():
-        if not getattr(terms, name):
+        if not getattr(terms, name) or (term.coefficient is not None
+                                        and getattr(material, term.coefficient) == 0):
             continue
         sigma = np.zeros(shape + (8,))
         sigma[..., term.resultant.block] = sym_to_mandel(term.law(fields))

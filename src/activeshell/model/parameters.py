@@ -18,6 +18,12 @@ class Material(Settings):
     ``thickness_diffusion`` D is an optional surface diffusion ``D ∇²T`` added to
     eq:thickness (not in the paper; 0 by default). It gives the thickness instability of a
     contractile band (ζ > 4μk_d) a finite width ~ sqrt(D/σ); see docs/model.md §7.
+
+    ``bending_rigidity`` k_b is an optional elastic bending energy ``E = ∫ k_b/2 (2H)² dA`` of
+    the cortex and its membrane (Helfrich with zero spontaneous curvature; not in the paper, 0 by
+    default). Its resultants are loads on the current surface like the active ones
+    (docs/model.md §8). Its bending length ``sqrt(k_b/(ζT))`` should stay well below the cell
+    radius for it to act as a local regularisation; that is left to the caller.
     """
 
     viscosity: float = Field(1.0, gt=0, description="μ, cortex shear viscosity")
@@ -28,6 +34,11 @@ class Material(Settings):
     thickness_diffusion: float = Field(
         0.0, ge=0, description="D, surface diffusion of the thickness (not in the paper; "
         "gives the band's thickness instability a width ~ sqrt(D/σ), docs/model.md §7.2)")
+    bending_rigidity: float = Field(
+        0.0, ge=0, description="k_b, elastic (Helfrich) bending rigidity of the cortex-membrane "
+        "composite, E = ∫ k_b/2 (2H)² dA, zero spontaneous curvature (not in the paper; "
+        "regularises the cytokinetic neck on the bending length sqrt(k_b/σ), σ ~ ζT; "
+        "docs/model.md §8)")
 
     def steady_thickness(self, radius: float) -> float:
         """Steady thickness on a sphere with no flow, ``T0 = R v_p / (k_d R - v_p)`` (eq:ode_T)."""
@@ -77,6 +88,8 @@ class Terms(Settings):
     active_curvature_tension: bool = True    # T³/12 ζ D_s:Q           in N
     turnover_moment: bool = True       # μ T³/12 (6H a + 4b)(k_d - v_p/T) in M
     active_moment: bool = True         # T³/12 ζ D_b:Q                 in M
+    bending_elastic_tension: bool = True  # k_b [(2H)²/2 a - 2(2H) b]  in N (k_b > 0 only)
+    bending_elastic_moment: bool = True   # k_b (2H) a                  in M (k_b > 0 only)
     formulation: Formulation = Field(
         Formulation.RAYLEIGHIAN, description="force balance: minimise the Rayleighian (the "
         "paper's summary and its figures) or the virtual-power weak form eq:weak_form; "

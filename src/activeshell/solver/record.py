@@ -57,11 +57,14 @@ class StepRow:
     P_turnover: float
     P_contractility: float
     P_active_bending: float
+    P_bending_elastic: float  # -dE/dt of the elastic bending energy (Material.bending_rigidity)
     P_turnover_tension: float
     P_turnover_curvature_tension: float
     P_turnover_moment: float
     P_active_curvature_tension: float
     P_active_moment: float
+    P_bending_elastic_tension: float
+    P_bending_elastic_moment: float
     P_pressure: float
     bending_dissipation_share: float
     active_bending_share: float
