@@ -20,10 +20,17 @@ def _u_n(t):
     return 0.442 * 5 * np.exp(-5 * (t - 2)) / (1 + np.exp(-5 * (t - 2))) ** 2
 
 
-def _hypo(overrides):
+#: the hypo-osmotic shock on each kind of cell: the eighth sphere at h = 0.1, and the mirrored
+#: meridian at h = 0.05 (the expansion is uniform, so both are spheres at every step and the
+#: error against eq:ode_T is the time error of the step; the meridian costs 25× less)
+CELLS = {"eighth_sphere": ['geometry.shape="eighth_sphere"', "geometry.h=0.1"],
+         "axisymmetric": ['geometry.shape="axisymmetric"', "geometry.mirror=true",
+                          "geometry.h=0.05"]}
+
+
+def _hypo(overrides, cell="eighth_sphere"):
     sim = Simulation(load_config("examples/hypo_osmotic.toml",
-                                 ['geometry.shape="eighth_sphere"', "geometry.h=0.1",
-                                  "output.progress=false", *overrides]))
+                                 [*CELLS[cell], "output.progress=false", *overrides]))
     rows = sim.run(None, progress=False).rows
     t = np.array([r["time"] for r in rows])
     V = np.array([r["volume"] for r in rows])
@@ -36,11 +43,17 @@ def _hypo(overrides):
     return rows, t, V, T, R, ode
 
 
+#: the long 3D runs (250 steps each) are slow: the meridian asserts the same in the default suite
+CELL_DT_SCHEME = [pytest.param("eighth_sphere", 0.02, "semi_implicit", marks=pytest.mark.slow),
+                  ("eighth_sphere", 0.05, "exponential"),
+                  ("axisymmetric", 0.02, "semi_implicit"), ("axisymmetric", 0.05, "exponential")]
+
+
 @pytest.mark.parametrize("formulation,update", [("rayleighian", "explicit"),
                                                 ("virtual_power", "explicit"),
                                                 ("rayleighian", "linearly_implicit")])
-@pytest.mark.parametrize("dt,scheme", [(0.02, "semi_implicit"), (0.05, "exponential")])
-def test_hypo_osmotic_shock_follows_the_thickness_ode(dt, scheme, formulation, update):
+@pytest.mark.parametrize("cell,dt,scheme", CELL_DT_SCHEME)
+def test_hypo_osmotic_shock_follows_the_thickness_ode(cell, dt, scheme, formulation, update):
     # The error is the time discretisation of the thickness update: the same scheme applied to
     # the scalar ODE predicts 0.22 % (semi-implicit, dt = 0.02) and 0.16 % (exponential,
     # dt = 0.05); with the paper's semi-implicit scheme at the example's dt = 0.05 it is 0.55 %.
@@ -49,7 +62,7 @@ def test_hypo_osmotic_shock_follows_the_thickness_ode(dt, scheme, formulation, u
     # uniform expansion, not its velocity)
     rows, t, V, T, R, ode = _hypo([f"time.dt={dt}", f'time.thickness_scheme="{scheme}"',
                                    f'model.formulation="{formulation}"',
-                                   f'time.geometry_update="{update}"'])
+                                   f'time.geometry_update="{update}"'], cell)
     err_T = np.abs(T / ode.sol(t)[0] - 1).max()
     err_V = np.abs(V / (4 / 3 * np.pi * R(t) ** 3) - 1).max()
     spread = max(r["radius_spread"] for r in rows)
@@ -60,36 +73,46 @@ def test_hypo_osmotic_shock_follows_the_thickness_ode(dt, scheme, formulation, u
     assert V[-1] / V[0] == pytest.approx((1.442) ** 3, rel=2e-3)  # the cell swells 3×
 
 
-def test_conservative_thickness_update_is_within_the_hypo_target():
-    # T dA is carried with the surface exactly (J from the two P2 surfaces), so only the
-    # polymerisation term's H is held at H_n over a step. Measured max errors against eq:ode_T
-    # at h = 0.1: 1.66e-3, 4.77e-4, 1.51e-4, 5.4e-5 for dt = 0.1, 0.05, 0.025, 0.0125 (observed
-    # order 1.8, 1.7, 1.5: better than first order, not second). The 0.05 % target at the
-    # example's dt = 0.05 holds; the exponential scheme gives 0.16 % there
+@pytest.mark.parametrize("cell", CELLS)
+def test_conservative_thickness_update_is_within_the_hypo_target(cell):
+    # T dA is carried with the surface exactly (J from the two surfaces of each kind of cell),
+    # so only the polymerisation term's H is held at H_n over a step. Measured max errors
+    # against eq:ode_T on the eighth sphere at h = 0.1: 1.66e-3, 4.77e-4, 1.51e-4, 5.4e-5 for
+    # dt = 0.1, 0.05, 0.025, 0.0125 (observed order 1.8, 1.7, 1.5: better than first order,
+    # not second); on the meridian 4.73e-4 and 1.47e-4 at dt = 0.05 and 0.025. The 0.05 %
+    # target at the example's dt = 0.05 holds (the exponential scheme gives 0.16 % there),
+    # and halving dt divides the error by more than 2.5 (the 3D run halves from dt = 0.1)
     errors = []
-    for dt in (0.05, 0.025):
-        rows, t, V, T, R, ode = _hypo([f"time.dt={dt}", 'time.thickness_scheme="conservative"'])
+    for dt in (0.1, 0.05) if cell == "eighth_sphere" else (0.05, 0.025):
+        rows, t, V, T, R, ode = _hypo([f"time.dt={dt}", 'time.thickness_scheme="conservative"'],
+                                      cell)
         errors.append(np.abs(T / ode.sol(t)[0] - 1).max())
-    assert errors[0] < 5e-4, f"thickness error {errors[0]:.2e}"
+    at_example_dt = errors[1] if cell == "eighth_sphere" else errors[0]
+    assert at_example_dt < 5e-4, f"thickness error {at_example_dt:.2e} at dt = 0.05"
     assert errors[1] < 0.4 * errors[0], f"errors {errors}: no better than first order"
 
 
+@pytest.mark.parametrize("cell", [pytest.param("eighth_sphere", marks=pytest.mark.slow),
+                                  "axisymmetric"])
 @pytest.mark.parametrize("formulation,update", [("rayleighian", "linearly_implicit"),
                                                 ("virtual_power", "explicit")])
-def test_extrapolated_scheme_is_second_order_on_the_hypo_osmotic_shock(formulation, update):
+def test_extrapolated_scheme_is_second_order_on_the_hypo_osmotic_shock(formulation, update,
+                                                                        cell):
     # time.scheme = "extrapolated": 2 × (two half steps) − (one step). The volume program fixes
     # the sphere's radius exactly, so the error against eq:ode_T is the time error of the
-    # coupled thickness update alone. Measured to t = 5 (exponential thickness, h = 0.1):
-    # 1.42e-4 and 3.52e-5 at dt = 0.05 and 0.025, order 2.01 (the first-order scheme: 1.6e-3
-    # at dt = 0.05). To t = 3, which holds the largest error, the target of 0.05 % at the
-    # example's dt = 0.05 and an observed order within 0.3 of 2 are asserted
+    # coupled thickness update alone. Measured to t = 5 (exponential thickness, eighth sphere
+    # at h = 0.1): 1.42e-4 and 3.52e-5 at dt = 0.05 and 0.025, order 2.01 (the first-order
+    # scheme: 1.6e-3 at dt = 0.05); on the meridian to t = 3: 1.46e-4 and 3.88e-5, order 1.91.
+    # To t = 3, which holds the largest error, the target of 0.05 % at the example's
+    # dt = 0.05 and an observed order within 0.3 of 2 are asserted (the 3D runs, 540 solves,
+    # are slow; the stepper's extrapolation is the same code on both kinds of cell)
     errors = []
     for dt in (0.05, 0.025):
         rows, t, V, T, R, ode = _hypo([f"time.dt={dt}", "time.t_end=3.0",
                                        'time.scheme="extrapolated"',
                                        'time.thickness_scheme="exponential"',
                                        f'model.formulation="{formulation}"',
-                                       f'time.geometry_update="{update}"'])
+                                       f'time.geometry_update="{update}"'], cell)
         errors.append(np.abs(T / ode.sol(t)[0] - 1).max())
         err_V = np.abs(V / (4 / 3 * np.pi * R(t) ** 3) - 1).max()
         assert err_V < 1e-6, f"volume error {err_V:.2e}"

@@ -63,6 +63,9 @@ class ActiveTerm:
     coefficient: str | None = None
 
 
+#: the power group of the elastic bending energy (not an input of active or turnover power)
+ELASTIC_GROUP = "bending_elastic"
+
 #: the active terms, by the name of their switch in :class:`Terms` (and of their power
 #: ``P_<name>``), in the order their resultants are summed
 ACTIVE_TERMS = {
@@ -85,10 +88,10 @@ ACTIVE_TERMS = {
         lambda p: law.active_moment(p.T, p.zeta, p.b, p.H)),
     # the variation of E = ∫ k_b/2 (2H)² dA (docs/model.md §8): P_bending_elastic = -dE/dt
     "bending_elastic_tension": ActiveTerm(
-        Resultant.N, "k_b [(2H)²/2 a - 2(2H) b]", "bending_elastic",
+        Resultant.N, "k_b [(2H)²/2 a - 2(2H) b]", ELASTIC_GROUP,
         lambda p: law.elastic_bending_tension(p.kb, p.b, p.H), "bending_rigidity"),
     "bending_elastic_moment": ActiveTerm(
-        Resultant.M, "k_b (2H) a", "bending_elastic",
+        Resultant.M, "k_b (2H) a", ELASTIC_GROUP,
         lambda p: law.elastic_bending_moment(p.kb, p.H), "bending_rigidity"),
 }
 #: sums of active terms reported beside them (``P_<group>``): group -> its terms, from the

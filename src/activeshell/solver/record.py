@@ -13,7 +13,7 @@ import numpy as np
 
 from activeshell.enums import StopReason
 from activeshell.model.diagnostics import group_powers
-from activeshell.model.operator import ACTIVE_TERMS
+from activeshell.model.operator import ACTIVE_TERMS, ELASTIC_GROUP
 from activeshell.solver.cells import CellKind
 from activeshell.solver.state import State
 from activeshell.solver.step import StepResult
@@ -136,8 +136,9 @@ def measure(snap: Snapshot, cell: CellKind, furrow_plane, wall_time: float) -> S
         D_stretch=t["D_stretch"], D_bend=t["D_bend"], D_cross=t["D_cross"],
         D_shear=t["D_shear"], P_pressure=t["P_pressure"], **powers,
         bending_dissipation_share=_share(t["D_bend"], t["D_stretch"] + t["D_bend"]),
-        active_bending_share=_share(powers["P_active_bending"],
-                                    sum(t.get("P_" + name, 0.0) for name in ACTIVE_TERMS)),
+        active_bending_share=_share(powers["P_active_bending"], sum(
+            t.get("P_" + name, 0.0) for name, term in ACTIVE_TERMS.items()
+            if term.group != ELASTIC_GROUP)),
         max_speed=float(np.linalg.norm(res.velocity, axis=1).max()),
         radius_mean=float(radii.mean()),
         radius_spread=float((radii.max() - radii.min()) / radii.mean()),
