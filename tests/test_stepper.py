@@ -100,11 +100,11 @@ def test_the_active_terms_are_declared_once():
 
 def test_a_stop_reason_names_its_run_status_and_sweep_outcome():
     assert StopReason.T_END.status is RunStatus.COMPLETED
-    assert StopReason.FURROW_CLOSED.status is RunStatus.COMPLETED
+    assert StopReason.FURROW_CLOSED.status is RunStatus.DIVIDED
     assert StopReason.THIN_SHELL_LIMIT.status is RunStatus.LEFT_THIN_SHELL_REGIME
     assert [r.outcome for r in StopReason] == [Outcome.OPEN_AT_T_END, Outcome.DIVIDED,
                                                 Outcome.THIN_SHELL_LIMIT]
-    assert {s for s in RunStatus if s.finished} == {RunStatus.COMPLETED,
+    assert {s for s in RunStatus if s.finished} == {RunStatus.COMPLETED, RunStatus.DIVIDED,
                                                     RunStatus.LEFT_THIN_SHELL_REGIME}
 
 
@@ -142,3 +142,17 @@ def test_a_run_directory_written_before_the_activity_union_still_loads(tmp_path)
     assert cfg.activity == make_activity("uniform", basal=1.0)
     assert cfg.output.furrow_center == (0.1, 0.0, 0.0)
     assert cfg.output.furrow_axis == (0.0, 0.0, 1.0)
+
+
+def test_a_division_criterion_at_or_above_the_initial_furrow_is_refused():
+    # the unit sphere's furrow radius is 1 at t = 0: a criterion of 1.2 would end the run at
+    # once, so it is refused before anything runs
+    from activeshell.errors import ParameterError
+    from activeshell.io.config import load_config
+    from activeshell.simulation import Simulation
+
+    sim = Simulation(load_config("examples/cytokinesis_axisymmetric.toml",
+                                 ["stop.furrow_radius_below=1.2", "geometry.h=0.05"]))
+    with pytest.raises(ParameterError, match=r"furrow_radius_below = 1.2 is not below the "
+                                             r"initial furrow radius 1\b"):
+        sim.initial_state()

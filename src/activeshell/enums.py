@@ -154,9 +154,9 @@ class StopReason(StrEnum):
     @property
     def status(self) -> RunStatus:
         """The run-directory status a run ending this way gets."""
-        if self is StopReason.THIN_SHELL_LIMIT:
-            return RunStatus.LEFT_THIN_SHELL_REGIME
-        return RunStatus.COMPLETED
+        return {StopReason.T_END: RunStatus.COMPLETED,
+                StopReason.FURROW_CLOSED: RunStatus.DIVIDED,
+                StopReason.THIN_SHELL_LIMIT: RunStatus.LEFT_THIN_SHELL_REGIME}[self]
 
     @property
     def outcome(self) -> Outcome:
@@ -169,7 +169,8 @@ class StopReason(StrEnum):
     def description(self) -> str:
         """A few words for the command line."""
         return {StopReason.T_END: "reached t_end",
-                StopReason.FURROW_CLOSED: "furrow closed",
+                StopReason.FURROW_CLOSED: "divided: the furrow radius fell below "
+                "stop.furrow_radius_below",
                 StopReason.THIN_SHELL_LIMIT: "stopped: T·κ exceeded "
                 "stop.thickness_curvature_above, the cortex is thicker than the shell theory "
                 "allows"}[self]
@@ -179,7 +180,8 @@ class RunStatus(StrEnum):
     """The ``status`` of a run directory's manifest."""
 
     RUNNING = "running"
-    COMPLETED = "completed"
+    COMPLETED = "completed"                 # reached t_end
+    DIVIDED = "divided"                     # the furrow radius fell below stop.furrow_radius_below
     LEFT_THIN_SHELL_REGIME = "left_thin_shell_regime"
     INTERRUPTED = "interrupted"
     FAILED = "failed"
@@ -187,7 +189,7 @@ class RunStatus(StrEnum):
     @property
     def finished(self) -> bool:
         """A finished run has nothing left to resume."""
-        return self in (RunStatus.COMPLETED, RunStatus.LEFT_THIN_SHELL_REGIME)
+        return self in (RunStatus.COMPLETED, RunStatus.DIVIDED, RunStatus.LEFT_THIN_SHELL_REGIME)
 
 
 class Outcome(StrEnum):

@@ -117,6 +117,12 @@ class Simulation:
         """The state at t = 0."""
         mesh = self._initial_mesh or self.cell.initial_mesh(self.config.geometry)
         thickness = initial_thickness(self.config, self.material, self.cell, mesh)
+        limit = self.config.stop.furrow_radius_below
+        if limit is not None:
+            r0 = self.cell.furrow(mesh, thickness, *self.stepper.furrow_plane).furrow_radius
+            if np.isfinite(r0) and limit >= r0:
+                raise ParameterError(f"stop.furrow_radius_below = {limit:g} is not below the "
+                                     f"initial furrow radius {r0:.4g}: the run would end at once")
         return State(0, 0.0, mesh, thickness, self.control.dt)
 
     def run(self, out: str | Path | None = None, callbacks: tuple[Callback, ...] = (),

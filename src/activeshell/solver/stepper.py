@@ -46,8 +46,10 @@ from activeshell.solver.volume import VolumeProgram
 class StopRule(Settings):
     """When a run ends before ``t_end``."""
 
-    furrow_radius_below: float | None = Field(None, gt=0, description="stop when the furrow "
-                                              "radius falls below this")
+    furrow_radius_below: float | None = Field(
+        None, gt=0, description=f"division: stop (status '{RunStatus.DIVIDED}') when the furrow "
+        "radius falls below this (the paper's criterion is 3 T0 = 0.06); it must be below the "
+        "initial furrow radius")
     thickness_curvature_above: float | None = Field(
         None, gt=0, description=f"stop (status '{RunStatus.LEFT_THIN_SHELL_REGIME}') when max "
         "T·κ exceeds "
