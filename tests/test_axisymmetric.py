@@ -408,3 +408,28 @@ def test_axisymmetric_neck_matches_the_3d_eighth_sphere_remeshed_with_furrow_ref
         assert shell["furrow_radius"](t) == pytest.approx(axi["furrow_radius"](t), rel=5e-4)
         assert shell["furrow_thickness"](t) == pytest.approx(axi["furrow_thickness"](t),
                                                              rel=3e-3)
+
+
+@pytest.mark.slow
+def test_the_furrow_divides_converged_in_h_with_the_elastic_bending_rigidity():
+    # examples/cytokinesis_division_axisymmetric.toml (k_b = 1e-4, D = 1e-3, whole meridian):
+    # measured division (furrow radius < 0.06) at t = 25.184 and 25.203 for h = 0.016 and
+    # 0.008, a gap of 0.08 %, and furrow curves within 0.61 % while r > 0.1 (0.82 % at the
+    # end). The bounds: division times within 3 %, curves within 1 %
+    from activeshell.enums import StopReason
+
+    runs = {}
+    for h in (0.016, 0.008):
+        sim = ash.Simulation.from_file("examples/cytokinesis_division_axisymmetric.toml",
+                                       [f"geometry.h={h}", "output.progress=false"])
+        summary = sim.run(None, progress=False)
+        assert summary.stop_reason is StopReason.FURROW_CLOSED, f"h = {h}: {summary}"
+        runs[h] = summary
+    coarse, fine = runs[0.016], runs[0.008]
+    assert coarse.time == pytest.approx(fine.time, rel=0.03)
+    t_c = np.array([r["time"] for r in coarse.rows])
+    t_f = np.array([r["time"] for r in fine.rows])
+    r_c = np.array([r["furrow_radius"] for r in coarse.rows])
+    r_f = np.array([r["furrow_radius"] for r in fine.rows])
+    s = np.linspace(0.0, min(t_c[-1], t_f[-1]), 500)
+    assert np.abs(np.interp(s, t_c, r_c) / np.interp(s, t_f, r_f) - 1).max() < 0.01
