@@ -227,3 +227,33 @@ def test_debug_shows_the_traceback(tmp_path):
 
     with pytest.raises(RunDirectoryError, match="is not a directory"):
         main(["--debug", "plot", str(tmp_path / "nowhere")])
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--workers", "0", "--param", "activity.overactivity=1,2"],
+     r"--workers must be at least 1 \(got 0\)"),
+    (["--bisect", "activity.overactivity=20:2"],
+     r"the range must go from low to high \(20 is not below 2\)"),
+    (["--bisect", "activity.overactivity=2:20", "--tol", "0"], r"--tol must be positive"),
+    (["--bisect", "activity.overactivity=2:20", "--param", "geometry.h=0.1,0.2"],
+     r"--param and --bisect do not go together"),
+])
+def test_sweep_arguments_are_checked_before_any_run(tmp_path, capsys, args, message):
+    # each mistake is refused with one line and exit code 2, and no sweep directory is made
+    out = tmp_path / "sweep"
+    code = main(["sweep", "examples/cytokinesis_axisymmetric.toml", "--out", str(out), *args])
+    assert code == 2
+    assert re.search(message, _error(capsys))
+    assert not out.exists()
+
+
+def test_plot_format_follows_the_out_extension_or_is_refused(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert _run(out) == 0
+    capsys.readouterr()
+    assert main(["plot", str(out), "--out", str(tmp_path / "x.pdf")]) == 0
+    assert (tmp_path / "x.pdf").read_bytes()[:4] == b"%PDF"
+    capsys.readouterr()
+    assert main(["plot", str(out), "--out", str(tmp_path / "y.pdf"), "--format", "png"]) == 2
+    assert "is a .pdf file but --format is png" in _error(capsys)
+    assert not (tmp_path / "y.pdf").exists()

@@ -119,7 +119,14 @@ def cmd_plot(args) -> int:
 
     read_manifest(args.run_dir)
     _check_output(args.out)
-    print(f"wrote {plot_run(args.run_dir, args.out, args.format)}")
+    fmt = args.format
+    suffix = Path(args.out).suffix.lstrip(".").lower() if args.out else ""
+    if suffix in {f.value for f in FigureFormat}:
+        if fmt is not None and fmt != suffix:
+            raise ActiveShellError(f"--out {args.out} is a .{suffix} file but --format is "
+                                   f"{fmt}; give one or make them agree")
+        fmt = suffix
+    print(f"wrote {plot_run(args.run_dir, args.out, fmt or FigureFormat.PNG.value)}")
     return 0
 
 
@@ -160,6 +167,11 @@ def cmd_sweep(args) -> int:
     from activeshell.sweep import bisect, sweep
 
     out = Path(args.out) if args.out else Path("sweeps") / Path(args.config).stem
+    if args.scheduler is None and args.workers < 1:
+        raise ActiveShellError(f"--workers must be at least 1 (got {args.workers})")
+    if args.bisect and args.param:
+        raise ActiveShellError("--param and --bisect do not go together: a bisection varies "
+                               "one setting; fix the others with --set")
     if args.bisect:
         low, high, rows = bisect(args.config, args.bisect, out, args.set, args.tol,
                                  args.scheduler, args.workers, args.criterion)
@@ -230,8 +242,8 @@ def _add_output_commands(sub) -> None:
     plot.add_argument("run_dir")
     plot.add_argument("--out", help="figure file (default RUN_DIR/timeseries.<format>)")
     plot.add_argument("--format", choices=[f.value for f in FigureFormat],
-                      default=FigureFormat.PNG.value,
-                      help="figure format (pdf and svg are vector graphics)")
+                      help="figure format: png (default), or pdf and svg (vector graphics); "
+                      "taken from --out's extension when it has one")
     plot.set_defaults(func=cmd_plot)
     ren = sub.add_parser("render", help="off-screen render of field frames to PNG")
     ren.add_argument("run_dir")

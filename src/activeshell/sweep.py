@@ -198,6 +198,11 @@ def bisect(config_path: str | Path, param: str, out: str | Path, sets: list[str]
         low, high = (float(v) for v in raw.split(":"))
     except ValueError:
         raise ConfigError(f"--bisect {param!r} must look like section.key=low:high") from None
+    if not low < high:
+        raise ConfigError(f"--bisect {param!r}: the range must go from low to high "
+                          f"({low:g} is not below {high:g})")
+    if not tol > 0:
+        raise ConfigError(f"--tol must be positive (got {tol:g})")
     out = Path(out)
     ends_jobs = [(data, {key: low}, str(out / "run_000")),
                  (data, {key: high}, str(out / "run_001"))]
