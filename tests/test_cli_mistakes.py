@@ -257,3 +257,24 @@ def test_plot_format_follows_the_out_extension_or_is_refused(tmp_path, capsys):
     assert main(["plot", str(out), "--out", str(tmp_path / "y.pdf"), "--format", "png"]) == 2
     assert "is a .pdf file but --format is png" in _error(capsys)
     assert not (tmp_path / "y.pdf").exists()
+
+
+def test_plot_of_a_run_with_no_time_series_and_a_garbage_mesh_file(tmp_path, capsys):
+    # a run that recorded no step has a manifest but no timeseries.csv: plot says so in one
+    # line; 300 random bytes named .stl, which meshio reads as a points array of shape (0,),
+    # are refused by name (this used to be an IndexError inside load_mesh)
+    import numpy as np
+
+    out = tmp_path / "run"
+    assert _run(out) == 0
+    (out / "timeseries.csv").unlink()
+    capsys.readouterr()
+    assert main(["plot", str(out)]) == 2
+    assert "has no timeseries.csv (status 'completed'): the run recorded no step" in _error(capsys)
+    garbage = tmp_path / "cell.stl"
+    garbage.write_bytes(np.random.default_rng(4).bytes(300))
+    code = main(["run", "examples/hypo_osmotic.toml", "--out", str(tmp_path / "g"), "--quiet",
+                 "--set", 'geometry.shape="file"', "--set", f'geometry.path="{garbage}"'])
+    assert code == 2
+    assert "cell.stl holds no points that meshio can read" in _error(capsys)
+    assert not (tmp_path / "g").exists()

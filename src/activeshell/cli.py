@@ -115,9 +115,12 @@ def _check_output(path: str | None) -> None:
 
 def cmd_plot(args) -> int:
     from activeshell.analysis.plots import plot_run
-    from activeshell.io.results import read_manifest
+    from activeshell.io.results import TIMESERIES, read_manifest
 
-    read_manifest(args.run_dir)
+    status = read_manifest(args.run_dir).get("status", "unknown")
+    if not (Path(args.run_dir) / TIMESERIES).exists():
+        raise ActiveShellError(f"{args.run_dir} has no {TIMESERIES} (status {status!r}): the run "
+                               "recorded no step, so there is nothing to plot")
     _check_output(args.out)
     fmt = args.format
     suffix = Path(args.out).suffix.lstrip(".").lower() if args.out else ""

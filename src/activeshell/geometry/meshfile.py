@@ -30,6 +30,9 @@ def load_mesh(path: str | Path, symmetry_planes: tuple[SymmetryPlane, ...] = (),
         raise MeshError(f"meshio could not read {path}: {exc}") from exc
     blocks = {c.type: c.data for c in data.cells}
     points = np.asarray(data.points, dtype=float)
+    if points.ndim != 2 or points.shape[0] == 0 or points.shape[1] not in (2, 3):
+        raise MeshError(f"{path} holds no points that meshio can read (shape "
+                        f"{points.shape}); is it a mesh file?")
     if points.shape[1] == 2:
         points = np.column_stack([points, np.zeros(len(points))])
     if "triangle6" in blocks:
