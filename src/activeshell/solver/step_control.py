@@ -96,24 +96,24 @@ class DoublingStep(StepController):
     def advance(self, steps: Steps, snap: Snapshot) -> Advance:
         state, c = snap.state, self.control
         solves: list[Snapshot] = []
-        spent = 0.0
+        spent = [0.0]  # wall time of the updates and the extrapolation
+
+        def timed(work, *args):
+            t0 = time.perf_counter()
+            out = work(*args)
+            spent[0] += time.perf_counter() - t0
+            return out
+
         rejected = 0
         while True:
             dt = snap.dt
-            t0 = time.perf_counter()
-            full = steps.update(snap)
-            spent += time.perf_counter() - t0
-            middle_snap = steps.snapshot(state, 0.5 * dt)
-            t0 = time.perf_counter()
-            middle = steps.update(middle_snap)
-            spent += time.perf_counter() - t0
-            half_snap = steps.snapshot(middle, 0.5 * dt)
-            t0 = time.perf_counter()
-            half = steps.update(half_snap)
-            following = (self.extrapolated(steps, full, half)
+            full = timed(steps.update, snap)
+            solves.append(steps.snapshot(state, 0.5 * dt))
+            middle = timed(steps.update, solves[-1])
+            solves.append(steps.snapshot(middle, 0.5 * dt))
+            half = timed(steps.update, solves[-1])
+            following = (timed(self.extrapolated, steps, full, half)
                          if c.scheme is TimeScheme.EXTRAPOLATED else half)
-            spent += time.perf_counter() - t0
-            solves += [middle_snap, half_snap]
             error = 0.0 if c.tolerance is None else self.doubling_error(full, half)
             if following is None:  # the extrapolated thickness is not positive
                 if c.tolerance is None:
@@ -131,7 +131,7 @@ class DoublingStep(StepController):
             grow = min(2.0, 0.9 / np.sqrt(error)) if error > 0 else 2.0
             next_dt = max(min(full.dt, dt * grow), c.dt_min)
         following = replace(following, step=state.step + 1, time=state.time + dt, dt=next_dt)
-        return Advance(snap, following, tuple(solves), spent, float(error), rejected)
+        return Advance(snap, following, tuple(solves), spent[0], float(error), rejected)
 
     @staticmethod
     def extrapolated(steps: Steps, full: State, half: State) -> State | None:

@@ -30,7 +30,6 @@ from pydantic import Field
 from activeshell.activity import ActivityPattern
 from activeshell.enums import RunStatus, StopReason, VolumeMode
 from activeshell.geometry.furrow import DEFAULT_FURROW_PLANE
-from activeshell.model.parameters import Material
 from activeshell.settings import Settings
 from activeshell.solver.axisymmetric import AxisymmetricSolver
 from activeshell.solver.cells import CellKind
@@ -89,10 +88,6 @@ class Stepper:
         self.furrow_plane = furrow_plane
         self.thickness = ThicknessUpdate(control.thickness_scheme, solver.material, cell)
         self.controller = step_controller(control)
-
-    @property
-    def material(self) -> Material:
-        return self.solver.material
 
     @property
     def volume_constrained(self) -> bool:
