@@ -130,8 +130,24 @@ def test_meridian_volume_and_area_converge_at_fourth_order():
     # P2 isoparametric curve: the area and the enclosed volume of the sphere converge as h⁴
     errors = [abs(ellipse_meridian(1.0, 1.0, n).volume() / (4 / 3 * np.pi) - 1) for n in (8, 16)]
     assert 14 < errors[0] / errors[1] < 18
-    mirrored = ellipse_meridian(1.0, 1.0, 8, True)
-    assert mirrored.volume() == pytest.approx(ellipse_meridian(1.0, 1.0, 16).volume(), rel=1e-14)
+    # the mirrored half is the whole one's volume over 2, except that its last mid-node is
+    # moved to square the element to the mirror: an O(h⁴) shift over one element of length h,
+    # so the volumes differ at fifth order (measured 4.5e-6, 1.4e-7, 4.4e-9: ratios 31.7, 31.9)
+    gaps = [abs(ellipse_meridian(1.0, 1.0, n, True).volume()
+                / ellipse_meridian(1.0, 1.0, 2 * n).volume() - 1) for n in (8, 16, 32)]
+    assert gaps[0] < 1e-5
+    assert 28 < gaps[0] / gaps[1] < 36 and 28 < gaps[1] / gaps[2] < 36
+
+
+def test_mirrored_meridian_ends_at_a_right_angle_to_the_plane():
+    # symmetry makes a smooth surface cross its mirror plane at a right angle; the P2 end
+    # tangent x_a - 4 x_m + 3 x_b of the last element has no radial part, to round-off
+    for meridian in (ellipse_meridian(1.0, 0.7, 9, True),
+                     profile_meridian(np.array([(0.0, 1.0), (0.6, 0.8), (0.9, 0.2), (1.0, 0.0)]),
+                                      7, True)):
+        a, m, b = meridian.nodes[-3:]
+        assert abs((a - 4 * m + 3 * b)[0]) < 1e-14
+        assert (a - 4 * m + 3 * b)[1] < 0   # downward: the meridian runs from the north pole
 
 
 @pytest.mark.parametrize("points,message", [
@@ -327,26 +343,33 @@ def test_axisymmetric_implicit_update_matches_the_3d_implicit_update():
     assert np.interp(2.0, t, r) == pytest.approx(0.7295, rel=2e-3)
 
 
-def test_mirrored_meridian_equals_the_whole_one():
-    # with the equator at a vertex (h = π/100: 50 elements to the mirror, 100 pole to pole) the
-    # whole meridian's discrete problem is the mirror image of itself, so the mirrored run with
-    # u_z = θ = 0 on the equator must give the same time series to round-off (measured 1e-10
-    # in the pressure and Δt, 2e-13 in the furrow radius); the dissipations of the whole cell
-    # are twice those of the half
+def test_mirrored_meridian_agrees_with_the_whole_one_at_fifth_order():
+    # with the equator at a vertex (h = π/N: N/2 elements to the mirror, N pole to pole) the
+    # whole meridian's discrete problem is its own mirror image. The mirrored half differs
+    # only in squaring its last element to the plane (the whole one lets its two equatorial
+    # elements meet at a kink of O(h⁴)), so the time series agree up to a gap that shrinks
+    # at about fifth order (measured at t = 0.5: furrow radius 1.3e-5 and 5.1e-7, pressure
+    # 7.7e-6 and 1.5e-7, for N = 50 and 100), the same number of steps, and the whole cell's
+    # dissipation twice the half's
     from activeshell.io.config import load_config
     from activeshell.simulation import Simulation
 
-    runs = {}
-    for mirror in ("true", "false"):
-        sets = [f"geometry.mirror={mirror}", f"geometry.h={np.pi / 100}", "time.t_end=0.5",
-                "output.progress=false"]
-        runs[mirror] = Simulation(load_config(AXI_CYTO, sets)).run(None, progress=False).rows
-    half, whole = runs["true"], runs["false"]
-    assert len(half) == len(whole)
-    for a, b in zip(half, whole, strict=True):
-        for key in ("furrow_radius", "pressure", "thickness_max", "volume", "dt"):
-            assert a[key] == pytest.approx(b[key], rel=1e-8, abs=1e-14), key
-        assert 2 * a["D_stretch"] == pytest.approx(b["D_stretch"], rel=1e-8)
+    gaps = []
+    for n in (50, 100):
+        runs = {}
+        for mirror in ("true", "false"):
+            sets = [f"geometry.mirror={mirror}", f"geometry.h={np.pi / n}", "time.t_end=0.5",
+                    "output.progress=false"]
+            runs[mirror] = Simulation(load_config(AXI_CYTO, sets)).run(None, progress=False).rows
+        half, whole = runs["true"], runs["false"]
+        assert len(half) == len(whole)
+        gaps.append(max(abs(a[key] / b[key] - 1) for a, b in zip(half, whole, strict=True)
+                        for key in ("furrow_radius", "pressure")))
+        for a, b in zip(half, whole, strict=True):
+            assert a["volume"] == pytest.approx(b["volume"], rel=1e-7)   # 1.5e-8 at N = 50
+            assert 2 * a["D_stretch"] == pytest.approx(b["D_stretch"], rel=1e-4)
+    assert gaps[1] < 1e-6
+    assert gaps[0] / gaps[1] > 16   # faster than the scheme's own h² error
 
 
 def test_meridian_diffusion_step_damps_a_harmonic_exactly_and_keeps_the_cortex():
@@ -410,26 +433,50 @@ def test_axisymmetric_neck_matches_the_3d_eighth_sphere_remeshed_with_furrow_ref
                                                              rel=3e-3)
 
 
-@pytest.mark.slow
-def test_the_furrow_divides_converged_in_h_with_the_elastic_bending_rigidity():
-    # examples/cytokinesis_division_axisymmetric.toml (k_b = 1e-4, D = 1e-3, whole meridian):
-    # measured division (furrow radius < 0.06) at t = 25.184 and 25.203 for h = 0.016 and
-    # 0.008, a gap of 0.08 %, and furrow curves within 0.61 % while r > 0.1 (0.82 % at the
-    # end). The issue's bounds: division times within 3 %, curves within 1 %
+def _division_runs(sets_by_run: dict) -> dict:
     from activeshell.enums import StopReason
 
     runs = {}
-    for h in (0.016, 0.008):
+    for name, sets in sets_by_run.items():
         sim = ash.Simulation.from_file("examples/cytokinesis_division_axisymmetric.toml",
-                                       [f"geometry.h={h}", "output.progress=false"])
+                                       [*sets, "output.progress=false"])
         summary = sim.run(None, progress=False)
-        assert summary.stop_reason is StopReason.FURROW_CLOSED, f"h = {h}: {summary}"
-        runs[h] = summary
-    coarse, fine = runs[0.016], runs[0.008]
+        assert summary.stop_reason is StopReason.FURROW_CLOSED, f"{name}: {summary}"
+        runs[name] = summary
+    return runs
+
+
+def _furrow_curve_gap(a, b, above: float = 0.0) -> float:
+    """Largest relative gap between two runs' furrow radii, over their common time span
+    where ``b``'s radius is above ``above``."""
+    t_a, t_b = (np.array([r["time"] for r in s.rows]) for s in (a, b))
+    r_a, r_b = (np.array([r["furrow_radius"] for r in s.rows]) for s in (a, b))
+    s = np.linspace(0.0, min(t_a[-1], t_b[-1]), 500)
+    reference = np.interp(s, t_b, r_b)
+    gap = np.abs(np.interp(s, t_a, r_a) / reference - 1)
+    return float(gap[reference > above].max())
+
+
+@pytest.mark.slow
+def test_the_furrow_divides_converged_in_h_with_the_elastic_bending_rigidity():
+    # examples/cytokinesis_division_axisymmetric.toml (k_b = 1e-4, D = 1e-3, mirrored):
+    # measured division (furrow radius < 0.06) at t = 25.200 and 25.205 for h = 0.008 and
+    # 0.004, a gap of 0.02 %, and furrow curves within 0.17 %. The issue's bounds: division
+    # times within 3 %, curves within 1 %
+    runs = _division_runs({h: [f"geometry.h={h}"] for h in (0.008, 0.004)})
+    coarse, fine = runs[0.008], runs[0.004]
     assert coarse.time == pytest.approx(fine.time, rel=0.03)
-    t_c = np.array([r["time"] for r in coarse.rows])
-    t_f = np.array([r["time"] for r in fine.rows])
-    r_c = np.array([r["furrow_radius"] for r in coarse.rows])
-    r_f = np.array([r["furrow_radius"] for r in fine.rows])
-    s = np.linspace(0.0, min(t_c[-1], t_f[-1]), 500)
-    assert np.abs(np.interp(s, t_c, r_c) / np.interp(s, t_f, r_f) - 1).max() < 0.01
+    assert _furrow_curve_gap(coarse, fine) < 0.01
+
+
+@pytest.mark.slow
+def test_mirrored_and_whole_meridian_divide_together_with_the_squared_mirror_element():
+    # the same cell at h = 0.016, half and whole: measured division at t = 25.165 and 25.184
+    # (0.08 %), curves within 0.26 % while r > 0.1. Before the mirror's last element was
+    # squared to the plane, the half cell grew a one-element fin there and "divided" at
+    # t = 17.09. Bounds: 0.5 % in time, 1 % in the curves while r > 0.1
+    runs = _division_runs({m: ["geometry.h=0.016", f"geometry.mirror={m}"]
+                           for m in ("true", "false")})
+    half, whole = runs["true"], runs["false"]
+    assert half.time == pytest.approx(whole.time, rel=5e-3)
+    assert _furrow_curve_gap(half, whole, above=0.1) < 0.01

@@ -101,10 +101,12 @@ def test_the_active_terms_are_declared_once():
 def test_a_stop_reason_names_its_run_status_and_sweep_outcome():
     assert StopReason.T_END.status is RunStatus.COMPLETED
     assert StopReason.FURROW_CLOSED.status is RunStatus.DIVIDED
+    assert StopReason.FURROW_STALLED.status is RunStatus.STALLED
     assert StopReason.THIN_SHELL_LIMIT.status is RunStatus.LEFT_THIN_SHELL_REGIME
     assert [r.outcome for r in StopReason] == [Outcome.OPEN_AT_T_END, Outcome.DIVIDED,
-                                                Outcome.THIN_SHELL_LIMIT]
+                                                Outcome.STALLED, Outcome.THIN_SHELL_LIMIT]
     assert {s for s in RunStatus if s.finished} == {RunStatus.COMPLETED, RunStatus.DIVIDED,
+                                                    RunStatus.STALLED,
                                                     RunStatus.LEFT_THIN_SHELL_REGIME}
 
 

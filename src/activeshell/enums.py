@@ -149,6 +149,7 @@ class StopReason(StrEnum):
 
     T_END = "t_end"
     FURROW_CLOSED = "furrow_radius_below"
+    FURROW_STALLED = "furrow_stalled"
     THIN_SHELL_LIMIT = "left_thin_shell_regime"
 
     @property
@@ -156,6 +157,7 @@ class StopReason(StrEnum):
         """The run-directory status a run ending this way gets."""
         return {StopReason.T_END: RunStatus.COMPLETED,
                 StopReason.FURROW_CLOSED: RunStatus.DIVIDED,
+                StopReason.FURROW_STALLED: RunStatus.STALLED,
                 StopReason.THIN_SHELL_LIMIT: RunStatus.LEFT_THIN_SHELL_REGIME}[self]
 
     @property
@@ -163,6 +165,7 @@ class StopReason(StrEnum):
         """The sweep outcome of a run ending this way."""
         return {StopReason.T_END: Outcome.OPEN_AT_T_END,
                 StopReason.FURROW_CLOSED: Outcome.DIVIDED,
+                StopReason.FURROW_STALLED: Outcome.STALLED,
                 StopReason.THIN_SHELL_LIMIT: Outcome.THIN_SHELL_LIMIT}[self]
 
     @property
@@ -171,6 +174,8 @@ class StopReason(StrEnum):
         return {StopReason.T_END: "reached t_end",
                 StopReason.FURROW_CLOSED: "divided: the furrow radius fell below "
                 "stop.furrow_radius_below",
+                StopReason.FURROW_STALLED: "stalled: the furrow radius changes slower than "
+                "stop.furrow_stall_rate",
                 StopReason.THIN_SHELL_LIMIT: "stopped: T·κ exceeded "
                 "stop.thickness_curvature_above, the cortex is thicker than the shell theory "
                 "allows"}[self]
@@ -182,6 +187,7 @@ class RunStatus(StrEnum):
     RUNNING = "running"
     COMPLETED = "completed"                 # reached t_end
     DIVIDED = "divided"                     # the furrow radius fell below stop.furrow_radius_below
+    STALLED = "stalled"                     # the furrow stopped: |dr/dt| < stop.furrow_stall_rate
     LEFT_THIN_SHELL_REGIME = "left_thin_shell_regime"
     INTERRUPTED = "interrupted"
     FAILED = "failed"
@@ -189,13 +195,15 @@ class RunStatus(StrEnum):
     @property
     def finished(self) -> bool:
         """A finished run has nothing left to resume."""
-        return self in (RunStatus.COMPLETED, RunStatus.DIVIDED, RunStatus.LEFT_THIN_SHELL_REGIME)
+        return self in (RunStatus.COMPLETED, RunStatus.DIVIDED, RunStatus.STALLED,
+                        RunStatus.LEFT_THIN_SHELL_REGIME)
 
 
 class Outcome(StrEnum):
     """How a sweep's run ended, as the bifurcation diagram shows it (docs/running.md)."""
 
     DIVIDED = "divided"                    # the furrow radius fell below the stop value
+    STALLED = "stalled"                    # the furrow stopped constricting, open
     THIN_SHELL_LIMIT = "thin_shell_limit"  # stopped first: the cortex left the thin shell
     OPEN_AT_T_END = "open_at_t_end"        # reached t_end with the furrow open
 

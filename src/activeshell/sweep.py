@@ -295,6 +295,7 @@ def plot_bifurcation(path: Path, rows: list[dict], key: str, data: dict) -> None
 
 
 OUTCOME_MARKERS = ((Outcome.OPEN_AT_T_END, "o", "furrow open at t_end"),
+                   (Outcome.STALLED, "v", "furrow stalled, open"),
                    (Outcome.THIN_SHELL_LIMIT, "^", "stopped at the thin-shell limit"),
                    (Outcome.DIVIDED, "s", "division completed"))
 

@@ -170,7 +170,19 @@ def ellipse_meridian(semi_r: float, semi_z: float, n_elements: int,
         nodes[-1, 1] = 0.0
     else:
         nodes[-1, 0] = 0.0
-    return Meridian(nodes, mirrored)
+    return Meridian(square_to_mirror(nodes, mirrored), mirrored)
+
+
+def square_to_mirror(nodes: np.ndarray, mirrored: bool) -> np.ndarray:
+    """The nodes with the last element meeting the mirror plane at a right angle: its
+    mid-node at ``r = (r_a + 3 r_b) / 4``, so that the end tangent ``x_a - 4 x_m + 3 x_b`` of
+    the P2 element is along the axis, as symmetry requires of a smooth surface (the solver's
+    multipoint constraint keeps it so). Unchanged without a mirror."""
+    if not mirrored:
+        return nodes
+    nodes = nodes.copy()
+    nodes[-2, 0] = 0.25 * nodes[-3, 0] + 0.75 * nodes[-1, 0]
+    return nodes
 
 
 def profile_meridian(points: np.ndarray, n_elements: int, mirrored: bool = False) -> Meridian:
@@ -184,7 +196,7 @@ def profile_meridian(points: np.ndarray, n_elements: int, mirrored: bool = False
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
     s = np.linspace(0.0, arc[-1], 2 * n_elements + 1)
     nodes = np.stack([np.interp(s, arc, points[:, 0]), np.interp(s, arc, points[:, 1])], axis=1)
-    return Meridian(nodes, mirrored)
+    return Meridian(square_to_mirror(nodes, mirrored), mirrored)
 
 
 def area_ratio(meridian: Meridian, new_nodes: np.ndarray) -> np.ndarray:
@@ -352,7 +364,7 @@ def remesh_meridian(meridian: Meridian, thickness: np.ndarray, size: float, hmin
         nodes[-1, 1] = 0.0
     else:
         nodes[-1, 0] = 0.0
-    moved = Meridian(nodes, meridian.mirrored)
+    moved = Meridian(square_to_mirror(nodes, meridian.mirrored), meridian.mirrored)
     volume, cortex = meridian.volume(), _cortex(meridian, thickness)
     volume_error = moved.volume() / volume - 1.0
     moved = moved.with_nodes(dilated_to(moved, volume))

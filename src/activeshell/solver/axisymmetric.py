@@ -13,7 +13,11 @@ Only the discretisation is this module's: the meridian's geometry and kinematics
 layout, the constraints below, one sparse LU, and the removal of the axial translation.
 
 Regularity on the axis: ``u_r = 0`` and ``θ = 0`` at a pole (a radial velocity or a director
-rate there would not be single-valued). On the equatorial mirror: ``u_z = 0`` and ``θ = 0``.
+rate there would not be single-valued). On the equatorial mirror: ``u_z = 0``, ``θ = 0``, and
+the last element meets the plane at a right angle, ``∂_ξ u_r = 0`` at its end (its mid-node's
+``u_r`` is tied to its vertices'). Without that tie the element and its mirror image can fold
+into a kink that the vertex director (e_r, exact by symmetry) does not see, so neither the
+moments nor the curvature-dependent tensions resist it (docs/axisymmetric.md §3).
 A whole cell can still translate along the axis; that rigid motion is pinned, then the
 area-weighted mean of ``u_z`` is removed (it has no strain rate and no volume flux).
 """
@@ -114,11 +118,12 @@ class AxisymmetricSolver:
                      timings: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
         """One sparse LU, both columns solved with the fixed dofs at zero."""
         A, free = constrained
+        tie = d.layout.tie
         try:
             t0 = time.perf_counter()
             lu = spla.splu(A)
             t1 = time.perf_counter()
-            x = lu.solve(rhs * free[:, None])
+            x = tie @ lu.solve((tie.T @ rhs) * free[:, None])
         except RuntimeError as exc:
             raise SolverError(f"the axisymmetric system is singular: {exc}") from None
         timings.update(factor=t1 - t0, solve=time.perf_counter() - t1)
@@ -144,7 +149,13 @@ class AxisymmetricSolver:
 
 class _Layout:
     """Dof numbering (``u`` of every node, then θ of every vertex), the element map and the
-    regularity and mirror constraints of a meridian."""
+    regularity and mirror constraints of a meridian.
+
+    ``tie`` is the sparse map ``x = tie y`` of the multipoint constraint on the mirror (the
+    identity on a whole cell): the last mid-node's ``u_r`` is ``(u_r(a) + 3 u_r(b)) / 4`` of
+    the element's vertices ``a`` and ``b`` (on the plane), the ``u_r`` for which the P2
+    element's end tangent ``x_a - 4 x_m + 3 x_b`` stays along the axis. The tied dof is among
+    ``fixed``: the reduced system holds it at zero and ``tie`` restores it."""
 
     def __init__(self, meridian: Meridian) -> None:
         n, nv, ne = meridian.n_nodes, meridian.n_vertices, meridian.n_elements
@@ -156,8 +167,11 @@ class _Layout:
         self.l2g = np.concatenate([u, theta], axis=1)
         last = n - 1
         fixed = [0, self.n_u, self.n_u + nv - 1]   # u_r and θ at the north pole, θ at the end
+        self.tie = sp.identity(self.n_dofs, format="csr")
         if meridian.mirrored:
-            fixed.append(2 * last + 1)             # u_z on the mirror
+            tied = 2 * (last - 1)                  # u_r of the last mid-node
+            fixed += [2 * last + 1, tied]          # u_z on the mirror; the tied dof
+            self.tie = _tied_map(self.n_dofs, tied, {2 * (last - 2): 0.25, 2 * last: 0.75})
         else:
             fixed += [2 * last, 2 * last + 1]      # u_r at the south pole; pin the translation
         self.fixed = np.array(sorted(fixed))
@@ -169,13 +183,13 @@ class _Layout:
         return sp.csr_matrix((K_e.ravel(), (rows, cols)), shape=(self.n_dofs, self.n_dofs))
 
     def constrained(self, K: sp.csr_matrix) -> tuple[sp.csc_matrix, np.ndarray]:
-        """K with identity rows and columns (scaled by the mean diagonal) at the fixed dofs,
-        and the mask of the free dofs."""
+        """``tieᵀ K tie`` with identity rows and columns (scaled by the mean diagonal) at the
+        fixed dofs, and the mask of the free dofs."""
         free = np.ones(self.n_dofs, dtype=bool)
         free[self.fixed] = False
         scale = float(np.abs(K.diagonal()).mean())
-        keep = sp.diags(free.astype(float))
-        A = (keep @ K @ keep + sp.diags(scale * (~free).astype(float))).tocsc()
+        keep = self.tie @ sp.diags(free.astype(float))
+        A = (keep.T @ K @ keep + sp.diags(scale * (~free).astype(float))).tocsc()
         return A, free
 
     def without_translation(self, x: np.ndarray, geo: MeridianGeometry) -> np.ndarray:
@@ -188,12 +202,29 @@ class _Layout:
         return x
 
 
+def _tied_map(n_dofs: int, tied: int, masters: dict[int, float]) -> sp.csr_matrix:
+    """The identity with dof ``tied`` replaced by ``Σ c_j x_j`` over ``masters``."""
+    diagonal = np.ones(n_dofs)
+    diagonal[tied] = 0.0
+    rows = np.full(len(masters), tied)
+    extra = sp.csr_matrix((list(masters.values()), (rows, list(masters))),
+                          shape=(n_dofs, n_dofs))
+    return (sp.diags(diagonal) + extra).tocsr()
+
+
 @dataclass(eq=False)
 class _MeridianDiscretisation(Discretisation):
     """The shared discretisation plus the meridian's dof layout and vertex normals."""
 
     layout: _Layout
     normals: np.ndarray
+
+    def reduced_residual(self, residual: np.ndarray) -> np.ndarray:
+        """The residual on the reduced dofs: ``tieᵀ r`` (the tied dof's reaction shared
+        out to its vertices), zero where the constraints replace the equation."""
+        out = self.layout.tie.T @ residual
+        out[self.held] = 0.0
+        return out
 
 
 def _activity(activity: Activity, meridian: Meridian) -> np.ndarray:

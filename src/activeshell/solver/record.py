@@ -75,6 +75,7 @@ class StepRow:
     residual: float
     wall_time: float
     furrow_radius: float
+    furrow_rate: float    # d(furrow_radius)/dt, from the step's velocity
     length: float
     furrow_thickness: float
     turnover_power_share: float
@@ -125,6 +126,8 @@ def measure(snap: Snapshot, cell: CellKind, furrow_plane, wall_time: float) -> S
     cortex = geo.integrate(Tq)
     shape = cell.furrow(mesh, state.thickness, *furrow_plane)
     radii = shape.radii
+    rate = furrow_rate(cell, mesh, state.thickness, res.velocity, furrow_plane,
+                       shape.furrow_radius)
     return StepRow(
         time=state.time, step=state.step, dt=snap.dt, volume=snap.volume, area=snap.area,
         pressure=res.pressure, volume_rate=res.volume_rate,
@@ -144,11 +147,25 @@ def measure(snap: Snapshot, cell: CellKind, furrow_plane, wall_time: float) -> S
         radius_spread=float((radii.max() - radii.min()) / radii.mean()),
         thickness_curvature_max=res.thickness_curvature_max,
         residual=res.residual, wall_time=wall_time,
-        furrow_radius=shape.furrow_radius, length=shape.length,
+        furrow_radius=shape.furrow_radius, furrow_rate=rate, length=shape.length,
         furrow_thickness=shape.furrow_thickness,
         turnover_power_share=_turnover_share(powers["P_turnover_tension"],
                                              powers["P_contractility"]),
         min_quality=shape.min_quality, **asdict(state.remeshed))
+
+
+def furrow_rate(cell: CellKind, mesh, thickness: np.ndarray, velocity: np.ndarray,
+                furrow_plane, radius: float) -> float:
+    """``d r_f / dt``: the furrow radius of the surface moved along the velocity, by a
+    one-sided difference over a displacement of 1e-7 of the cell's size (the radius is
+    linear or piecewise smooth in the nodes, so this is exact to about that fraction)."""
+    speed = float(np.abs(velocity).max())
+    if speed == 0.0 or not np.isfinite(radius):
+        return 0.0
+    size = float(np.ptp(mesh.nodes, axis=0).max())
+    delta = 1e-7 * size / speed
+    moved = mesh.with_nodes(mesh.nodes + delta * velocity)
+    return (cell.furrow(moved, thickness, *furrow_plane).furrow_radius - radius) / delta
 
 
 def _share(part: float, total: float) -> float:

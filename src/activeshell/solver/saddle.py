@@ -112,6 +112,13 @@ class Discretisation:
     volume: Callable[[np.ndarray], float]
     work: dict | None
 
+    def reduced_residual(self, residual: np.ndarray) -> np.ndarray:
+        """The assembled residual on the equations the solve enforces (a kind with
+        multipoint constraints maps it onto its reduced dofs)."""
+        out = residual.copy()
+        out[self.held] = 0.0
+        return out
+
 
 @dataclass(eq=False)
 class System:
@@ -268,8 +275,7 @@ def relative_residual(d: Discretisation, kind: Kind, system: System, x_loc: np.n
     r_e = kind.apply(system.K_e, x_loc) - pressure * system.g_e
     if system.f_e is not None:
         r_e += system.f_e
-    residual_vec = assemble_vector(d.l2g, r_e, d.n_dofs)
-    residual_vec[d.held] = 0.0
+    residual_vec = d.reduced_residual(assemble_vector(d.l2g, r_e, d.n_dofs))
     scale = max(np.linalg.norm(system.f), abs(pressure) * np.linalg.norm(system.g), 1e-300)
     return float(np.linalg.norm(residual_vec) / scale)
 

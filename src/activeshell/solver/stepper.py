@@ -49,6 +49,10 @@ class StopRule(Settings):
         None, gt=0, description=f"division: stop (status '{RunStatus.DIVIDED}') when the furrow "
         "radius falls below this (the paper's criterion is 3 T0 = 0.06); it must be below the "
         "initial furrow radius")
+    furrow_stall_rate: float | None = Field(
+        None, gt=0, description=f"stop (status '{RunStatus.STALLED}') when the furrow radius "
+        "changes slower than this, |dr/dt| below it (per unit time): an open furrow that has "
+        "reached its steady radius, below the threshold of division")
     thickness_curvature_above: float | None = Field(
         None, gt=0, description=f"stop (status '{RunStatus.LEFT_THIN_SHELL_REGIME}') when max "
         "T·κ exceeds "
@@ -61,6 +65,9 @@ class StopRule(Settings):
         reason = None
         if self.furrow_radius_below is not None and row.furrow_radius < self.furrow_radius_below:
             reason = StopReason.FURROW_CLOSED
+        elif (self.furrow_stall_rate is not None
+              and abs(row.furrow_rate) < self.furrow_stall_rate):
+            reason = StopReason.FURROW_STALLED
         limit = self.thickness_curvature_above or dissipative_limit
         if row.thickness_curvature_max > limit:
             reason = StopReason.THIN_SHELL_LIMIT

@@ -1,0 +1,67 @@
+"""The furrow's rate of change, and a run that ends when the furrow has stopped (status
+``stalled``): the outcome below the threshold of division."""
+
+import numpy as np
+import pytest
+
+import activeshell as ash
+from activeshell.enums import RunStatus, StopReason
+
+AXI_CYTO = "examples/cytokinesis_axisymmetric.toml"
+DIVISION = "examples/cytokinesis_division_axisymmetric.toml"
+
+
+def _rows(config: str, sets: list[str]):
+    sim = ash.Simulation.from_file(config, [*sets, "output.progress=false"])
+    return sim.run(None, progress=False)
+
+
+def _forward_gap(config: str, sets: list[str]) -> float:
+    """Largest relative gap between the recorded furrow rate and the forward difference of
+    the recorded radii, on a run without remeshing."""
+    rows = _rows(config, [*sets, "remeshing.every=0"]).rows
+    t = np.array([r["time"] for r in rows])
+    radius = np.array([r["furrow_radius"] for r in rows])
+    rate = np.array([r["furrow_rate"] for r in rows])
+    assert np.abs(rate).min() > 0.05
+    return float(np.abs((radius[1:] - radius[:-1]) / (t[1:] - t[:-1]) / rate[:-1] - 1).max())
+
+
+# The recorded rate is dr/dt at the start of a step, from its solved velocity. The explicit
+# geometry update moves the nodes by Δt U, and the furrow radius is linear in the nodes here
+# (the section is the mirror plane, or a vertex on the equator of a symmetric cell), so the
+# forward difference of the recorded radii equals the rate up to the rate's own one-sided
+# difference round-off (measured 5e-10 mirrored, 8e-10 whole, 5e-9 on the eighth sphere).
+@pytest.mark.parametrize("mirror", ["true", "false"])
+def test_furrow_rate_is_the_derivative_of_the_furrow_radius_axisymmetric(mirror):
+    assert _forward_gap(AXI_CYTO, [f"geometry.mirror={mirror}", "time.t_end=0.3"]) < 1e-7
+
+
+def test_furrow_rate_is_the_derivative_of_the_furrow_radius_3d():
+    assert _forward_gap("examples/cytokinesis_eighth.toml",
+                        ["geometry.h=0.12", "time.t_end=0.1", "output.fields_every=0"]) < 1e-7
+
+
+def test_a_weak_band_stalls_at_a_steady_open_furrow():
+    # δζ = 5 under the neck model stops constricting near r ≈ 0.9; with the stall rate 2e-3
+    # the run ends there, status stalled. The furrow is steady: its rate is below the bound,
+    # and it had been slowing for the last time unit (a stall, not a pause)
+    summary = _rows(DIVISION, ["geometry.mirror=true", "geometry.h=0.032",
+                               "activity.overactivity=5", "stop.furrow_stall_rate=2e-3"])
+    assert summary.stop_reason is StopReason.FURROW_STALLED
+    assert summary.stop_reason.status is RunStatus.STALLED
+    rows = summary.rows
+    last = rows[-1]
+    assert abs(last["furrow_rate"]) < 2e-3
+    assert 0.06 < last["furrow_radius"] < 1.0
+    t = np.array([r["time"] for r in rows])
+    speed = np.abs([r["furrow_rate"] for r in rows])
+    late = t > t[-1] - 1.0
+    assert np.all(np.diff(speed[late]) <= 1e-12)
+
+
+def test_a_stall_rate_that_is_not_positive_is_refused():
+    from activeshell.io.config import ConfigError
+
+    with pytest.raises(ConfigError, match="furrow_stall_rate"):
+        ash.Simulation.from_file(DIVISION, ["stop.furrow_stall_rate=0"])
