@@ -351,3 +351,15 @@ def test_bending_rigidity_is_a_config_key_and_a_negative_one_is_refused():
                                                "(got -0.0001)"]
     with pytest.raises(ParameterError, match=r"^bending_rigidity must be >= 0 \(got -1.0\)$"):
         ash.Material(bending_rigidity=-1.0)
+
+
+@pytest.mark.parametrize("example", ["examples/cytokinesis_division_axisymmetric.toml",
+                                     "examples/cytokinesis_eighth.toml"])
+def test_a_bending_length_above_the_cell_size_is_refused(example):
+    # sqrt(k_b / ζT) against the half size 1 of the unit cell; ζT is 0.066 on the meridian's
+    # nodes of the division example, so k_b = 0.2 gives a length of 1.7, and 1e-3 (0.12) runs
+    sim = ash.Simulation.from_file(example, ["material.bending_rigidity=0.2"])
+    with pytest.raises(ParameterError, match=r"^material.bending_rigidity = 0.2 gives a bending "
+                                             r"length sqrt\(k_b / ζT\) = 1\.\d+ that is not below"):
+        sim.initial_state()
+    ash.Simulation.from_file(example, ["material.bending_rigidity=1e-3"]).initial_state()

@@ -146,6 +146,9 @@ class RunWriter(Observer):
         self.run.manifest["error"] = f"{type(error).__name__}: {error}"
         self.run.write_manifest()
 
+    def close(self) -> None:
+        self.run.release()
+
     def _fields(self, record: StepRecord) -> None:
         state, snap, res = record.state, record.snapshot, record.result
         nodal = {"velocity": res.velocity, "thickness": state.thickness,

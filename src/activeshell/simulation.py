@@ -26,7 +26,7 @@ from activeshell.geometry.furrow import DEFAULT_FURROW_PLANE
 from activeshell.io.config import Config, load_config, load_run_config
 from activeshell.io.results import read_manifest
 from activeshell.io.run import RunDirectory, load_checkpoint
-from activeshell.model.parameters import Material, check_thin_shell
+from activeshell.model.parameters import Material, check_bending_length, check_thin_shell
 from activeshell.observers import Callbacks, Progress, RowCollector, RunWriter, ThinShellWarning
 from activeshell.solver.cells import CellKind, cell_kind
 from activeshell.solver.loop import run_loop
@@ -117,12 +117,14 @@ class Simulation:
         """The state at t = 0."""
         mesh = self._initial_mesh or self.cell.initial_mesh(self.config.geometry)
         thickness = initial_thickness(self.config, self.material, self.cell, mesh)
-        limit = self.config.stop.furrow_radius_below
-        if limit is not None:
-            r0 = self.cell.furrow(mesh, thickness, *self.stepper.furrow_plane).furrow_radius
-            if np.isfinite(r0) and limit >= r0:
-                raise ParameterError(f"stop.furrow_radius_below = {limit:g} is not below the "
-                                     f"initial furrow radius {r0:.4g}: the run would end at once")
+        shape = self.cell.furrow(mesh, thickness, *self.stepper.furrow_plane)
+        limit, r0 = self.config.stop.furrow_radius_below, shape.furrow_radius
+        if limit is not None and np.isfinite(r0) and limit >= r0:
+            raise ParameterError(f"stop.furrow_radius_below = {limit:g} is not below the "
+                                 f"initial furrow radius {r0:.4g}: the run would end at once")
+        zeta = np.broadcast_to(self.activity(self.cell.points(mesh)), thickness.shape)
+        check_bending_length(self.material.bending_rigidity, float(np.mean(zeta * thickness)),
+                             float(shape.radii.max()))
         return State(0, 0.0, mesh, thickness, self.control.dt)
 
     def run(self, out: str | Path | None = None, callbacks: tuple[Callback, ...] = (),

@@ -12,16 +12,19 @@ import copy
 import csv
 import io
 import itertools
+import shutil
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from activeshell.enums import Criterion, Outcome
-from activeshell.errors import ActiveShellError
+from activeshell.errors import ActiveShellError, RunDirectoryError
 from activeshell.io.atomic import atomic_write_text
 from activeshell.io.config import ConfigError, apply_override, parse_config, read_config_data
+from activeshell.io.lock import DirectoryLock
 from activeshell.simulation import Simulation
 
 TABLE_COLUMNS = ["run", "final_furrow_radius", "divided", "outcome", "division_time",
@@ -151,6 +154,25 @@ def _check_variants(jobs: list[tuple[dict, dict, str]]) -> None:
         variant_config(data, overrides, Path(out_dir).name)
 
 
+@contextmanager
+def claimed(out: Path, names: set[str]):
+    """Hold the sweep directory's lock while the sweep runs, after removing the run folders
+    of an earlier sweep there that the new table will not list (``names``: the run folders
+    it will write; a bisection rebuilds its table, so it keeps none). A folder that is not a
+    run directory, or a run another process is writing, stops the sweep instead."""
+    with DirectoryLock(out, "sweep"):
+        stale = sorted(p for p in out.glob("run_*") if p.is_dir() and p.name not in names)
+        for path in stale:
+            if not (path / "manifest.json").exists():
+                raise RunDirectoryError(f"{path} is in the way of the sweep and is not a run "
+                                        "directory; move it, or use another --out")
+            with DirectoryLock(path):
+                shutil.rmtree(path)
+        if stale:
+            print(f"removed {len(stale)} run folder(s) of an earlier sweep in {out}")
+        yield
+
+
 def sweep(config_path: str | Path, params: list[str], out: str | Path, sets: list[str] = (),
           scheduler: str | None = None, workers: int = 2, progress: bool = True) -> list[dict]:
     """Run the Cartesian product of ``params`` values; writes sweep.csv and bifurcation.png."""
@@ -164,8 +186,7 @@ def sweep(config_path: str | Path, params: list[str], out: str | Path, sets: lis
     for i, combo in enumerate(itertools.product(*(v for _, v in grid))):
         jobs.append((data, dict(zip(keys, combo, strict=True)), str(out / f"run_{i:03d}")))
     _check_variants(jobs)
-    out.mkdir(parents=True, exist_ok=True)
-    with Engine(scheduler, workers) as engine:
+    with claimed(out, {Path(j[2]).name for j in jobs}), Engine(scheduler, workers) as engine:
         rows = engine.map(jobs, keys, progress)
     write_table(out / "sweep.csv", rows, keys)
     if len(keys) == 1:
@@ -207,9 +228,8 @@ def bisect(config_path: str | Path, param: str, out: str | Path, sets: list[str]
     ends_jobs = [(data, {key: low}, str(out / "run_000")),
                  (data, {key: high}, str(out / "run_001"))]
     _check_variants(ends_jobs)
-    out.mkdir(parents=True, exist_ok=True)
     rows: list[dict] = []
-    with Engine(scheduler, workers) as engine:
+    with claimed(out, set()), Engine(scheduler, workers) as engine:
         ends = engine.map(ends_jobs, [key])
         rows += ends
         if ends[0]["outcome"] in above or ends[1]["outcome"] not in above:

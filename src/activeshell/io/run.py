@@ -26,6 +26,7 @@ from activeshell.enums import RunStatus
 from activeshell.errors import RunDirectoryError
 from activeshell.io.atomic import atomic_write, atomic_write_text
 from activeshell.io.fields import FieldWriter
+from activeshell.io.lock import DirectoryLock
 from activeshell.io.results import TIMESERIES, read_manifest, read_timeseries
 from activeshell.solver.cells import CellKind
 from activeshell.solver.state import RemeshDiagnostics, State
@@ -49,7 +50,9 @@ def package_versions() -> dict[str, str]:
 
 
 class RunDirectory:
-    """Everything a run writes; every file is replaced atomically."""
+    """Everything a run writes; every file is replaced atomically. One process writes a run
+    directory at a time: :meth:`create` and :meth:`reopen` take its lock (``.lock``, named in
+    the refusal a second writer gets), :meth:`release` lets it go."""
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
@@ -58,12 +61,22 @@ class RunDirectory:
         self.rows: list[dict] = []
         self.columns: list[str] | None = None
         self.manifest: dict = {}
+        self.lock = DirectoryLock(self.path)
 
     # -- creation and resume ------------------------------------------------------------------
     def create(self, config_toml: str, overwrite: bool = False,
                metadata: dict | None = None) -> None:
         """Start a new run here. An existing run is kept unless ``overwrite``, or unless it
-        failed before completing a step (then nothing of value is lost and it is replaced)."""
+        failed before completing a step (then nothing of value is lost and it is replaced).
+        A run that another process is writing is refused even with ``overwrite``."""
+        self.lock.acquire()
+        try:
+            self._prepare(config_toml, overwrite, metadata)
+        except BaseException:
+            self.lock.release()
+            raise
+
+    def _prepare(self, config_toml: str, overwrite: bool, metadata: dict | None) -> None:
         if (self.path / "manifest.json").exists():
             old = read_manifest(self.path)
             reusable = old.get("status") == RunStatus.FAILED and not old.get("steps")
@@ -80,6 +93,10 @@ class RunDirectory:
                          **(metadata or {}), "timings": {}, "steps": 0}
         self.write_manifest()
 
+    def release(self) -> None:
+        """Let another process write here (the run has ended)."""
+        self.lock.release()
+
     def clear(self) -> None:
         """Delete the files a run writes (and nothing else) from the directory."""
         for pattern in RUN_FILES:
@@ -87,7 +104,9 @@ class RunDirectory:
                 path.unlink()
 
     def reopen(self, step: int) -> None:
-        """Load the existing files and drop everything recorded at or after ``step``."""
+        """Load the existing files and drop everything recorded at or after ``step`` (after
+        taking the lock: a run another process is writing is refused)."""
+        self.lock.acquire()
         self.manifest = read_manifest(self.path)
         self.manifest["status"] = str(RunStatus.RUNNING)
         self.manifest.setdefault("resumed", []).append(

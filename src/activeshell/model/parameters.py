@@ -61,6 +61,23 @@ def check_thin_shell(thickness: float, radius: float, *,
             f"({name('radius', 'radius')} = {radius}): the shell must be thin")
 
 
+def check_bending_length(rigidity: float, tension: float, half_size: float) -> None:
+    """The bending length ``sqrt(k_b / σ)`` of an elastic bending rigidity, with σ = ζ T the
+    cell's active tension (its mean over the nodes at t = 0), is below the cell's half size,
+    else :class:`ParameterError`: k_b regularises the neck on the scale of the cortex
+    (docs/model.md §8); at the scale of the cell it would be a different model (a stiff
+    vesicle). No tension, no check."""
+    if rigidity <= 0 or tension <= 0:
+        return
+    length = (rigidity / tension) ** 0.5
+    if length >= half_size:
+        raise ParameterError(
+            f"material.bending_rigidity = {rigidity:g} gives a bending length sqrt(k_b / ζT) "
+            f"= {length:.3g} that is not below the cell's half size {half_size:.3g} (ζT = "
+            f"{tension:.3g}): the rigidity regularises the neck at the cortex's scale, "
+            f"k_b < {tension * half_size ** 2:.3g} here")
+
+
 class Terms(Settings):
     """Which terms of the composite laws (eq:N_composite, eq:M_composite) are included, and how
     the force balance is built from them.
