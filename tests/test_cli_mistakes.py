@@ -278,3 +278,61 @@ def test_plot_of_a_run_with_no_time_series_and_a_garbage_mesh_file(tmp_path, cap
     assert code == 2
     assert "cell.stl holds no points that meshio can read" in _error(capsys)
     assert not (tmp_path / "g").exists()
+
+
+def test_a_folder_the_file_system_refuses_is_one_line(tmp_path, capsys, monkeypatch):
+    # the tests may run as root, for whom no folder is read-only: the refusal is simulated
+    # where the run directory is first written
+    from activeshell.io import lock
+
+    def refuse(self):
+        raise PermissionError(13, "Permission denied", str(self.path.parent))
+
+    monkeypatch.setattr(lock.DirectoryLock, "acquire", refuse)
+    assert _run(tmp_path / "locked" / "run") == 2
+    assert _error(capsys).strip() == (f"activeshell: error: {tmp_path / 'locked' / 'run'}: "
+                                      "Permission denied")
+
+
+@pytest.mark.parametrize("address,message", [
+    ("notanaddress", "missing port number"),
+    ("tcp://127.0.0.1:1", "Timed out trying to connect"),
+])
+def test_a_scheduler_that_cannot_be_used_is_one_line(tmp_path, capsys, monkeypatch, address,
+                                                     message):
+    from activeshell import sweep
+
+    monkeypatch.setattr(sweep, "CONNECT_TIMEOUT", "1s")
+    assert main(["sweep", "examples/hypo_osmotic.toml", "--param", "time.t_end=0.1,0.2",
+                 "--out", str(tmp_path / "sweep"), "--scheduler", address]) == 2
+    err = _error(capsys)
+    assert f"cannot use the Dask scheduler '{address}'" in err and message in err
+    assert not list((tmp_path / "sweep").glob("run_*"))
+
+
+def test_examples_to_a_file_is_one_line(tmp_path, capsys):
+    target = tmp_path / "afile"
+    target.write_text("x")
+    assert main(["examples", "--to", str(target)]) == 2
+    assert f"--to {target} is a file" in _error(capsys)
+    assert target.read_text() == "x"
+
+
+def test_examples_into_a_closed_pipe_copies_everything_without_a_traceback(tmp_path):
+    # `activeshell examples --to D | head -1` where the reader leaves at once; every copy
+    # is made before anything is printed, and the closed pipe ends the listing quietly
+    import os
+    import subprocess
+    import sys
+
+    from activeshell.cli import list_examples
+
+    read, write = os.pipe()
+    os.close(read)   # the reader has gone before the first line: every write is a broken pipe
+    proc = subprocess.run([sys.executable, "-m", "activeshell", "examples", "--to",
+                           str(tmp_path)], stdout=write, stderr=subprocess.PIPE)
+    os.close(write)
+    err = proc.stderr.decode()
+    assert proc.returncode == 0 and "Traceback" not in err and "BrokenPipe" not in err, err
+    names = {p.name for p in tmp_path.iterdir()}
+    assert names == {n if n.endswith(".py") else f"{n}.toml" for n in list_examples()}

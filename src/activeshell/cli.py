@@ -14,6 +14,7 @@ import argparse
 import os
 import shutil
 import sys
+import warnings
 from importlib import resources
 from pathlib import Path
 
@@ -29,13 +30,37 @@ ESTIMATE = "# Estimated wall time"
 
 
 def list_examples() -> dict[str, str]:
-    """Bundled example configs: name -> first comment line (and the estimated wall time)."""
+    """Bundled examples (configs, then scripts): file name without ``.toml`` (a script keeps
+    its ``.py``) -> the first sentence of its heading comment (and the estimated wall
+    time)."""
     out = {}
-    for path in sorted(_examples_dir().glob("*.toml")):
-        first = path.read_text().splitlines()[0].lstrip("# ").strip()
+    folder = _examples_dir()
+    for path in [*sorted(folder.glob("*.toml")), *sorted(folder.glob("*.py"))]:
+        name = path.stem if path.suffix == ".toml" else path.name
+        first = first_sentence(path.read_text(encoding="utf-8"))
         estimate = wall_time_estimate(path)
-        out[path.stem] = f"{first} [{estimate}]" if estimate else first
+        out[name] = f"{first} [{estimate}]" if estimate else first
     return out
+
+
+def first_sentence(text: str) -> str:
+    """The first sentence of a file's heading: its leading ``#`` comment lines, or the first
+    paragraph of its docstring."""
+    lines = []
+    for line in text.lstrip().splitlines():
+        line = line.strip()
+        if line.startswith('"""'):
+            line = line.strip('"')
+        elif line.startswith("#"):
+            line = line.lstrip("# ")
+        else:
+            break
+        if not line:
+            break
+        lines.append(line)
+    heading = " ".join(lines)
+    end = heading.find(". ")
+    return heading if end < 0 else heading[: end + 1]
 
 
 def wall_time_estimate(path: str | Path) -> str | None:
@@ -83,27 +108,38 @@ def cmd_resume(args) -> int:
 
 def cmd_examples(args) -> int:
     available = list_examples()
+    names = args.names or (list(available) if args.to else [])
+    unknown = [n for n in names if n not in available and n.removesuffix(".toml") not in available]
+    if unknown:
+        raise ActiveShellError(f"unknown example {unknown[0]!r}; available: "
+                               f"{', '.join(available)}")
+    copies = []
+    if names:
+        target = Path(args.to or ".")
+        if target.exists() and not target.is_dir():
+            raise ActiveShellError(f"--to {target} is a file; give a folder to copy into")
+        for name in names:
+            stem = name if name in available else name.removesuffix(".toml")
+            file = stem if stem.endswith(".py") else f"{stem}.toml"
+            source, dest = _examples_dir() / file, target / file
+            if dest.exists() and dest.read_bytes() != source.read_bytes() and not args.force:
+                raise ActiveShellError(f"{dest} exists and differs from the bundled example "
+                                       "(edited?); use --force to overwrite it")
+            copies.append((source, dest))
+        target.mkdir(parents=True, exist_ok=True)
+        for source, dest in copies:   # every copy is made before anything is printed
+            shutil.copy(source, dest)
+    lines = []
     if not args.names:
         width = max(map(len, available), default=0)
-        for name, desc in available.items():
-            print(f"{name:{width}s}  {desc}")
-        if args.to:
-            args.names = list(available)
-        else:
-            return 0
-    target = Path(args.to or ".")
-    target.mkdir(parents=True, exist_ok=True)
-    for name in args.names:
-        stem = name.removesuffix(".toml")
-        if stem not in available:
-            raise ActiveShellError(f"unknown example {name!r}; available: "
-                                   f"{', '.join(available)}")
-        source, dest = _examples_dir() / f"{stem}.toml", target / f"{stem}.toml"
-        if dest.exists() and dest.read_bytes() != source.read_bytes() and not args.force:
-            raise ActiveShellError(f"{dest} exists and differs from the bundled example "
-                                   "(edited?); use --force to overwrite it")
-        shutil.copy(source, dest)
-        print(f"copied {stem}.toml -> {dest}")
+        lines += [f"{name:{width}s}  {desc}" for name, desc in available.items()]
+    lines += [f"copied {source.name} -> {dest}" for source, dest in copies]
+    try:
+        for line in lines:
+            print(line)
+        sys.stdout.flush()
+    except BrokenPipeError:   # `activeshell examples | head`: the reader has gone
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     return 0
 
 
@@ -274,17 +310,32 @@ def _version() -> str:
         return "unknown"
 
 
+def show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning as one line above the progress bar (no source path, no code line)."""
+    from tqdm import tqdm
+
+    tqdm.write(f"activeshell: warning: {message}", file=file or sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser()
     args = parser.parse_args(argv)
     args.argv = argv
+    if not args.debug:
+        warnings.showwarning = show_warning
     try:
         return args.func(args)
     except ActiveShellError as exc:
         if args.debug:
             raise
         print(f"activeshell: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:   # the file system said no: a read-only folder, a full disk, ...
+        if args.debug:
+            raise
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"activeshell: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         where = getattr(args, "run_dir", None)

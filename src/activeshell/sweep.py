@@ -93,6 +93,10 @@ def describe_row(row: dict, keys: list[str]) -> str:
             f"furrow radius {row['final_furrow_radius']:.4f}, {row['wall_time']:.0f} s")
 
 
+#: seconds to wait for an existing Dask scheduler to answer
+CONNECT_TIMEOUT = "10s"
+
+
 @dataclass
 class Engine:
     """A Dask client: a local cluster of ``workers`` processes, or an existing scheduler."""
@@ -105,7 +109,11 @@ class Engine:
 
         if self.scheduler:
             self.cluster = None
-            self.client = Client(self.scheduler)
+            try:
+                self.client = Client(self.scheduler, timeout=CONNECT_TIMEOUT)
+            except (OSError, ValueError, TypeError) as exc:
+                raise ActiveShellError(f"cannot use the Dask scheduler {self.scheduler!r}: "
+                                       f"{exc} (an address looks like tcp://host:8786)") from None
         else:
             self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
                                         processes=True, dashboard_address=":0",  # any free port
