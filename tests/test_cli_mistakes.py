@@ -336,3 +336,34 @@ def test_examples_into_a_closed_pipe_copies_everything_without_a_traceback(tmp_p
     assert proc.returncode == 0 and "Traceback" not in err and "BrokenPipe" not in err, err
     names = {p.name for p in tmp_path.iterdir()}
     assert names == {n if n.endswith(".py") else f"{n}.toml" for n in list_examples()}
+
+
+def test_check_builds_the_initial_state_without_a_run_directory(tmp_path, capsys,
+                                                                  monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    config = Path(__file__).parent.parent / "examples" / "cytokinesis_division_axisymmetric.toml"
+    assert main(["check", str(config), "--set", "geometry.h=0.032"]) == 0
+    out = capsys.readouterr().out
+    # 0.032 over half a meridian of length π/2: 50 elements, 2·101 + 51 dofs
+    assert "Meridian(50 P2 elements, mirrored at z = 0)), 253 dofs" in out
+    assert "band width 0.15 over element size h = 0.032: 4.7 elements across" in out
+    assert re.search(r"to t_end = 40 about \d+ steps", out)
+    assert out.strip().endswith("ready to run")
+    assert list(tmp_path.iterdir()) == []
+    # a mistake is the same one line as for run
+    assert main(["check", str(config), "--set", "material.bending_rigidity=0.2"]) == 2
+    assert "bending length" in _error(capsys)
+
+
+def test_info_reports_status_progress_and_the_mesh_size(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert _run(out) == 0
+    capsys.readouterr()
+    assert main(["info", str(out)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1] == "status: completed (reached t_end)"
+    assert lines[2].startswith("steps: ") and lines[2].endswith("t = 0.1")
+    assert re.fullmatch(r"dofs: (\d+) at the start, \1 now", lines[4]), lines
+    assert lines[5].startswith("wall time: ")
+    assert main(["info", str(tmp_path)]) == 2
+    assert "not a run directory" in _error(capsys)

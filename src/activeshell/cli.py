@@ -1,4 +1,4 @@
-"""Command line: ``activeshell run | resume | plot | render | sweep | examples``.
+"""Command line: ``activeshell run | check | info | resume | plot | render | sweep | examples``.
 
     activeshell run CONFIG [--set key=value ...] [--out DIR]
     activeshell resume RUN_DIR
@@ -82,7 +82,11 @@ def cmd_run(args) -> int:
     out = Path(args.out) if args.out else Path("runs") / Path(args.config).stem
     estimate = wall_time_estimate(args.config)
     if estimate and not args.quiet:
-        print(f"estimated wall time at the file's mesh: {estimate}")
+        if args.set:
+            print(f"the file's wall-time estimate ({estimate}) is for its own settings, not "
+                  "with --set; 'activeshell check' estimates these")
+        else:
+            print(f"estimated wall time at the file's mesh: {estimate}")
     args.run_dir = out  # named by the interrupt message
     metadata = {"command": ["activeshell", *args.argv], "overrides": list(args.set)}
     summary = sim.run(out, progress=False if args.quiet else None, overwrite=args.overwrite,
@@ -140,6 +144,24 @@ def cmd_examples(args) -> int:
         sys.stdout.flush()
     except BrokenPipeError:   # `activeshell examples | head`: the reader has gone
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    return 0
+
+
+def cmd_check(args) -> int:
+    from activeshell.inspection import describe_config
+    from activeshell.io.config import load_config
+
+    for line in describe_config(load_config(args.config, args.set)):
+        print(line)
+    print(f"{args.config}: ready to run")
+    return 0
+
+
+def cmd_info(args) -> int:
+    from activeshell.inspection import describe_run
+
+    for line in describe_run(args.run_dir):
+        print(line)
     return 0
 
 
@@ -250,6 +272,16 @@ def _add_run_commands(sub) -> None:
     run.add_argument("--overwrite", action="store_true",
                      help="replace a run already in the --out directory")
     run.set_defaults(func=cmd_run)
+    chk = sub.add_parser("check", help="validate a config and build its initial state, "
+                         "without running (mesh, dofs, the band on the cell, a rough cost)")
+    chk.add_argument("config")
+    chk.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     help="override a setting (repeatable)")
+    chk.set_defaults(func=cmd_check)
+    info = sub.add_parser("info", help="status, progress, outcome, mesh size and wall time of "
+                          "a run directory")
+    info.add_argument("run_dir")
+    info.set_defaults(func=cmd_info)
     res = sub.add_parser("resume", help="continue an interrupted run from its checkpoint")
     res.add_argument("run_dir")
     res.add_argument("--quiet", action="store_true")

@@ -80,6 +80,7 @@ class StepRow:
     furrow_thickness: float
     turnover_power_share: float
     min_quality: float
+    n_dofs: float         # the mesh's dof count (it changes when remeshing refines)
     remeshed: float = 0.0
     remesh_volume_error: float = 0.0
     remesh_cortex_error: float = 0.0
@@ -151,7 +152,8 @@ def measure(snap: Snapshot, cell: CellKind, furrow_plane, wall_time: float) -> S
         furrow_thickness=shape.furrow_thickness,
         turnover_power_share=_turnover_share(powers["P_turnover_tension"],
                                              powers["P_contractility"]),
-        min_quality=shape.min_quality, **asdict(state.remeshed))
+        min_quality=shape.min_quality, n_dofs=float(cell.n_dofs(mesh)),
+        **asdict(state.remeshed))
 
 
 def furrow_rate(cell: CellKind, mesh, thickness: np.ndarray, velocity: np.ndarray,

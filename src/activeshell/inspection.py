@@ -1,0 +1,109 @@
+"""What a config will do before it runs (``activeshell check``), and where a run directory
+stands (``activeshell info``), as lines of text.
+
+``check`` builds everything a run builds (the configuration with its cross-checks, the mesh,
+the initial state) and takes one step, timed, to estimate the run's cost: steps from the
+first step's size, wall time from its seconds. That is a rough figure (the step size follows
+the flow, and remeshing is not counted), and the lines say so.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from activeshell.enums import StopReason
+from activeshell.io.config import Config
+from activeshell.io.results import TIMESERIES, read_manifest, read_timeseries
+
+#: steps timed after the first by ``check``
+SAMPLE_STEPS = 4
+
+
+def describe_config(config: Config) -> list[str]:
+    """Validate ``config``, build its initial state, take one timed step; the summary."""
+    from activeshell.simulation import Simulation
+
+    t0 = time.perf_counter()
+    sim = Simulation(config)
+    state = sim.initial_state()
+    built = time.perf_counter() - t0
+    mesh, cell = state.mesh, sim.cell
+    lines = [f"cell: {config.geometry.shape} ({mesh!r}), {cell.n_dofs(mesh)} dofs, built in "
+             f"{built:.1f} s"]
+    zeta = np.broadcast_to(sim.activity(cell.points(mesh)), state.thickness.shape)
+    where = cell.points(mesh)[int(np.argmax(zeta))]
+    lines.append(f"activity on the cell: {zeta.min():.4g} to {zeta.max():.4g}, largest at "
+                 f"({where[0]:.3g}, {where[1]:.3g}, {where[2]:.3g})")
+    width = getattr(config.activity, "width", None)
+    if width is not None:
+        lines.append(f"band width {width:g} over element size h = {config.geometry.h:g}: "
+                     f"{width / config.geometry.h:.1f} elements across")
+    furrow = cell.furrow(mesh, state.thickness, *sim.stepper.furrow_plane)
+    lines.append(f"initial thickness: {state.thickness.min():.4g} to "
+                 f"{state.thickness.max():.4g}; furrow radius {furrow.furrow_radius:.4g}")
+    lines += _estimate(sim, state, config.time.t_end)
+    return lines
+
+
+def _estimate(sim, state, t_end: float, steps: int = SAMPLE_STEPS) -> list[str]:
+    """Cost from a few steps after the first (which also sizes the step, and is slower)."""
+    times = []
+    for _ in range(steps + 1):
+        t0 = time.perf_counter()
+        following, record = sim.stepper.step(state)
+        times.append(time.perf_counter() - t0)
+        if record.stop is not None:
+            return [f"the run would end at step {state.step}, t = {state.time:.4g}: "
+                    f"{record.stop.description}"]
+        state = following
+    per_step = float(np.mean(times[1:]))
+    n = int(np.ceil(max(t_end - state.time, 0.0) / state.dt)) + len(times)
+    return [f"first steps: dt = {state.dt:.3g}, {per_step:.3g} s a step; to t_end = {t_end:g} "
+            f"about {n} steps, {_duration(n * per_step)} (rough, from the first steps: the step "
+            "size follows the flow, and remeshing is not counted)"]
+
+
+def describe_run(path: str | Path) -> list[str]:
+    """Status, progress, outcome, mesh size at the start and now, and wall time of a run."""
+    path = Path(path)
+    m = read_manifest(path)
+    status = m.get("status", "unknown")
+    lines = [f"run: {path}", f"status: {status}"]
+    reason = m.get("stop_reason")
+    if reason:
+        try:
+            lines[-1] += f" ({StopReason(reason).description})"
+        except ValueError:
+            lines[-1] += f" ({reason})"
+    if m.get("error"):
+        lines.append(f"error: {m['error']}")
+    series = read_timeseries(path / TIMESERIES) if (path / TIMESERIES).exists() else {}
+    if series and len(series.get("time", [])):
+        t, r = series["time"], series.get("furrow_radius")
+        lines.append(f"steps: {int(series['step'][-1]) + 1} recorded, t = {t[-1]:.6g}")
+        if r is not None and np.isfinite(r[-1]):
+            lines.append(f"furrow radius: {r[0]:.4g} at t = {t[0]:.4g}, {r[-1]:.4g} at "
+                         f"t = {t[-1]:.6g}")
+        if "n_dofs" in series:
+            lines.append(f"dofs: {int(series['n_dofs'][0])} at the start, "
+                         f"{int(series['n_dofs'][-1])} now")
+    else:
+        lines.append("steps: none recorded")
+    if "wall_time" in m:
+        phases = sorted(m.get("timings", {}).items(), key=lambda kv: -kv[1])[:3]
+        share = ", ".join(f"{k} {v / m['wall_time']:.0%}" for k, v in phases if m["wall_time"])
+        lines.append(f"wall time: {_duration(m['wall_time'])}" + (f" ({share})" if share else ""))
+    for resumed in m.get("resumed", []):
+        lines.append(f"resumed at step {resumed['at_step']} on {resumed['when']}")
+    return lines
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.1f} min"
+    return f"{seconds / 3600:.1f} h"
