@@ -367,3 +367,28 @@ def test_info_reports_status_progress_and_the_mesh_size(tmp_path, capsys):
     assert lines[5].startswith("wall time: ")
     assert main(["info", str(tmp_path)]) == 2
     assert "not a run directory" in _error(capsys)
+
+
+def test_resume_extends_a_completed_run_as_if_it_had_run_on(tmp_path, capsys):
+    # the hypo-osmotic shock at a fixed Δt = 0.05: t_end = 0.1 then extended to 0.2 takes the
+    # same steps as a run straight to 0.2, so the time series agree to round-off
+    from activeshell.io.results import read_timeseries
+
+    once, twice = tmp_path / "once", tmp_path / "twice"
+    assert _run(once, "time.t_end=0.2") == 0
+    assert _run(twice) == 0
+    capsys.readouterr()
+    assert main(["resume", str(twice), "--quiet", "--set", "time.t_end=0.2"]) == 0
+    out = capsys.readouterr().out
+    assert re.search(r"resumed .*twice from step 2, t = 0.1\b", out), out
+    a, b = read_timeseries(once), read_timeseries(twice)
+    assert list(b["time"]) == pytest.approx(list(a["time"]), abs=1e-12)
+    for key in ("pressure", "thickness_mean", "area"):
+        assert list(b[key]) == pytest.approx(list(a[key]), rel=1e-10), key
+    manifest = json.loads((twice / "manifest.json").read_text())
+    assert manifest["status"] == "completed" and manifest["resumed"][-1]["t_end"] == 0.2
+    # nothing else can change midway, and a shorter end time is no extension
+    assert main(["resume", str(twice), "--set", "material.viscosity=2"]) == 2
+    assert "only time.t_end can change" in _error(capsys)
+    assert main(["resume", str(twice), "--set", "time.t_end=0.15"]) == 2
+    assert "does not extend" in _error(capsys)

@@ -100,11 +100,14 @@ def cmd_resume(args) -> int:
     from activeshell.io.results import read_manifest
     from activeshell.simulation import FINISHED, resume
 
+    t_end = _extension(args.set)
     status = read_manifest(args.run_dir).get("status")
-    if status in FINISHED:
-        print(f"{args.run_dir} has already finished (status {status!r}); nothing to resume")
+    if status in FINISHED and t_end is None:
+        print(f"{args.run_dir} has already finished (status {status!r}); nothing to resume "
+              "(--set time.t_end=T extends a completed run)")
         return 0
-    summary = resume(args.run_dir, progress=False if args.quiet else None)
+    summary = resume(args.run_dir, progress=False if args.quiet else None, t_end=t_end,
+                     announce=print)
     print(f"run finished: {summary.steps} steps to t = {summary.time:g} "
           f"({summary.stop_reason.description}) -> {summary.directory}")
     return 0
@@ -145,6 +148,22 @@ def cmd_examples(args) -> int:
     except BrokenPipeError:   # `activeshell examples | head`: the reader has gone
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     return 0
+
+
+def _extension(sets: list[str]) -> float | None:
+    """The ``time.t_end`` of ``resume --set``; any other setting would change the run midway
+    and is refused."""
+    t_end = None
+    for item in sets:
+        key, _, value = item.partition("=")
+        if key.strip() != "time.t_end":
+            raise ActiveShellError(f"resume --set {item}: only time.t_end can change when a "
+                                   "run continues (the rest would change its physics midway)")
+        try:
+            t_end = float(value)
+        except ValueError:
+            raise ActiveShellError(f"resume --set {item}: time.t_end must be a number") from None
+    return t_end
 
 
 def cmd_check(args) -> int:
@@ -285,6 +304,8 @@ def _add_run_commands(sub) -> None:
     res = sub.add_parser("resume", help="continue an interrupted run from its checkpoint")
     res.add_argument("run_dir")
     res.add_argument("--quiet", action="store_true")
+    res.add_argument("--set", action="append", default=[], metavar="time.t_end=T",
+                     help="extend a completed run to a later end time")
     res.set_defaults(func=cmd_resume)
 
 

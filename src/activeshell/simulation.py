@@ -23,6 +23,7 @@ from activeshell.enums import RunStatus, StopReason
 from activeshell.errors import ParameterError, RunDirectoryError
 from activeshell.formula import Formula
 from activeshell.geometry.furrow import DEFAULT_FURROW_PLANE
+from activeshell.io.atomic import atomic_write_text
 from activeshell.io.config import Config, load_config, load_run_config
 from activeshell.io.results import read_manifest
 from activeshell.io.run import RunDirectory, load_checkpoint
@@ -192,18 +193,44 @@ def initial_thickness(config: Config, material: Material, cell: CellKind, mesh) 
     return thickness
 
 
-def resume(path: str | Path, progress: bool | None = None) -> RunSummary:
-    """Continue a run from its newest checkpoint (the time series is cut back to it)."""
+def resume(path: str | Path, progress: bool | None = None, t_end: float | None = None,
+           announce: Callable[[str], None] | None = None) -> RunSummary:
+    """Continue a run from its newest checkpoint (the time series is cut back to it).
+
+    ``t_end`` extends a run that reached its end time (status ``completed``) to a later one;
+    the new end time is written into its config.toml and the manifest's resume history.
+    ``announce`` gets one line saying where the run continues from."""
     status = read_manifest(path).get("status")
-    if status in FINISHED:
-        raise RunDirectoryError(f"{path} has finished (status {status!r}); nothing to resume")
     run_dir = RunDirectory(path)
     config = load_run_config(run_dir.path / "config.toml")
+    if t_end is not None:
+        config = _extended(config, status, t_end, path)
+        atomic_write_text(run_dir.path / "config.toml", config.to_toml())
+    elif status in FINISHED:
+        raise RunDirectoryError(f"{path} has finished (status {status!r}); nothing to resume")
     ckpt = run_dir.latest_checkpoint()
     sim = Simulation(config)
     state = sim.initial_state() if ckpt is None else load_checkpoint(ckpt, sim.cell)
+    if announce is not None:
+        announce(f"resumed {path} from step {state.step}, t = {state.time:.6g}" if ckpt else
+                 f"{path} has no checkpoint: it restarts from t = 0")
     run_dir.reopen(state.step)
+    if t_end is not None:
+        run_dir.manifest["resumed"][-1]["t_end"] = t_end
     return sim.run(state=state, run_dir=run_dir, progress=progress)
+
+
+def _extended(config: Config, status: str | None, t_end: float, path) -> Config:
+    """``config`` with a later ``t_end``, for a run that reached its own."""
+    old = config.time.t_end
+    if status != RunStatus.COMPLETED:
+        raise RunDirectoryError(
+            f"{path} ended with status {status!r}, not at its t_end, so a later t_end would "
+            "not change how it ends; only a completed run can be extended")
+    if not t_end > old:
+        raise RunDirectoryError(f"time.t_end = {t_end:g} does not extend {path}: it already "
+                                f"ran to t = {old:g}")
+    return config.model_copy(update={"time": config.time.model_copy(update={"t_end": t_end})})
 
 
 #: the manifest statuses of a run with nothing left to do
