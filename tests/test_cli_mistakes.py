@@ -392,3 +392,25 @@ def test_resume_extends_a_completed_run_as_if_it_had_run_on(tmp_path, capsys):
     assert "only time.t_end can change" in _error(capsys)
     assert main(["resume", str(twice), "--set", "time.t_end=0.15"]) == 2
     assert "does not extend" in _error(capsys)
+
+
+@pytest.mark.parametrize("example,sets,plane", [
+    # the eighth sphere's x = 0 image of a band across (1, 1, 0) is a band across (-1, 1, 0)
+    ("cytokinesis_eighth", ["activity.axis=[1, 1, 0]"], "x = 0"),
+    # off the equatorial mirror, the half cell's image is a second band at z = -0.3
+    ("cytokinesis_eighth", ["activity.center=[0, 0, 0.3]"], "z = 0"),
+    ("cytokinesis_division_axisymmetric", ["activity.center=[0, 0, 0.3]"], "z = 0"),
+])
+def test_a_band_that_does_not_fit_the_mirror_planes_is_refused(capsys, example, sets, plane):
+    args = ["check", f"examples/{example}.toml"]
+    for s in sets:
+        args += ["--set", s]
+    assert main(args) == 2
+    err = _error(capsys)
+    assert f"is not symmetric about the mirror plane {plane} that closes this cell" in err
+
+
+def test_a_band_off_the_equator_of_a_whole_meridian_is_fine(capsys):
+    assert main(["check", "examples/cytokinesis_division_axisymmetric.toml", "--set",
+                 "geometry.mirror=false", "--set", "activity.center=[0, 0, 0.3]"]) == 0
+    assert capsys.readouterr().out.strip().endswith("ready to run")

@@ -79,6 +79,16 @@ def test_non_manifold_edge_is_rejected():
         from_linear(v, t, closed=True)
 
 
+def test_a_surface_of_disjoint_pieces_is_refused_by_name():
+    # two separate closed tetrahedra: each is a valid cell, together they are two cells, and
+    # the solve would be singular (a rigid motion of each piece)
+    v, t = _tetrahedron()
+    both_v = np.vstack([v, v + [5.0, 0.0, 0.0]])
+    both_t = np.vstack([t, t + 4])
+    with pytest.raises(MeshError, match=r"^the surface is 2 disjoint pieces \(4, 4 triangles\)"):
+        from_linear(both_v, both_t, closed=True)
+
+
 def test_open_surface_is_rejected_where_closed_expected():
     v, t = _tetrahedron()
     with pytest.raises(MeshError, match="open surface"):

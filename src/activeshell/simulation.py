@@ -123,7 +123,9 @@ class Simulation:
         if limit is not None and np.isfinite(r0) and limit >= r0:
             raise ParameterError(f"stop.furrow_radius_below = {limit:g} is not below the "
                                  f"initial furrow radius {r0:.4g}: the run would end at once")
-        zeta = np.broadcast_to(self.activity(self.cell.points(mesh)), thickness.shape)
+        points = self.cell.points(mesh)
+        zeta = np.broadcast_to(self.activity(points), thickness.shape)
+        check_mirror_symmetry(self.activity, points, zeta, self.cell.mirror_planes(mesh))
         check_bending_length(self.material.bending_rigidity, float(np.mean(zeta * thickness)),
                              float(shape.radii.max()))
         return State(0, 0.0, mesh, thickness, self.control.dt)
@@ -154,6 +156,26 @@ class Simulation:
         last, record = run_loop(self.stepper, state, (self.remesher,), tuple(observers))
         return RunSummary(run_dir.path if run_dir else None, last.step, last.time,
                           time.perf_counter() - start, rows.rows, record.stop)
+
+
+def check_mirror_symmetry(activity: ActivityPattern, points: np.ndarray, values: np.ndarray,
+                          planes: tuple[tuple[int, float], ...]) -> None:
+    """The activity is its own mirror image about every plane that closes the cell, else
+    :class:`ParameterError`: on a mirrored cell each image carries the pattern of the simulated
+    part, so a band that does not fit the planes (an axis or centre off them) would silently
+    become another pattern (two bands, patches at the poles)."""
+    scale = max(float(np.abs(values).max()), 1e-300)
+    names = "xyz"
+    for axis, offset in planes:
+        image = points.copy()
+        image[:, axis] = 2.0 * offset - image[:, axis]
+        gap = float(np.abs(np.broadcast_to(activity(image), values.shape) - values).max())
+        if gap > 1e-9 * scale:
+            raise ParameterError(
+                f"the activity {activity!r} is not symmetric about the mirror plane "
+                f"{names[axis]} = {offset:g} that closes this cell (it differs by up to "
+                f"{gap:.3g} on its image), so the whole cell would carry another pattern; put "
+                "the band's axis and centre on the planes, or simulate the whole cell")
 
 
 def furrow_plane(config: Config, centroid=(0.0, 0.0, 0.0)):

@@ -146,6 +146,7 @@ def from_p2(nodes: np.ndarray, triangles: np.ndarray,
     mesh = SurfaceMesh(new_nodes, new_tri, n_vertices, edges, element_edges, edge_elements,
                        tuple(symmetry_planes))
     _check_vertex_fans(mesh)
+    _check_connected(mesh)
     _check_boundary(mesh, closed)
     _check_nondegenerate(mesh)
     return orient_outward(mesh)
@@ -230,6 +231,22 @@ def _check_vertex_fans(mesh: SurfaceMesh) -> None:
         raise MeshError(f"non-manifold surface: {bad.size} vertex(es) join separate sheets "
                         f"(first at {np.round(mesh.nodes[bad[0]], 6).tolist()}, "
                         f"{fans[bad[0]]} fans of triangles)")
+
+
+def _check_connected(mesh: SurfaceMesh) -> None:
+    """Reject a surface made of separate pieces (one cell is one connected surface; two would
+    leave the solve singular)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    inner = mesh.edge_elements[mesh.edge_elements[:, 1] >= 0]
+    n = mesh.n_elements
+    graph = coo_matrix((np.ones(inner.shape[0]), (inner[:, 0], inner[:, 1])), shape=(n, n))
+    count, labels = connected_components(graph, directed=False)
+    if count > 1:
+        sizes = np.bincount(labels)
+        raise MeshError(f"the surface is {count} disjoint pieces ({', '.join(map(str, sizes))} "
+                        "triangles): a cell is one connected surface; mesh one cell per run")
 
 
 def _check_boundary(mesh: SurfaceMesh, closed: bool | None) -> None:

@@ -124,6 +124,9 @@ class AxisymmetricCell(CellKind):
         r, z = mesh.nodes.T
         return np.stack([r, np.zeros(mesh.n_nodes), z], axis=1)
 
+    def mirror_planes(self, mesh: Meridian) -> tuple[tuple[int, float], ...]:
+        return ((2, 0.0),) if mesh.mirrored else ()
+
     def furrow(self, mesh: Meridian, thickness: np.ndarray, axis, center) -> FurrowMeasures:
         vertices = mesh.nodes[mesh.vertex_nodes]
         centre_z = 0.0 if mesh.mirrored else float(vertices[:, 1].mean())

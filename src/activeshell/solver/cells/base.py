@@ -146,6 +146,11 @@ class CellKind(ABC):
         """The nodes as points ``(n_nodes, 3)`` in 3D (for formulas and patterns)."""
 
     @abstractmethod
+    def mirror_planes(self, mesh) -> tuple[tuple[int, float], ...]:
+        """The mirror planes ``x[axis] = offset`` (in 3D) that close the simulated part of the
+        cell (its images make the whole cell)."""
+
+    @abstractmethod
     def furrow(self, mesh, thickness: np.ndarray, axis, center) -> FurrowMeasures:
         """The furrow measures about the plane ``(axis, center)``."""
 

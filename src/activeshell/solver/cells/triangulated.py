@@ -105,6 +105,9 @@ class TriangulatedCell(CellKind):
     def points(self, mesh: SurfaceMesh) -> np.ndarray:
         return mesh.nodes
 
+    def mirror_planes(self, mesh: SurfaceMesh) -> tuple[tuple[int, float], ...]:
+        return tuple((p.axis, p.offset) for p in mesh.symmetry_planes)
+
     def furrow(self, mesh: SurfaceMesh, thickness: np.ndarray, axis, center) -> FurrowMeasures:
         radii = np.linalg.norm(mesh.nodes[: mesh.n_vertices] - surface_centroid(mesh), axis=1)
         f = furrow_measures(mesh, thickness, axis, center)
