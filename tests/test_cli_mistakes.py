@@ -414,3 +414,16 @@ def test_a_band_off_the_equator_of_a_whole_meridian_is_fine(capsys):
     assert main(["check", "examples/cytokinesis_division_axisymmetric.toml", "--set",
                  "geometry.mirror=false", "--set", "activity.center=[0, 0, 0.3]"]) == 0
     assert capsys.readouterr().out.strip().endswith("ready to run")
+
+
+@pytest.mark.parametrize("mode,formula,message", [
+    ("target", "4.18*(1 - t/3)", "gives a target volume 0 <= 0 at t = 3, within the run"),
+    ("rate", "1/(t-2)", "fails at t = 2"),
+    ("rate", "sqrt(1 - t)", "at t = 1.0"),
+])
+def test_a_volume_formula_is_sampled_over_the_run_before_it_starts(tmp_path, capsys, mode,
+                                                                  formula, message):
+    # hypo_osmotic_eighth runs to t_end = 5: each formula breaks inside [0, 5], after t = 0
+    assert main(["check", "examples/hypo_osmotic_eighth.toml", "--set", f'volume.mode="{mode}"',
+                 "--set", f'volume.formula="{formula}"']) == 2
+    assert message in _error(capsys)

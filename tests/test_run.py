@@ -180,6 +180,10 @@ def test_render_picks_frames_evenly_in_time_or_nearest_to_given_times():
     times = np.array([0.0, 0.1, 0.2, 0.5, 1.0, 2.0])
     assert pick_frames(times, 3).tolist() == [0, 4, 5]          # nearest to 0, 1, 2
     assert pick_frames(times, at=[0.45, 1.9, 2.0]).tolist() == [3, 5]  # duplicates merged
+    # a time past the frames by more than their mean spacing (0.4) is refused, not clamped
+    assert pick_frames(times, at=[2.3]).tolist() == [5]
+    with pytest.raises(ValueError, match=r"no frame near t = 2.5: the frames span t = 0 to 2"):
+        pick_frames(times, at=[1.0, 2.5])
 
 
 def test_run_stops_cleanly_when_it_leaves_the_thin_shell_regime(tmp_path):

@@ -228,7 +228,7 @@ def _headless_vtk() -> None:
 
 def cmd_render(args) -> int:
     _headless_vtk()  # before VTK loads
-    from activeshell.analysis.render import render_run
+    from activeshell.analysis.render import frame_times, pick_frames, render_run
     from activeshell.io.results import read_manifest
 
     read_manifest(args.run_dir)
@@ -237,9 +237,11 @@ def cmd_render(args) -> int:
         raise ActiveShellError(f"--frames must be at least 1 (got {args.frames})")
     try:
         out = render_run(args.run_dir, args.field, args.frames, args.out, args.times)
-    except (FileNotFoundError, KeyError) as exc:
+    except (FileNotFoundError, KeyError, ValueError) as exc:
         raise ActiveShellError(str(exc).strip("'\"")) from None
-    print(f"wrote {out}")
+    times = frame_times(sorted(Path(args.run_dir).glob("fields_*.h5")))
+    drawn = ", ".join(f"{times[i]:.4g}" for i in pick_frames(times, args.frames, args.times))
+    print(f"wrote {out} (frames at t = {drawn})")
     return 0
 
 

@@ -100,9 +100,10 @@ class Simulation:
         self.solver = self.cell.make_solver(self.material, self.terms, config.numerics,
                                             config.geometry)
         plane = furrow_plane(config)
-        self.stepper = Stepper(self.cell, self.solver, config.activity,
-                               make_volume_program(config.volume.mode, config.volume.formula),
-                               self.control, config.stop, plane)
+        volume = make_volume_program(config.volume.mode, config.volume.formula)
+        volume.check_over(0.0, self.control.t_end)
+        self.stepper = Stepper(self.cell, self.solver, config.activity, volume, self.control,
+                               config.stop, plane)
         self.remesher = Remesher(config.remeshing, config.geometry.h, self.cell, plane)
 
     @property

@@ -99,6 +99,11 @@ def pick_frames(times: np.ndarray, count: int = 4,
     evenly spaced over the run (not evenly in file index: output steps need not be)."""
     if at is None:
         at = np.linspace(times.min(), times.max(), max(count, 1))
+    spacing = float(np.ptp(times)) / max(times.size - 1, 1)
+    outside = [t for t in at if not times.min() - spacing <= t <= times.max() + spacing]
+    if outside:
+        raise ValueError(f"no frame near t = {outside[0]:g}: the frames span t = "
+                         f"{times.min():g} to {times.max():g}")
     nearest = [int(np.argmin(np.abs(times - t))) for t in at]
     return np.asarray(list(dict.fromkeys(nearest)))  # unique, in the order asked
 

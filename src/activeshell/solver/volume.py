@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.integrate import quad
@@ -28,6 +28,19 @@ class VolumeProgram:
     mode: VolumeMode
     target: Callable[[float, float, float, float], float | None]
     rate: Callable[[float, float, float], float | None]
+    formula: _TimeFunction | None = None
+
+    def check_over(self, t0: float, t1: float, samples: int = 201) -> None:
+        """Sample the formula over ``[t0, t1]`` before the first step, so that a value that is
+        not finite (or a target volume that is not positive) stops the run before it starts
+        rather than midway."""
+        if self.formula is None:
+            return
+        for t in np.linspace(t0, t1, samples):
+            v = self.formula(float(t))
+            if self.mode is VolumeMode.TARGET and v <= 0:
+                raise ParameterError(f"volume.formula {self.formula.text!r} gives a target "
+                                     f"volume {v:g} <= 0 at t = {t:g}, within the run")
 
 
 def make_volume_program(mode: str, formula: str | None = None) -> VolumeProgram:
@@ -45,7 +58,8 @@ def make_volume_program(mode: str, formula: str | None = None) -> VolumeProgram:
         return VolumeProgram(mode, lambda t0, t1, V0, A0: V0, lambda t, V, A: 0.0)
     if mode is VolumeMode.NONE:
         return VolumeProgram(mode, lambda t0, t1, V0, A0: None, lambda t, V, A: None)
-    return _DRIVEN[mode](mode, _TimeFunction(formula))
+    f = _TimeFunction(formula)
+    return replace(_DRIVEN[mode](mode, f), formula=f)
 
 
 class _TimeFunction:
