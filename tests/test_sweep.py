@@ -86,6 +86,9 @@ def test_sweep_exits_non_zero_and_says_why_when_runs_fail(tiny, tmp_path, capsys
     assert "run_000 (activity.overactivity = 2): FAILED" in captured.out + captured.err
     rows = read_table(out / "sweep.csv")
     assert all(r["error"].startswith("ParameterError") for r in rows)
+    # the failed members are drawn (red crosses), not left off an empty figure
+    assert main(["plot", str(out), "--out", str(tmp_path / "failed.png")]) == 0
+    assert (tmp_path / "failed.png").stat().st_size > 5000
 
 
 def test_bisection_finds_the_threshold(tiny, tmp_path, capsys):
@@ -98,6 +101,17 @@ def test_bisection_finds_the_threshold(tiny, tmp_path, capsys):
     above = [float(r["activity.overactivity"]) for r in rows if r["divided"] == "true"]
     assert max(below) == pytest.approx(low) and min(above) == pytest.approx(high)
     assert len(rows) <= 12
+    # the bracket is kept in a file of its own
+    import json
+
+    bracket = json.loads((out / "bracket.json").read_text())
+    assert (bracket["low"], bracket["high"]) == (low, high)
+    assert bracket["key"] == "activity.overactivity" and bracket["criterion"] == "divided"
+    # and the figure can be redrawn with the final value of another column
+    assert main(["plot", str(out), "--quantity", "thickness_max"]) == 0
+    assert (out / "bifurcation_thickness_max.png").stat().st_size > 5000
+    assert main(["plot", str(out), "--quantity", "thickness_maxx"]) == 2
+    assert "no time-series column 'thickness_maxx'" in capsys.readouterr().err
 
 
 def test_sweep_on_an_existing_scheduler(tiny, tmp_path):

@@ -194,6 +194,15 @@ def cmd_plot(args) -> int:
     from activeshell.analysis.plots import plot_run
     from activeshell.io.results import TIMESERIES, read_manifest
 
+    if (Path(args.run_dir) / "sweep.csv").exists():
+        from activeshell.sweep import plot_sweep
+
+        _check_output(args.out)
+        print(f"wrote {plot_sweep(args.run_dir, args.quantity, args.out)}")
+        return 0
+    if args.quantity != "furrow_radius":
+        raise ActiveShellError("--quantity is for a sweep directory; a run's plot shows its "
+                               "standard panels")
     status = read_manifest(args.run_dir).get("status", "unknown")
     if not (Path(args.run_dir) / TIMESERIES).exists():
         raise ActiveShellError(f"{args.run_dir} has no {TIMESERIES} (status {status!r}): the run "
@@ -332,8 +341,11 @@ def _add_sweep_command(sub) -> None:
 
 
 def _add_output_commands(sub) -> None:
-    plot = sub.add_parser("plot", help="plot a run's time series to PNG")
-    plot.add_argument("run_dir")
+    plot = sub.add_parser("plot", help="plot a run's time series, or a sweep's outcomes")
+    plot.add_argument("run_dir", help="a run directory, or a sweep directory (sweep.csv)")
+    plot.add_argument("--quantity", default="furrow_radius",
+                      help="for a sweep: the time-series column whose final value is plotted "
+                      "(default furrow_radius)")
     plot.add_argument("--out", help="figure file (default RUN_DIR/timeseries.<format>)")
     plot.add_argument("--format", choices=[f.value for f in FigureFormat],
                       help="figure format: png (default), or pdf and svg (vector graphics); "

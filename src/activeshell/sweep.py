@@ -12,6 +12,7 @@ import copy
 import csv
 import io
 import itertools
+import json
 import shutil
 import time
 from contextlib import contextmanager
@@ -250,6 +251,9 @@ def bisect(config_path: str | Path, param: str, out: str | Path, sets: list[str]
             low, high = _bisection_round(engine, data, key, low, high, workers, out, rows,
                                          above)
     write_table(out / "sweep.csv", rows, [key])
+    atomic_write_text(out / "bracket.json", json.dumps(
+        {"key": key, "low": low, "high": high, "tol": tol, "criterion": str(criterion),
+         "meaning": f"{key} = low ends below the threshold, high above it"}, indent=2))
     plot_bifurcation(out / "bifurcation.png", rows, key, data)
     return low, high, rows
 
@@ -298,14 +302,65 @@ def read_table(path: str | Path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
-def plot_bifurcation(path: Path, rows: list[dict], key: str, data: dict) -> None:
-    """Final furrow radius against the parameter (divided by ζ0 for the over-activity)."""
+def plot_sweep(sweep_dir: str | Path, quantity: str = "furrow_radius",
+               out: str | Path | None = None) -> Path:
+    """Redraw a finished sweep's figure from its sweep.csv (bifurcation.png over one swept
+    key, phase_diagram.png over two), with the final value of any time-series column."""
+    sweep_dir = Path(sweep_dir)
+    with (sweep_dir / "sweep.csv").open(newline="") as f:
+        reader = csv.DictReader(f)
+        keys = reader.fieldnames[: reader.fieldnames.index("run")]
+        rows = list(reader)
+    for r in rows:
+        for k in keys:
+            r[k] = float(r[k])
+        r["run_dir"] = str(sweep_dir / r["run"])
+    if not rows or len(keys) not in (1, 2):
+        raise ConfigError(f"{sweep_dir / 'sweep.csv'} has {len(rows)} runs over {len(keys)} "
+                          "keys: a sweep figure needs runs over one or two keys")
+    config = next((Path(r["run_dir"]) / "config.toml" for r in rows
+                   if (Path(r["run_dir"]) / "config.toml").exists()), None)
+    data = read_config_data(config) if config else {}
+    name = "bifurcation" if len(keys) == 1 else "phase_diagram"
+    path = Path(out) if out else sweep_dir / f"{name}_{quantity}.png"
+    if len(keys) == 1:
+        plot_bifurcation(path, rows, keys[0], data, quantity)
+    else:
+        plot_phase_diagram(path, rows, keys, data, quantity)
+    return path
+
+
+def final_values(rows: list[dict], quantity: str = "furrow_radius") -> np.ndarray:
+    """The last recorded value of the time-series column ``quantity`` of each run (NaN for a
+    run that recorded none); the furrow radius is read from the table itself."""
+    if quantity == "furrow_radius":
+        return np.array([float(r["final_furrow_radius"]) if r.get("final_furrow_radius")
+                         not in (None, "") else np.nan for r in rows])
+    from activeshell.io.results import TIMESERIES, read_timeseries
+
+    out = []
+    for r in rows:
+        path = Path(r["run_dir"]) / TIMESERIES
+        series = read_timeseries(path) if path.exists() else {}
+        if series and quantity not in series:
+            raise ConfigError(f"no time-series column {quantity!r}; choose one of "
+                              f"{', '.join(series)}")
+        column = series.get(quantity, ())
+        out.append(float(column[-1]) if len(column) else np.nan)
+    return np.array(out)
+
+
+def plot_bifurcation(path: Path, rows: list[dict], key: str, data: dict,
+                     quantity: str = "furrow_radius") -> None:
+    """The final ``quantity`` (the furrow radius by default) against the parameter (divided
+    by ζ0 for the over-activity), one marker per outcome; failed runs as red crosses on the
+    axis."""
     from matplotlib.figure import Figure
 
     label, scale = _axis_label(key, data)
     ok = [r for r in rows if not r["error"]]
     x = np.array([r[key] for r in ok]) / scale
-    y = np.array([r["final_furrow_radius"] for r in ok])
+    y = final_values(ok, quantity)
     outcome = np.array([r["outcome"] for r in ok])
     fig = Figure(figsize=(5, 3.5))  # not pyplot: no backend chosen, no figure kept
     ax = fig.subplots()
@@ -313,10 +368,15 @@ def plot_bifurcation(path: Path, rows: list[dict], key: str, data: dict) -> None
         sel = outcome == name
         if sel.any():
             ax.plot(x[sel], y[sel], marker, label=text)
+    failed = [r for r in rows if r["error"]]
+    if failed:
+        floor = float(np.nanmin(y)) if np.isfinite(y).any() else 0.0
+        ax.plot([r[key] / scale for r in failed], [floor] * len(failed), "x", color="r",
+                label=f"failed ({len(failed)})")
     ax.set_xlabel(label)
-    ax.set_ylabel("final furrow radius")
-    if ok:
-        ax.legend()
+    ax.set_ylabel(f"final {quantity.replace('_', ' ')}")
+    if rows:
+        ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -336,15 +396,16 @@ def _axis_label(key: str, data: dict) -> tuple[str, float]:
     return key, 1.0
 
 
-def plot_phase_diagram(path: Path, rows: list[dict], keys: list[str], data: dict) -> None:
-    """The final furrow radius over two parameters (colour), each run's outcome (marker)."""
+def plot_phase_diagram(path: Path, rows: list[dict], keys: list[str], data: dict,
+                       quantity: str = "furrow_radius") -> None:
+    """The final ``quantity`` over two parameters (colour), each run's outcome (marker)."""
     from matplotlib.figure import Figure
 
     (xlabel, xs), (ylabel, ys) = (_axis_label(k, data) for k in keys)
     ok = [r for r in rows if not r["error"]]
     x = np.array([r[keys[0]] for r in ok]) / xs
     y = np.array([r[keys[1]] for r in ok]) / ys
-    radius = np.array([r["final_furrow_radius"] for r in ok], dtype=float)
+    radius = final_values(ok, quantity)
     outcome = np.array([r["outcome"] for r in ok])
     fig = Figure(figsize=(5.5, 4.2))
     ax = fig.subplots()
@@ -359,7 +420,7 @@ def plot_phase_diagram(path: Path, rows: list[dict], keys: list[str], data: dict
         ax.scatter([r[keys[0]] / xs for r in failed], [r[keys[1]] / ys for r in failed],
                    marker="x", c="r", label="failed")
     if ok:
-        fig.colorbar(shown, ax=ax, label="final furrow radius")
+        fig.colorbar(shown, ax=ax, label=f"final {quantity.replace('_', ' ')}")
         ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2,
                   frameon=False)
     ax.set_xlabel(xlabel)

@@ -8,8 +8,9 @@ import numpy as np
 
 from activeshell.activity import GaussianBand
 from activeshell.enums import FigureFormat
+from activeshell.errors import ActiveShellError
 from activeshell.io.config import Config, load_run_config
-from activeshell.io.results import TIMESERIES, read_timeseries
+from activeshell.io.results import TIMESERIES, read_manifest, read_timeseries
 
 #: (columns, axis label, legend labels) of the standard panels
 PANELS = [
@@ -22,6 +23,10 @@ PANELS = [
     (("P_contractility", "P_turnover", "P_active_bending"), "power input",
      ("contractility", "turnover", "active bending")),
 ]
+#: series with at most this many rows are drawn with a marker at every row
+MARKED_ROWS = 40
+#: line styles of the curves of one panel, in order
+LINE_STYLES = ("-", "--", ":")
 #: panels that mean something only for a band of over-activity (a division)
 DIVISION_PANELS = [
     (("furrow_radius",), "furrow radius", None),
@@ -37,18 +42,28 @@ def _run_config(run_dir: Path) -> Config | None:
         return None
 
 
+def _status(run_dir: Path) -> str:
+    """How the run stands: its status and, once it has ended, why."""
+    try:
+        m = read_manifest(run_dir)
+    except ActiveShellError:
+        return "status unknown"
+    reason = m.get("stop_reason")
+    return f"{m.get('status', 'status unknown')}" + (f" ({reason})" if reason else "")
+
+
 def _title(run_dir: Path) -> str:
-    """The run's name and its key parameters, from its resolved config."""
+    """The run's name, how it stands, and its key parameters, from its resolved config."""
     cfg = _run_config(run_dir)
     if cfg is None:
-        return run_dir.name
+        return f"{run_dir.name}: {_status(run_dir)}"
     act = cfg.activity
     parts = [f"{cfg.model.formulation}", f"{cfg.geometry.shape} h = {cfg.geometry.h:g}",
              f"ζ₀ = {act.basal:g}"]
     if isinstance(act, GaussianBand):
         parts += [f"δζ = {act.overactivity:g}", f"w = {act.width:g}"]
     parts.append(f"volume {cfg.volume.mode}")
-    return f"{run_dir.name}: " + ", ".join(parts)
+    return f"{run_dir.name}: {_status(run_dir)}\n" + ", ".join(parts)
 
 
 def _is_band(run_dir: Path) -> bool:
@@ -68,8 +83,11 @@ def _draw_panel(ax, t: np.ndarray, data: dict, keys, label: str, legend) -> None
     line at its value (no 1e-12 offset axis)."""
     from matplotlib.ticker import ScalarFormatter
 
+    marker = "o" if t.size <= MARKED_ROWS else None   # a short run shows its points
     for i, key in enumerate(keys):
-        ax.plot(t, data[key], label=legend[i] if legend else None)
+        # overlapping curves (a uniform thickness has mean = min = max) stay apart by style
+        ax.plot(t, data[key], label=legend[i] if legend else None, marker=marker,
+                markersize=4, ls=LINE_STYLES[i % len(LINE_STYLES)], lw=2.2 - 0.5 * i)
     values = np.concatenate([data[k] for k in keys])
     span = float(np.ptp(values))
     if span <= 1e-9 * max(float(np.abs(values).max()), 1e-300):
