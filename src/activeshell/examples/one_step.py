@@ -18,4 +18,8 @@ for name, value in sorted(result.totals.items()):
 dissipation = sum(v for k, v in result.totals.items() if k.startswith("D_"))
 inputs = sum(result.totals["P_" + k] for k in ash.model.operator.ACTIVE_TERMS
              if "P_" + k in result.totals) + result.totals["P_pressure"]
-print(f"power balance: dissipation {dissipation:.6e} = power input {inputs:.6e}")
+# Under the default (Rayleighian) formulation the velocity makes R = D - P_in stationary.
+# D is quadratic in the strain rates, so at the stationary point the power input is twice
+# the dissipation: 2 D = P_in (docs/model.md §2). Under model.formulation = "virtual_power"
+# the passive stresses are counted once, and D = P_in.
+print(f"power balance: 2 x dissipation {2 * dissipation:.6e} = power input {inputs:.6e}")

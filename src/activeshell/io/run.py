@@ -83,7 +83,8 @@ class RunDirectory:
             if not (overwrite or reusable):
                 raise RunDirectoryError(
                     f"{self.path} already holds a run (status {old.get('status', 'unknown')!r});"
-                    f" use 'activeshell resume {self.path}', --overwrite, or another --out")
+                    " resume it, overwrite it (--overwrite on the command line, overwrite=True in "
+                    "Python), or write elsewhere")
             self.clear()
         self.path.mkdir(parents=True, exist_ok=True)
         atomic_write_text(self.path / "config.toml", config_toml)
