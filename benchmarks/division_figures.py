@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from activeshell.io.results import read_timeseries
+from activeshell.io.results import read_manifest, read_timeseries
 
 DELTA = "activity.overactivity"
 RIGIDITY = "material.bending_rigidity"
@@ -32,15 +32,27 @@ MARKERS = {"divided": ("s", "divided"), "stalled": ("v", "stalled, open"),
            "thin_shell_limit": ("^", "thin-shell limit"), "open_at_t_end": ("o", "open at t_end")}
 
 
+#: a run directory's status -> the sweep outcome it stands for
+OUTCOMES = {"divided": "divided", "stalled": "stalled", "completed": "open_at_t_end",
+            "left_thin_shell_regime": "thin_shell_limit"}
+
+
 def read_sweep(path: Path) -> list[dict]:
-    """The rows of a sweep's sweep.csv, with the swept values as floats."""
+    """The rows of a sweep's sweep.csv, with the swept values as floats, each run read as it
+    stands now (a run extended by ``activeshell resume --set time.t_end=...`` after the
+    sweep has its new outcome, final time and radius)."""
     with (path / "sweep.csv").open(newline="") as f:
         rows = list(csv.DictReader(f))
     for row in rows:
-        for key in (DELTA, RIGIDITY, "final_time", "final_furrow_radius"):
+        for key in (DELTA, RIGIDITY):
             if row.get(key) not in (None, ""):
                 row[key] = float(row[key])
         row["path"] = path / row["run"]
+        manifest = read_manifest(row["path"])
+        series = read_timeseries(row["path"])
+        row["outcome"] = OUTCOMES.get(manifest.get("status"), manifest.get("status", ""))
+        row["final_time"] = float(series["time"][-1])
+        row["final_furrow_radius"] = float(series["furrow_radius"][-1])
     return rows
 
 
@@ -79,7 +91,7 @@ def main() -> None:
     for i, r in enumerate(shown):
         ts = read_timeseries(r["path"])
         ax.plot(ts["time"], ts["furrow_radius"], color=cmap(i / max(1, len(shown) - 1)),
-                label=f"δζ = {r[DELTA]:g} ({r['outcome']})")
+                label=f"δζ = {r[DELTA]:.4g} ({r['outcome']})")
     ax.axhline(0.06, color="k", lw=0.8, ls=":")
     ax.set_xlabel("time")
     ax.set_ylabel("furrow radius")

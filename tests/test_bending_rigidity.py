@@ -363,3 +363,26 @@ def test_a_bending_length_above_the_cell_size_is_refused(example):
                                              r"length sqrt\(k_b / ζT\) = 1\.\d+ that is not below"):
         sim.initial_state()
     ash.Simulation.from_file(example, ["material.bending_rigidity=1e-3"]).initial_state()
+
+
+def test_the_step_is_bounded_by_the_elastic_bending_time_and_stays_stable():
+    # the elastic moment is a load taken at the start of the step; a change of 2H decays at
+    # 2 k_b / (w μ T³) against the passive bending moment, so k_b = 3e-3 at T ≈ 0.02 needs
+    # Δt ≲ 2.4e-3 (w = 2). Before the bound the tension limit allowed Δt ≈ 0.009 and the run
+    # blew up (max speed 0.26 -> 230 by t = 1.39, the meridian crossing itself); with it, every
+    # step is within tension_cfl times the bending time and the speed stays at its start value
+    from activeshell.solver.saddle import bending_relaxation_time
+
+    sim = ash.Simulation.from_file("examples/cytokinesis_division_axisymmetric.toml",
+                                   ["geometry.h=0.032", "activity.overactivity=10",
+                                    "material.bending_rigidity=3e-3", "time.t_end=1.5",
+                                    "output.progress=false"])
+    rows = sim.run(None, progress=False).rows
+    material = sim.material
+    # each step is sized at the solve before it, whose thinnest point may differ a little
+    # (rows: nodal minimum; the bound: quadrature points): 5 % slack
+    for row in rows[1:-1]:
+        bound = bending_relaxation_time(np.array([row["thickness_min"]]), material, 2.0)
+        assert row["dt"] <= 0.5 * bound * 1.05
+    assert max(r["max_speed"] for r in rows) < 0.3
+    assert bending_relaxation_time(np.array([0.02]), ash.Material(), 2.0) == float("inf")

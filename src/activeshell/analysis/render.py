@@ -1,19 +1,35 @@
 """Off-screen renders of field frames with PyVista (``activeshell render RUN_DIR``).
 
 P2 triangles are split into four flat ones for display; reduced domains are mirrored across
-their symmetry planes so the whole cell is shown.
+their symmetry planes so the whole cell is shown (the images' coincident nodes on the planes
+are merged, so shading and normals have no seam). A scalar field colours the surface; the
+velocity colours it by its magnitude and is drawn as arrows on a few hundred nodes; the
+director is shown as its angle from the displayed surface's normal, in degrees. One headlight
+at the camera and no specular highlight, so equal values look alike wherever they face the
+camera; the colour bar has its own row below the cells.
 """
 
 from __future__ import annotations
 
+import difflib
+import importlib.util
 import math
 from pathlib import Path
 
 import numpy as np
 
+from activeshell.errors import ParameterError
 from activeshell.geometry.mirror import reflect_copies
 from activeshell.geometry.symmetry import planes_from_rows
 from activeshell.io.fields import read_frame as load_frame
+
+#: camera direction (from the cell towards the camera) and up vector of each ``--view``
+VIEWS = {"side": ((1.0, 0.6, 0.0), (0.0, 0.0, 1.0)),       # at the equator's level
+         "oblique": ((1.0, 0.6, 0.75), (0.0, 0.0, 1.0)),   # from about 30 degrees above it
+         "top": ((0.0, 0.0, 1.0), (0.0, 1.0, 0.0))}        # down the z axis
+MOVIE_FORMATS = (".gif", ".mp4")
+ARROWS = 300  # velocity arrows per cell, by default
+_VIEW_ANGLE = 30.0  # the camera's (VTK's default) vertical view angle, degrees
 
 
 def _flat_triangles(tri6: np.ndarray) -> np.ndarray:
@@ -34,53 +50,360 @@ def _label_format(lo: float, hi: float, ticks: int = 5) -> str:
     return f"%.{max(0, int(math.ceil(-math.log10(step))) + 1)}f"
 
 
-def _scalars(values: np.ndarray) -> np.ndarray:
-    """A node field as one value per node: vectors (velocity, director) by their magnitude."""
-    values = np.asarray(values)
-    return np.linalg.norm(values, axis=1) if values.ndim == 2 else values
+# -- checks of the options (ParameterError: a ValueError the command line prints in one line)
+
+def check_view(view: str) -> str:
+    """``view`` if it is one of :data:`VIEWS`."""
+    if view not in VIEWS:
+        raise ParameterError(f"--view {view!r}: expected one of {', '.join(VIEWS)}")
+    return view
+
+
+def check_cmap(name: str) -> str:
+    """``name`` if matplotlib has a colour map of that name (``matplotlib.colormaps``)."""
+    import matplotlib
+
+    if name not in matplotlib.colormaps:
+        close = difflib.get_close_matches(name, list(matplotlib.colormaps), n=3)
+        hint = f"did you mean {', '.join(close)}?" if close else "e.g. viridis, plasma, coolwarm"
+        raise ParameterError(f"--cmap {name!r}: not one of matplotlib's colour maps ({hint})")
+    return name
+
+
+def check_clim(clim) -> tuple[float, float]:
+    """A colour range ``(lo, hi)``, finite with lo < hi, from two numbers or ``"LO,HI"``."""
+    text = clim if isinstance(clim, str) else ",".join(str(v) for v in clim)
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 2 or not all(map(math.isfinite, values)) or values[0] >= values[1]:
+        raise ParameterError(f"--clim {text}: expected two numbers LO,HI with LO < HI")
+    return values[0], values[1]
+
+
+def _has_ffmpeg() -> bool:
+    return importlib.util.find_spec("imageio_ffmpeg") is not None
+
+
+def check_movie_path(path: str | Path) -> Path:
+    """``path`` if its extension is a movie format this can write (``.gif``; ``.mp4`` with
+    imageio-ffmpeg installed) and its folder exists."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in MOVIE_FORMATS:
+        raise ParameterError(f"--movie {path}: the extension must be .gif or .mp4, "
+                             f"not {suffix or 'none'!r}")
+    if suffix == ".mp4" and not _has_ffmpeg():
+        raise ParameterError(f"--movie {path}: .mp4 needs imageio-ffmpeg "
+                             "(pip install imageio-ffmpeg), or write a .gif")
+    if not path.parent.is_dir():
+        raise ParameterError(f"--movie {path}: the folder {path.parent} does not exist")
+    return path
+
+
+# -- what is drawn
+
+def whole_cell(frame: dict) -> dict:
+    """A frame mirrored to the whole cell, as displayed: ``nodes``, flat ``triangles``, their
+    ``normals`` (:func:`point_normals`), ``time`` and the ``node`` fields (vectors reflected
+    with the nodes). Nodes that coincide on a mirror plane are merged."""
+    nodes, tri6, source, signs = reflect_copies(frame["nodes"], frame["triangles"],
+                                                planes_from_rows(frame["planes"]))
+    size = max(float(np.ptp(nodes, axis=0).max()), np.finfo(float).tiny)
+    key = np.round((nodes - nodes.min(axis=0)) / size * 1e9).astype(np.int64)
+    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    nodes, source, signs = nodes[first], source[first], signs[first]
+    triangles = inverse.reshape(-1)[_flat_triangles(tri6)]
+    fields = {}
+    for name, values in frame["node"].items():
+        values = np.asarray(values)[source]
+        fields[name] = signs * values if values.ndim == 2 and values.shape[1] == 3 else values
+    return {"nodes": nodes, "triangles": triangles, "normals": point_normals(nodes, triangles),
+            "time": frame["time"], "node": fields}
+
+
+def point_normals(nodes: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Unit normals at the nodes of flat ``triangles`` (oriented as they are): the normals of
+    the triangles around a node, each weighted by sin(angle) / (|e1| |e2|) at that corner
+    (N. Max, J. Graphics Tools 4, 1999), exact at the nodes of a mesh inscribed in a sphere;
+    the plain area-weighted mean is off by degrees there."""
+    a, b, c = (nodes[triangles[:, k]] for k in range(3))
+    twice_area = np.cross(b - a, c - a)                    # the same seen from every corner
+    ab, bc, ca = (np.einsum("ij,ij->i", e, e) for e in (b - a, c - b, a - c))
+    corner = np.column_stack([ab * ca, ab * bc, bc * ca])  # |e1|^2 |e2|^2 at a, b, c
+    weight = np.divide(1.0, corner, out=np.zeros_like(corner), where=corner > 0)
+    ids = triangles.reshape(-1)
+    summed = np.column_stack([np.bincount(ids, (twice_area[:, j, None] * weight).reshape(-1),
+                                          minlength=len(nodes)) for j in range(3)])
+    return summed / np.maximum(np.linalg.norm(summed, axis=1, keepdims=True), 1e-300)
+
+
+def director_angle(director: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """The angle between a director and the surface normal, in degrees from 0 to 90:
+    arccos |d·n| (computed as atan2(|d×n|, |d·n|), exact at 0 and at 90 degrees)."""
+    along = np.abs(np.einsum("ij,ij->i", director, normals))
+    across = np.linalg.norm(np.cross(director, normals), axis=1)
+    return np.degrees(np.arctan2(across, along))
+
+
+def display_values(cell: dict, field: str) -> tuple[np.ndarray, str]:
+    """The value per node a field is coloured by, and the colour bar's title: the director's
+    angle from the normal, the magnitude of another vector, a scalar itself."""
+    values = np.asarray(cell["node"][field])
+    if field == "director":
+        return director_angle(values, cell["normals"]), "director angle from normal (degrees)"
+    if values.ndim == 2:
+        return np.linalg.norm(values, axis=1), f"{field} magnitude"
+    return values, field
+
+
+def arrow_nodes(nodes: np.ndarray, count: int = ARROWS) -> np.ndarray:
+    """Indices of at most ``count`` nodes spread over a (star-shaped) cell: the node nearest,
+    in direction from the centroid, to each of ``count`` evenly spread directions (a
+    Fibonacci sphere); duplicates are dropped. Steady while the cell moves and deforms."""
+    from scipy.spatial import cKDTree
+
+    count = max(0, min(int(count), len(nodes)))
+    if count == 0:
+        return np.zeros(0, dtype=int)
+    k = np.arange(count) + 0.5
+    z = 1.0 - 2.0 * k / count
+    phi = k * math.pi * (3.0 - math.sqrt(5.0))
+    rho = np.sqrt(1.0 - z * z)
+    directions = np.column_stack([rho * np.cos(phi), rho * np.sin(phi), z])
+    offsets = nodes - nodes.mean(axis=0)
+    unit = offsets / np.maximum(np.linalg.norm(offsets, axis=1, keepdims=True), 1e-300)
+    _, nearest = cKDTree(unit).query(directions)
+    return np.unique(nearest)
+
+
+def _arrow_template():
+    """The arrow every glyph is a copy of: from the origin to (1, 0, 0), triangles only."""
+    import pyvista as pv
+
+    return pv.Arrow(start=(0.0, 0.0, 0.0), direction=(1.0, 0.0, 0.0), tip_length=0.3,
+                    tip_radius=0.12, shaft_radius=0.04).triangulate()
+
+
+def arrow_glyphs(points: np.ndarray, vectors: np.ndarray, scale: float):
+    """Arrows from ``points`` to ``points + scale * vectors`` as one triangle mesh (arrow i
+    is the i-th block of the template's points); a zero vector gives a collapsed arrow."""
+    import pyvista as pv
+
+    template = _arrow_template()
+    shape = np.asarray(template.points)
+    faces = np.asarray(template.faces).reshape(-1, 4)[:, 1:]
+    length = np.linalg.norm(vectors, axis=1)
+    u = np.where(length[:, None] > 0, vectors / np.maximum(length, 1e-300)[:, None],
+                 [1.0, 0.0, 0.0])
+    helper = np.where(np.abs(u[:, 2:3]) < 0.9, [0.0, 0.0, 1.0], [1.0, 0.0, 0.0])
+    v = np.cross(u, helper)
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    w = np.cross(u, v)
+    frame = np.stack([u, v, w], axis=1)                      # (k, 3 axes, 3 components)
+    pts = points[:, None, :] + (scale * length)[:, None, None] * (shape @ frame)
+    tri = faces[None] + (np.arange(len(points)) * len(shape))[:, None, None]
+    cells = np.column_stack([np.full(tri.shape[0] * tri.shape[1], 3), tri.reshape(-1, 3)])
+    return pv.PolyData(pts.reshape(-1, 3), cells.ravel())
+
+
+# -- the scene
+
+def _summary(cell: dict, field: str) -> dict:
+    """What the camera, colour range and arrow length need to know of a frame."""
+    lo, hi = cell["nodes"].min(axis=0), cell["nodes"].max(axis=0)
+    values = display_values(cell, field)[0]
+    vectors = np.asarray(cell["node"][field])
+    return {"lo": lo, "hi": hi, "centre": (lo + hi) / 2,
+            "radius": float(np.linalg.norm(cell["nodes"] - (lo + hi) / 2, axis=1).max()),
+            "range": (float(values.min()), float(values.max())),
+            "fastest": float(np.linalg.norm(vectors, axis=1).max()) if vectors.ndim == 2
+            else 0.0}
+
+
+def _extent(summaries: list[dict]) -> tuple[np.ndarray, float]:
+    """Centre and radius of a sphere holding every frame's cell."""
+    lo = np.min([s["lo"] for s in summaries], axis=0)
+    hi = np.max([s["hi"] for s in summaries], axis=0)
+    centre = (lo + hi) / 2
+    return centre, max(float(np.linalg.norm(s["centre"] - centre)) + s["radius"]
+                       for s in summaries)
+
+
+def _colour_range(summaries: list[dict], clim) -> tuple[float, float]:
+    """``clim`` checked, or the range of the values over the frames (widened a little if it
+    is a single value)."""
+    if clim is not None:
+        return check_clim(clim)
+    lo = min(s["range"][0] for s in summaries)
+    hi = max(s["range"][1] for s in summaries)
+    if lo >= hi:  # a constant field
+        pad = max(abs(lo) * 1e-3, 1e-12)
+        lo, hi = lo - pad, hi + pad
+    return lo, hi
+
+
+def _arrow_scale(summaries: list[dict], field: str, extent: tuple[np.ndarray, float]) -> float:
+    """Arrow length per unit velocity: the fastest node's arrow is 0.3 of the cell's radius."""
+    fastest = max(s["fastest"] for s in summaries)
+    return 0.3 * extent[1] / fastest if field == "velocity" and fastest > 0 else 0.0
+
+
+def _set_camera(renderer, centre: np.ndarray, radius: float, view: str) -> None:
+    """The same camera for every frame: looking at ``centre`` from ``view``, the sphere of
+    ``radius`` filling about 80 % of the height (room for the time above)."""
+    direction, up = (np.asarray(v, dtype=float) for v in VIEWS[view])
+    distance = radius / math.sin(math.radians(_VIEW_ANGLE / 2)) / 0.8
+    camera = renderer.camera
+    camera.focal_point = tuple(centre)
+    camera.position = tuple(centre + distance * direction / np.linalg.norm(direction))
+    camera.up = tuple(up)
+    camera.view_angle = _VIEW_ANGLE
+    renderer.reset_camera_clipping_range()
+
+
+class _Scene:
+    """A plotter with ``columns`` cells in a row above one row holding the colour bar, lit by
+    one headlight."""
+
+    BAR = 90  # pixels of the colour bar's row
+
+    def __init__(self, columns: int, window: tuple[int, int]) -> None:
+        import pyvista as pv
+
+        self.plotter = pv.Plotter(off_screen=True, shape=(2, columns), border=False,
+                                  row_weights=[max(window[1] - self.BAR, self.BAR), self.BAR],
+                                  groups=[(1, np.s_[:])], window_size=list(window),
+                                  lighting="none")
+        self.plotter.set_background("white")
+        self.plotter.add_light(pv.Light(light_type="headlight"))  # in every renderer
+        self.surface = None
+
+    def draw(self, column: int, cell: dict, field: str, clim: tuple[float, float],
+             cmap: str, view: str, extent: tuple[np.ndarray, float], arrows: int,
+             arrow_scale: float) -> None:
+        """One frame in the cell ``column`` (replacing what was drawn there)."""
+        import pyvista as pv
+
+        plotter = self.plotter
+        plotter.subplot(0, column)
+        plotter.renderer.clear_actors()
+        values, self.title = display_values(cell, field)
+        faces = np.column_stack([np.full(len(cell["triangles"]), 3), cell["triangles"]])
+        mesh = pv.PolyData(cell["nodes"], faces.ravel())
+        mesh.point_data["values"] = values
+        mesh.point_data["Normals"] = cell["normals"]
+        mesh.point_data.active_normals_name = "Normals"
+        self.surface = plotter.add_mesh(mesh, scalars="values", clim=clim, cmap=cmap,
+                                        show_scalar_bar=False, ambient=0.3, diffuse=0.7,
+                                        specular=0.0)
+        self.surface.prop.interpolation = "gouraud"  # shaded with the normals given
+        if field == "velocity" and arrows > 0 and arrow_scale > 0:
+            idx = arrow_nodes(cell["nodes"], arrows)
+            plotter.add_mesh(arrow_glyphs(cell["nodes"][idx], cell["node"][field][idx],
+                                          arrow_scale), color="black", ambient=0.3,
+                             diffuse=0.7, specular=0.0, name="arrows")
+        plotter.add_text(f"time = {cell['time']:.3g}", position="upper_edge", font_size=12,
+                         color="black", name="time")
+        _set_camera(plotter.renderer, *extent, view)
+
+    def colour_bar(self) -> None:
+        """The colour bar of the surfaces drawn, alone in the bottom row: its title, the bar,
+        the labels under it (VTK's own title would overlap the labels)."""
+        self.plotter.subplot(1, 0)
+        lo, hi = self.surface.mapper.scalar_range
+        width = min(0.7, 600 / self.plotter.window_size[0])
+        bar = self.plotter.add_scalar_bar(title=" ", mapper=self.surface.mapper,
+                                          vertical=False, n_labels=5,
+                                          fmt=_label_format(lo, hi), color="black",
+                                          label_font_size=14, position_x=(1 - width) / 2,
+                                          position_y=0.08, width=width, height=0.6)
+        bar.SetTextPositionToPrecedeScalarBar()
+        self.plotter.add_text(self.title, position="upper_edge", font_size=9, color="black")
+
+    def image(self) -> np.ndarray:
+        """The picture as RGB bytes ``(height, width, 3)``."""
+        return np.asarray(self.plotter.screenshot(return_img=True))[..., :3].copy()
+
+    def close(self) -> None:
+        self.plotter.close()
+
+
+def build_plotter(frames: list[dict], field: str, window: tuple[int, int] | None = None,
+                  clim=None, *, view: str = "side", cmap: str = "viridis",
+                  arrows: int = ARROWS):
+    """The off-screen PyVista plotter :func:`render_frames` takes its screenshot of: the
+    frames side by side (same camera and colour range), the colour bar below them."""
+    check_view(view)
+    check_cmap(cmap)
+    cells = [whole_cell(fr) for fr in frames]
+    summaries = [_summary(c, field) for c in cells]
+    clim = _colour_range(summaries, clim)
+    extent = _extent(summaries)
+    scale = _arrow_scale(summaries, field, extent)
+    window = window or (min(max(400 * len(cells), 800), 2400), 560)
+    scene = _Scene(len(cells), window)
+    for i, cell in enumerate(cells):
+        scene.draw(i, cell, field, clim, cmap, view, extent, arrows, scale)
+    scene.colour_bar()
+    return scene.plotter
 
 
 def render_frames(frames: list[dict], field: str, out: str | Path,
-                  window: tuple[int, int] = (1600, 500), clim=None) -> Path:
-    """Render several frames side by side, coloured by a node field, into a PNG. A vector
-    field is coloured by its magnitude, with limits and colour bar from that magnitude.
+                  window: tuple[int, int] | None = None, clim=None, *, view: str = "side",
+                  cmap: str = "viridis", arrows: int = ARROWS) -> Path:
+    """Render several frames side by side, coloured by a node field, into a PNG (what is
+    drawn: the module's docstring). ``clim`` defaults to the range over the frames; the
+    window to 400 pixels per frame (800 to 2400) by 560.
 
     The plotter is off screen; no global setting of PyVista or VTK is changed. Without a
     display VTK tries X first and warns (the command line sets VTK_DEFAULT_OPENGL_WINDOW to
     go to EGL directly)."""
-    import pyvista as pv
-
-    n = len(frames)
-    plotter = pv.Plotter(off_screen=True, shape=(1, n), window_size=(window[0], window[1]),
-                         border=False)
-    values_all = [_scalars(fr["node"][field]) for fr in frames]
-    vector = np.asarray(frames[0]["node"][field]).ndim == 2
-    title = f"{field} magnitude" if vector else field
-    if clim is None:
-        clim = (min(v.min() for v in values_all), max(v.max() for v in values_all))
-    for i, (fr, values) in enumerate(zip(frames, values_all, strict=True)):
-        nodes, tri6, source, _ = reflect_copies(fr["nodes"], fr["triangles"],
-                                                planes_from_rows(fr["planes"]))
-        tri, values = _flat_triangles(tri6), values[source]
-        faces = np.column_stack([np.full(len(tri), 3), tri]).ravel()
-        mesh = pv.PolyData(nodes, faces)
-        mesh.point_data[title] = values
-        plotter.subplot(0, i)
-        plotter.add_mesh(mesh, scalars=title, clim=clim, cmap="viridis", smooth_shading=True,
-                         show_scalar_bar=(i == n - 1),
-                         scalar_bar_args={"title": title, "vertical": False,
-                                          "fmt": _label_format(*clim),
-                                          "position_x": 0.1, "position_y": 0.02,
-                                          "width": 0.8, "height": 0.08})
-        plotter.add_text(f"t = {fr['time']:.3g}", position="upper_edge", font_size=12)
-        plotter.view_vector((1.0, 0.8, 0.35), viewup=(0.0, 0.0, 1.0))  # from the side, a
-        plotter.camera.zoom(1.1)                                      # little above
-    plotter.link_views()
+    plotter = build_plotter(frames, field, window, clim, view=view, cmap=cmap, arrows=arrows)
     out = Path(out)
     plotter.screenshot(str(out))
     plotter.close()
     return out
 
+
+def render_movie(files: list[Path], field: str, out: str | Path, clim=None, *,
+                 view: str = "side", cmap: str = "viridis", arrows: int = ARROWS,
+                 fps: float = 5.0, window: tuple[int, int] = (640, 640)) -> Path:
+    """An animation (GIF, or MP4 with imageio-ffmpeg) with one picture per field frame file,
+    the whole cell under the same camera and colour range throughout (by default the range
+    over all the frames). The frames are read twice (for the ranges, then to draw), so a
+    long run is never held in memory at once; the pictures are."""
+    import imageio.v3 as iio
+
+    out = check_movie_path(out)
+    check_view(view)
+    check_cmap(cmap)
+    if not files:
+        raise FileNotFoundError("no field frames to animate")
+    summaries = [_summary(whole_cell(load_frame(f)), field) for f in files]
+    clim = _colour_range(summaries, clim)
+    extent = _extent(summaries)
+    scale = _arrow_scale(summaries, field, extent)
+    scene = _Scene(1, window)
+    images = []
+    try:
+        for path in files:
+            scene.draw(0, whole_cell(load_frame(path)), field, clim, cmap, view, extent,
+                       arrows, scale)
+            if not images:
+                scene.colour_bar()
+            images.append(scene.image())
+    finally:
+        scene.close()
+    if out.suffix.lower() == ".gif":
+        iio.imwrite(out, np.stack(images), extension=".gif", duration=1000.0 / fps, loop=0)
+    else:
+        iio.imwrite(out, np.stack(images), extension=".mp4", plugin="FFMPEG", fps=fps)
+    return out
+
+
+# -- which frames
 
 def frame_times(files: list[Path]) -> np.ndarray:
     """The simulated time of each ``fields_*.h5`` frame (read from its attributes only)."""
@@ -108,15 +431,35 @@ def pick_frames(times: np.ndarray, count: int = 4,
     return np.asarray(list(dict.fromkeys(nearest)))  # unique, in the order asked
 
 
-def render_run(run_dir: str | Path, field: str = "thickness", count: int = 4,
-               out: str | Path | None = None, times: list[float] | None = None) -> Path:
-    """Render ``count`` frames spread evenly in time over the run, or those nearest to
-    ``times``."""
+def _frame_files(run_dir: str | Path) -> list[Path]:
     files = sorted(Path(run_dir).glob("fields_*.h5"))
     if not files:
         raise FileNotFoundError(f"{run_dir} has no field frames (fields_*.h5)")
+    return files
+
+
+def _check_field(frame: dict, field: str) -> None:
+    if field not in frame["node"]:
+        raise KeyError(f"no node field {field!r}; available: {sorted(frame['node'])}")
+
+
+def render_run(run_dir: str | Path, field: str = "thickness", count: int = 4,
+               out: str | Path | None = None, times: list[float] | None = None, *,
+               clim=None, view: str = "side", cmap: str = "viridis",
+               arrows: int = ARROWS) -> Path:
+    """Render ``count`` frames spread evenly in time over the run, or those nearest to
+    ``times``, into ``out`` (default RUN_DIR/render_<field>.png)."""
+    files = _frame_files(run_dir)
     frames = [load_frame(files[i]) for i in pick_frames(frame_times(files), count, times)]
-    if field not in frames[0]["node"]:
-        raise KeyError(f"no node field {field!r}; available: {sorted(frames[0]['node'])}")
+    _check_field(frames[0], field)
     out = Path(out) if out else Path(run_dir) / f"render_{field}.png"
-    return render_frames(frames, field, out)
+    return render_frames(frames, field, out, clim=clim, view=view, cmap=cmap, arrows=arrows)
+
+
+def render_run_movie(run_dir: str | Path, field: str, out: str | Path, *, clim=None,
+                     view: str = "side", cmap: str = "viridis", arrows: int = ARROWS,
+                     fps: float = 5.0) -> Path:
+    """An animation of every field frame of a run (:func:`render_movie`)."""
+    files = _frame_files(run_dir)
+    _check_field(load_frame(files[0]), field)
+    return render_movie(files, field, out, clim, view=view, cmap=cmap, arrows=arrows, fps=fps)

@@ -82,6 +82,7 @@ class StepResult:
     pressure_rate: float | None = None  # P of the instantaneous constraint ∫U·n = V̇
     #: 1 / (fastest tension-driven relaxation rate of normal modes), docs/model.md §7.3
     tension_time: float = float("inf")
+    bending_time: float = float("inf")  # elastic bending relaxation (bending_relaxation_time)
     #: max T κ_max over the quadrature points: below 1 in the thin-shell regime
     thickness_curvature_max: float = 0.0
 
@@ -297,6 +298,7 @@ def diagnose(d: Discretisation, kind: Kind, system: System, x: np.ndarray, press
         densities=densities, residual=residual, solver=kind.linear_name, n_dofs=d.n_dofs,
         mean_curvature=d.H, max_curvature=max_principal_curvature(d.H, d.G), geometry=d.geo,
         pressure_rate=pressure_rate,
+        bending_time=bending_relaxation_time(d.T, kind.material, kind.terms.passive_weight),
         tension_time=tension_relaxation_time(d.T, d.zeta, d.H, d.G, kind.material,
                                              kind.terms.passive_weight))
 
@@ -361,6 +363,23 @@ def tension_relaxation_time(T: np.ndarray, zeta: np.ndarray, H: np.ndarray, G: n
         t = np.where(tau > 0, 8.0 * passive_weight * m.viscosity * T * T * kappa
                      / (np.sqrt(12.0) * tau), np.inf)
     return float(t.min())
+
+
+def bending_relaxation_time(T: np.ndarray, material: Material,
+                            passive_weight: float = 1.0) -> float:
+    """``min w μ T³ / (2 k_b)`` over the quadrature points: the relaxation time of a change of
+    mean curvature under the elastic bending moment (docs/model.md §8), inf without k_b.
+
+    The elastic moment ``k_b (2H) a`` is a load, taken at the start of the step. Against the
+    passive bending moment ``w μT³/3 𝒜Ω`` (an isotropic rate ``Ω = ω a`` gives ``w μT³ ω a``,
+    and ``d(2H)/dt = 2ω``) a perturbation of 2H decays at ``2 k_b / (w μ T³)``, whatever its
+    wavelength, so the explicit step needs Δt below twice this time. Measured on the
+    division cell (w = 2, T ≈ 0.0194, Δt ≈ 0.009): k_b = 1e-3 (Δt/time = 1.2) runs, k_b = 3e-3
+    (3.7) blows up."""
+    k_b = material.bending_rigidity
+    if k_b <= 0:
+        return float("inf")
+    return float(passive_weight * material.viscosity * float(T.min()) ** 3 / (2.0 * k_b))
 
 
 def _check_thin(T: np.ndarray, H: np.ndarray, G: np.ndarray, strict: bool) -> float:

@@ -63,7 +63,8 @@ class StepController(ABC):
     def next_dt(self, steps: Steps, snap: Snapshot, dt: float) -> float:
         """The next step: ``time.dt``, or with adaptive steps the largest within the limits of
         :class:`~activeshell.solver.time_control.TimeControl` (half-edge CFL, tension limit
-        unless the geometry update is linearly implicit, thickness change, 1.5× growth)."""
+        unless the geometry update is linearly implicit, the elastic bending limit, thickness
+        change, 1.5× growth)."""
         c = self.control
         if not c.adaptive:
             return c.dt
@@ -73,6 +74,7 @@ class StepController(ABC):
                   c.cfl * steps.cell.distortion_time(mesh, snap.result.velocity)]
         if not c.implicit_geometry:
             limits.append(c.tension_cfl * snap.result.tension_time)
+        limits.append(c.tension_cfl * snap.result.bending_time)  # explicit in either update
         if rate > 0:
             limits.append(c.max_thickness_change / rate)
         return max(min(limits), c.dt_min)
