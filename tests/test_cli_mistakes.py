@@ -102,15 +102,17 @@ def test_config_path_that_is_a_directory_or_not_text(tmp_path, capsys):
     assert not (tmp_path / "r").exists()
 
 
-def test_a_volume_formula_that_turns_non_finite_while_running(tmp_path, capsys):
+def test_a_volume_formula_that_turns_non_finite_within_the_run_is_refused_before_it(
+        tmp_path, capsys):
     out = tmp_path / "run"
     code = _run(out, 'volume.mode="rate"', 'volume.formula="0.1*log(0.07 - t)"')
     assert code == 2
     err = _error(capsys)
-    # log of a negative number past t = 0.07, met inside the second step's integral
+    # log of a negative number past t = 0.07: found by sampling [0, t_end = 0.1] before the
+    # first step (it used to fail inside the second step, with a run directory left failed)
     assert re.search(r"volume\.formula '0\.1\*log\(0\.07 - t\)' is not finite at "
                      r"t = 0\.0[7-9]\d*", err), err
-    assert json.loads((out / "manifest.json").read_text())["status"] == "failed"
+    assert not out.exists()
 
 
 def test_version(capsys):
@@ -212,7 +214,8 @@ def test_plot_shows_only_meaningful_panels_and_names_the_run(tmp_path):
     names = [p[0][0] for p in panels_for(out, read_timeseries(out))]
     assert "volume" in names and "furrow_radius" not in names  # a uniform activity: no furrow
     title = _title(out)
-    assert title.startswith("hypo: rayleighian, eighth_sphere h = 0.3") and "ζ₀ = 1" in title
+    assert title.startswith("hypo: completed (t_end)\nrayleighian, eighth_sphere h = 0.3")
+    assert "ζ₀ = 1" in title
 
 
 def test_the_readme_python_snippet_runs_from_any_folder(tmp_path, monkeypatch):

@@ -76,9 +76,14 @@ def wall_time_estimate(path: str | Path) -> str | None:
 
 
 def cmd_run(args) -> int:
+    from activeshell.io.config import load_config
     from activeshell.simulation import Simulation
 
-    sim = Simulation.from_file(args.config, args.set)
+    config = load_config(args.config, args.set)
+    if not args.quiet:   # a fine mesh takes a while to generate: say that something happens
+        print(f"building the cell ({config.geometry.shape}, h = {config.geometry.h:g}) ...",
+              flush=True)
+    sim = Simulation(config)
     out = Path(args.out) if args.out else Path("runs") / Path(args.config).stem
     estimate = wall_time_estimate(args.config)
     if estimate and not args.quiet:
@@ -237,19 +242,39 @@ def _headless_vtk() -> None:
 
 def cmd_render(args) -> int:
     _headless_vtk()  # before VTK loads
-    from activeshell.analysis.render import frame_times, pick_frames, render_run
+    from activeshell.analysis import render
     from activeshell.io.results import read_manifest
 
     read_manifest(args.run_dir)
     _check_output(args.out)
-    if args.frames < 1:
-        raise ActiveShellError(f"--frames must be at least 1 (got {args.frames})")
+    render.check_view(args.view)
+    render.check_cmap(args.cmap)
+    clim = render.check_clim(args.clim) if args.clim is not None else None
+    style = {"clim": clim, "view": args.view, "cmap": args.cmap}
+    files = sorted(Path(args.run_dir).glob("fields_*.h5"))
+    if args.movie:
+        given = [flag for flag, value in (("--frames", args.frames), ("--times", args.times),
+                                          ("--out", args.out)) if value is not None]
+        if given:
+            raise ActiveShellError(f"--movie draws every field frame into its own file; leave "
+                                   f"out {', '.join(given)} (options of the PNG)")
+        render.check_movie_path(args.movie)
+        try:
+            out = render.render_run_movie(args.run_dir, args.field, args.movie, **style)
+        except (FileNotFoundError, KeyError, ValueError) as exc:
+            raise ActiveShellError(str(exc).strip("'\"")) from None
+        times = render.frame_times(files)
+        print(f"wrote {out} ({len(files)} frames, t = {times.min():.4g} to {times.max():.4g})")
+        return 0
+    count = 4 if args.frames is None else args.frames
+    if count < 1:
+        raise ActiveShellError(f"--frames must be at least 1 (got {count})")
     try:
-        out = render_run(args.run_dir, args.field, args.frames, args.out, args.times)
+        out = render.render_run(args.run_dir, args.field, count, args.out, args.times, **style)
     except (FileNotFoundError, KeyError, ValueError) as exc:
         raise ActiveShellError(str(exc).strip("'\"")) from None
-    times = frame_times(sorted(Path(args.run_dir).glob("fields_*.h5")))
-    drawn = ", ".join(f"{times[i]:.4g}" for i in pick_frames(times, args.frames, args.times))
+    times = render.frame_times(files)
+    drawn = ", ".join(f"{times[i]:.4g}" for i in render.pick_frames(times, count, args.times))
     print(f"wrote {out} (frames at t = {drawn})")
     return 0
 
@@ -351,14 +376,28 @@ def _add_output_commands(sub) -> None:
                       help="figure format: png (default), or pdf and svg (vector graphics); "
                       "taken from --out's extension when it has one")
     plot.set_defaults(func=cmd_plot)
-    ren = sub.add_parser("render", help="off-screen render of field frames to PNG")
+    ren = sub.add_parser("render", help="off-screen render of field frames to PNG, or an "
+                         "animation of them (--movie)")
     ren.add_argument("run_dir")
-    ren.add_argument("--field", default="thickness", help="node field to colour by")
-    ren.add_argument("--frames", type=int, default=4,
-                     help="number of frames side by side, evenly spaced in time")
+    ren.add_argument("--field", default="thickness",
+                     help="node field to colour by (velocity: by its magnitude, with arrows; "
+                     "director: its angle from the surface normal in degrees)")
+    ren.add_argument("--frames", type=int, default=None,
+                     help="number of frames side by side, evenly spaced in time (default 4)")
     ren.add_argument("--times", type=_float_list, default=None,
                      help="comma-separated times: render the frames nearest to them")
     ren.add_argument("--out", help="PNG file (default RUN_DIR/render_<field>.png)")
+    ren.add_argument("--view", default="side",
+                     help="camera: side (at the equator's level, default), oblique (from "
+                     "about 30 degrees above) or top (down the z axis)")
+    ren.add_argument("--clim", metavar="LO,HI",
+                     help="colour range (default: the range over the frames drawn); a "
+                     "negative LO needs the = form, --clim=-0.5,0.5")
+    ren.add_argument("--cmap", default="viridis",
+                     help="a matplotlib colour map name (default viridis)")
+    ren.add_argument("--movie", metavar="FILE",
+                     help="write an animation instead, one picture per field frame with a "
+                     "fixed colour range: FILE.gif, or FILE.mp4 with imageio-ffmpeg installed")
     ren.set_defaults(func=cmd_render)
     ex = sub.add_parser("examples", help="list the bundled configs, or copy some")
     ex.add_argument("names", nargs="*")

@@ -367,6 +367,19 @@ def render_frames(frames: list[dict], field: str, out: str | Path,
     return out
 
 
+def _one_palette(images: list[np.ndarray]) -> np.ndarray:
+    """The pictures reduced to one shared palette of 256 colours (a GIF's limit), dithered: a
+    colour stays the same from frame to frame (quantised one by one, the bands of the colour
+    bar move), and smooth gradients show no contour lines."""
+    from PIL import Image
+
+    sample = Image.fromarray(np.concatenate([im[::4, ::4] for im in images]))
+    palette = sample.quantize(256)
+    dither = Image.Dither.FLOYDSTEINBERG
+    return np.stack([np.asarray(Image.fromarray(im).quantize(palette=palette, dither=dither)
+                                .convert("RGB")) for im in images])
+
+
 def render_movie(files: list[Path], field: str, out: str | Path, clim=None, *,
                  view: str = "side", cmap: str = "viridis", arrows: int = ARROWS,
                  fps: float = 5.0, window: tuple[int, int] = (640, 640)) -> Path:
@@ -397,7 +410,8 @@ def render_movie(files: list[Path], field: str, out: str | Path, clim=None, *,
     finally:
         scene.close()
     if out.suffix.lower() == ".gif":
-        iio.imwrite(out, np.stack(images), extension=".gif", duration=1000.0 / fps, loop=0)
+        iio.imwrite(out, _one_palette(images), extension=".gif", duration=1000.0 / fps,
+                    loop=0)
     else:
         iio.imwrite(out, np.stack(images), extension=".mp4", plugin="FFMPEG", fps=fps)
     return out

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +26,9 @@ def load_mesh(path: str | Path, symmetry_planes: tuple[SymmetryPlane, ...] = (),
     if not path.exists():
         raise MeshError(f"mesh file not found: {path}")
     try:
-        data = meshio.read(path)
+        with warnings.catch_warnings():   # a garbage file makes meshio's readers overflow
+            warnings.simplefilter("ignore", RuntimeWarning)
+            data = meshio.read(path)
     except Exception as exc:  # meshio raises many types for unreadable files
         raise MeshError(f"meshio could not read {path}: {exc}") from exc
     blocks = {c.type: c.data for c in data.cells}

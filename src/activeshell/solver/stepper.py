@@ -52,7 +52,10 @@ class StopRule(Settings):
     furrow_stall_rate: float | None = Field(
         None, gt=0, description=f"stop (status '{RunStatus.STALLED}') when the furrow radius "
         "changes slower than this, |dr/dt| below it (per unit time): an open furrow that has "
-        "reached its steady radius, below the threshold of division")
+        "reached its steady radius, below the threshold of division. Just above the threshold "
+        "a furrow passes a bottleneck where it slows to a rate proportional to the distance "
+        "to the threshold, so a larger value counts some dividing runs as stalled "
+        "(docs/paper.md §3.1)")
     thickness_curvature_above: float | None = Field(
         None, gt=0, description=f"stop (status '{RunStatus.LEFT_THIN_SHELL_REGIME}') when max "
         "T·κ exceeds "
