@@ -129,6 +129,9 @@ def test_the_colour_range_given_is_the_one_used_and_by_default_spans_the_frames(
     plotter = render.build_plotter(frames, "thickness", clim=(0.01, 0.05))
     try:
         assert _surface_ranges(plotter, 2) == [(0.01, 0.05)] * 2
+        # the time label spelled out ("t" alone reads as a dagger in VTK's font)
+        labels = [plotter.renderers[i].actors["time"].GetText(7) for i in range(2)]
+        assert labels == ["time = 0", "time = 1"]
     finally:
         plotter.close()
     plotter = render.build_plotter(frames, "thickness")

@@ -15,6 +15,7 @@ import difflib
 import importlib.util
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -23,12 +24,18 @@ from activeshell.geometry.mirror import reflect_copies
 from activeshell.geometry.symmetry import planes_from_rows
 from activeshell.io.fields import read_frame as load_frame
 
+if TYPE_CHECKING:
+    import pyvista as pv
+
+#: a colour range: ``(lo, hi)`` or the text ``"LO,HI"``
+Clim = tuple[float, float] | str
+
 #: camera direction (from the cell towards the camera) and up vector of each ``--view``
 VIEWS = {"side": ((1.0, 0.6, 0.0), (0.0, 0.0, 1.0)),       # at the equator's level
          "oblique": ((1.0, 0.6, 0.75), (0.0, 0.0, 1.0)),   # from about 30 degrees above it
          "top": ((0.0, 0.0, 1.0), (0.0, 1.0, 0.0))}        # down the z axis
 MOVIE_FORMATS = (".gif", ".mp4")
-ARROWS = 300  # velocity arrows per cell, by default
+ARROWS = 250  # velocity arrows per cell (about half of them in view), by default
 _VIEW_ANGLE = 30.0  # the camera's (VTK's default) vertical view angle, degrees
 
 
@@ -70,7 +77,7 @@ def check_cmap(name: str) -> str:
     return name
 
 
-def check_clim(clim) -> tuple[float, float]:
+def check_clim(clim: Clim) -> tuple[float, float]:
     """A colour range ``(lo, hi)``, finite with lo < hi, from two numbers or ``"LO,HI"``."""
     text = clim if isinstance(clim, str) else ",".join(str(v) for v in clim)
     try:
@@ -159,26 +166,39 @@ def display_values(cell: dict, field: str) -> tuple[np.ndarray, str]:
 
 
 def arrow_nodes(nodes: np.ndarray, count: int = ARROWS) -> np.ndarray:
-    """Indices of at most ``count`` nodes spread over a (star-shaped) cell: the node nearest,
-    in direction from the centroid, to each of ``count`` evenly spread directions (a
-    Fibonacci sphere); duplicates are dropped. Steady while the cell moves and deforms."""
-    from scipy.spatial import cKDTree
-
+    """Indices of at most ``count`` nodes spread evenly over the surface: space is cut into
+    cubes, the smallest for which at most ``count`` of them hold nodes, and the node nearest
+    to the centre of each such cube is taken (the cubes stay put while the cell moves, so the
+    choice changes little from frame to frame)."""
     count = max(0, min(int(count), len(nodes)))
     if count == 0:
         return np.zeros(0, dtype=int)
-    k = np.arange(count) + 0.5
-    z = 1.0 - 2.0 * k / count
-    phi = k * math.pi * (3.0 - math.sqrt(5.0))
-    rho = np.sqrt(1.0 - z * z)
-    directions = np.column_stack([rho * np.cos(phi), rho * np.sin(phi), z])
-    offsets = nodes - nodes.mean(axis=0)
-    unit = offsets / np.maximum(np.linalg.norm(offsets, axis=1, keepdims=True), 1e-300)
-    _, nearest = cKDTree(unit).query(directions)
-    return np.unique(nearest)
+    lo = nodes.min(axis=0)
+    size = float(np.ptp(nodes, axis=0).max()) or 1.0
+
+    def pick(side: float) -> np.ndarray:
+        cube = np.floor((nodes - lo) / side).astype(np.int64)
+        n = int(cube.max()) + 1
+        _, group = np.unique((cube[:, 0] * n + cube[:, 1]) * n + cube[:, 2],
+                             return_inverse=True)
+        off_centre = np.linalg.norm(nodes - lo - (cube + 0.5) * side, axis=1)
+        order = np.lexsort((off_centre, group))        # by cube, nearest to its centre first
+        first = np.ones(len(order), dtype=bool)
+        first[1:] = group[order][1:] != group[order][:-1]
+        return np.sort(order[first])
+
+    # bisect the cube's side between one holding the whole cell and one of a tenth of the
+    # spacing of ``count`` points spread over the bounding box's faces
+    small, large = size / math.sqrt(count) / 10, size * 1.01
+    if len(pick(small)) <= count:
+        return pick(small)
+    for _ in range(20):
+        side = math.sqrt(small * large)
+        small, large = (side, large) if len(pick(side)) > count else (small, side)
+    return pick(large)
 
 
-def _arrow_template():
+def _arrow_template() -> pv.PolyData:
     """The arrow every glyph is a copy of: from the origin to (1, 0, 0), triangles only."""
     import pyvista as pv
 
@@ -186,7 +206,7 @@ def _arrow_template():
                     tip_radius=0.12, shaft_radius=0.04).triangulate()
 
 
-def arrow_glyphs(points: np.ndarray, vectors: np.ndarray, scale: float):
+def arrow_glyphs(points: np.ndarray, vectors: np.ndarray, scale: float) -> pv.PolyData:
     """Arrows from ``points`` to ``points + scale * vectors`` as one triangle mesh (arrow i
     is the i-th block of the template's points); a zero vector gives a collapsed arrow."""
     import pyvista as pv
@@ -231,7 +251,7 @@ def _extent(summaries: list[dict]) -> tuple[np.ndarray, float]:
                        for s in summaries)
 
 
-def _colour_range(summaries: list[dict], clim) -> tuple[float, float]:
+def _colour_range(summaries: list[dict], clim: Clim | None) -> tuple[float, float]:
     """``clim`` checked, or the range of the values over the frames (widened a little if it
     is a single value)."""
     if clim is not None:
@@ -245,9 +265,9 @@ def _colour_range(summaries: list[dict], clim) -> tuple[float, float]:
 
 
 def _arrow_scale(summaries: list[dict], field: str, extent: tuple[np.ndarray, float]) -> float:
-    """Arrow length per unit velocity: the fastest node's arrow is 0.3 of the cell's radius."""
+    """Arrow length per unit velocity: the fastest node's arrow is 0.25 of the cell's radius."""
     fastest = max(s["fastest"] for s in summaries)
-    return 0.3 * extent[1] / fastest if field == "velocity" and fastest > 0 else 0.0
+    return 0.25 * extent[1] / fastest if field == "velocity" and fastest > 0 else 0.0
 
 
 def _set_camera(renderer, centre: np.ndarray, radius: float, view: str) -> None:
@@ -278,7 +298,7 @@ class _Scene:
                                   lighting="none")
         self.plotter.set_background("white")
         self.plotter.add_light(pv.Light(light_type="headlight"))  # in every renderer
-        self.surface = None
+        self.surface, self.title = None, ""
 
     def draw(self, column: int, cell: dict, field: str, clim: tuple[float, float],
              cmap: str, view: str, extent: tuple[np.ndarray, float], arrows: int,
@@ -331,8 +351,8 @@ class _Scene:
 
 
 def build_plotter(frames: list[dict], field: str, window: tuple[int, int] | None = None,
-                  clim=None, *, view: str = "side", cmap: str = "viridis",
-                  arrows: int = ARROWS):
+                  clim: Clim | None = None, *, view: str = "side", cmap: str = "viridis",
+                  arrows: int = ARROWS) -> pv.Plotter:
     """The off-screen PyVista plotter :func:`render_frames` takes its screenshot of: the
     frames side by side (same camera and colour range), the colour bar below them."""
     check_view(view)
@@ -351,8 +371,8 @@ def build_plotter(frames: list[dict], field: str, window: tuple[int, int] | None
 
 
 def render_frames(frames: list[dict], field: str, out: str | Path,
-                  window: tuple[int, int] | None = None, clim=None, *, view: str = "side",
-                  cmap: str = "viridis", arrows: int = ARROWS) -> Path:
+                  window: tuple[int, int] | None = None, clim: Clim | None = None, *,
+                  view: str = "side", cmap: str = "viridis", arrows: int = ARROWS) -> Path:
     """Render several frames side by side, coloured by a node field, into a PNG (what is
     drawn: the module's docstring). ``clim`` defaults to the range over the frames; the
     window to 400 pixels per frame (800 to 2400) by 560.
@@ -380,7 +400,7 @@ def _one_palette(images: list[np.ndarray]) -> np.ndarray:
                                 .convert("RGB")) for im in images])
 
 
-def render_movie(files: list[Path], field: str, out: str | Path, clim=None, *,
+def render_movie(files: list[Path], field: str, out: str | Path, clim: Clim | None = None, *,
                  view: str = "side", cmap: str = "viridis", arrows: int = ARROWS,
                  fps: float = 5.0, window: tuple[int, int] = (640, 640)) -> Path:
     """An animation (GIF, or MP4 with imageio-ffmpeg) with one picture per field frame file,
@@ -459,7 +479,7 @@ def _check_field(frame: dict, field: str) -> None:
 
 def render_run(run_dir: str | Path, field: str = "thickness", count: int = 4,
                out: str | Path | None = None, times: list[float] | None = None, *,
-               clim=None, view: str = "side", cmap: str = "viridis",
+               clim: Clim | None = None, view: str = "side", cmap: str = "viridis",
                arrows: int = ARROWS) -> Path:
     """Render ``count`` frames spread evenly in time over the run, or those nearest to
     ``times``, into ``out`` (default RUN_DIR/render_<field>.png)."""
@@ -470,9 +490,9 @@ def render_run(run_dir: str | Path, field: str = "thickness", count: int = 4,
     return render_frames(frames, field, out, clim=clim, view=view, cmap=cmap, arrows=arrows)
 
 
-def render_run_movie(run_dir: str | Path, field: str, out: str | Path, *, clim=None,
-                     view: str = "side", cmap: str = "viridis", arrows: int = ARROWS,
-                     fps: float = 5.0) -> Path:
+def render_run_movie(run_dir: str | Path, field: str, out: str | Path, *,
+                     clim: Clim | None = None, view: str = "side", cmap: str = "viridis",
+                     arrows: int = ARROWS, fps: float = 5.0) -> Path:
     """An animation of every field frame of a run (:func:`render_movie`)."""
     files = _frame_files(run_dir)
     _check_field(load_frame(files[0]), field)
