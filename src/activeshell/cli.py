@@ -1,9 +1,12 @@
 """Command line: ``activeshell run | check | info | resume | plot | render | sweep | examples``.
 
+    activeshell check CONFIG [--set key=value ...]
     activeshell run CONFIG [--set key=value ...] [--out DIR]
-    activeshell resume RUN_DIR
-    activeshell plot RUN_DIR [--out FILE]
+    activeshell info RUN_DIR
+    activeshell resume RUN_DIR [--set time.t_end=T]
+    activeshell plot RUN_DIR | SWEEP_DIR [--out FILE] [--quantity COLUMN]
     activeshell render RUN_DIR [--field thickness] [--frames 4 | --times 0.5,1,2] [--out FILE]
+                       [--view side|oblique|top] [--clim=LO,HI] [--cmap NAME] [--movie F.gif]
     activeshell sweep CONFIG --param KEY=V1,V2,... | --bisect KEY=LOW:HIGH [--scheduler ADDR]
     activeshell examples [NAME ...] [--to DIR]
 """
