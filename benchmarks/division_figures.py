@@ -12,8 +12,9 @@ the smallest that does), and writes:
 * docs/figures/NAME_threshold.png: the final furrow radius against δζ/ζ0, marked by outcome
   (Fig. Furrow_threshold).
 
-``--grid`` is a sweep over ``activity.overactivity`` and ``material.bending_rigidity``; for
-each k_b it prints the outcomes by δζ and the bracket of δζ_c.
+``--curves`` limits the first figure to some of the sweeps. ``--grid`` is a sweep over
+``activity.overactivity`` and ``material.bending_rigidity``; for each k_b it prints the
+outcomes by δζ and the bracket of δζ_c.
 """
 
 from __future__ import annotations
@@ -69,6 +70,8 @@ def bracket(rows: list[dict]) -> tuple[float, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("sweeps", nargs="+", type=Path)
+    parser.add_argument("--curves", type=Path, nargs="+",
+                        help="the sweeps whose furrow curves are drawn (default: all)")
     parser.add_argument("--grid", type=Path)
     parser.add_argument("--name", default="division")
     args = parser.parse_args()
@@ -87,7 +90,9 @@ def main() -> None:
 
     fig, ax = plt.subplots(figsize=(6, 4))
     cmap = plt.get_cmap("viridis")
-    shown = rows if len(rows) <= 12 else rows[:: max(1, len(rows) // 12)]
+    curves = sorted((r for s in (args.curves or args.sweeps) for r in read_sweep(s)),
+                    key=lambda r: r[DELTA])
+    shown = curves if len(curves) <= 16 else curves[:: max(1, len(curves) // 16)]
     for i, r in enumerate(shown):
         ts = read_timeseries(r["path"])
         ax.plot(ts["time"], ts["furrow_radius"], color=cmap(i / max(1, len(shown) - 1)),

@@ -17,15 +17,14 @@ import numpy as np
 from activeshell.enums import StopReason
 from activeshell.io.config import Config
 from activeshell.io.results import TIMESERIES, read_manifest, read_timeseries
+from activeshell.simulation import Simulation
 
 #: steps timed after the first by ``check``
 SAMPLE_STEPS = 4
 
 
 def describe_config(config: Config) -> list[str]:
-    """Validate ``config``, build its initial state, take one timed step; the summary."""
-    from activeshell.simulation import Simulation
-
+    """Validate ``config``, build its initial state, take a few timed steps; the summary."""
     t0 = time.perf_counter()
     sim = Simulation(config)
     state = sim.initial_state()

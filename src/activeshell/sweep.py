@@ -26,6 +26,7 @@ from activeshell.errors import ActiveShellError, RunDirectoryError
 from activeshell.io.atomic import atomic_write_text
 from activeshell.io.config import ConfigError, apply_override, parse_config, read_config_data
 from activeshell.io.lock import DirectoryLock
+from activeshell.io.results import TIMESERIES, read_timeseries
 from activeshell.simulation import Simulation
 
 TABLE_COLUMNS = ["run", "final_furrow_radius", "divided", "outcome", "division_time",
@@ -336,8 +337,6 @@ def final_values(rows: list[dict], quantity: str = "furrow_radius") -> np.ndarra
     if quantity == "furrow_radius":
         return np.array([float(r["final_furrow_radius"]) if r.get("final_furrow_radius")
                          not in (None, "") else np.nan for r in rows])
-    from activeshell.io.results import TIMESERIES, read_timeseries
-
     out = []
     for r in rows:
         path = Path(r["run_dir"]) / TIMESERIES
