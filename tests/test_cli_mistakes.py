@@ -430,3 +430,18 @@ def test_a_volume_formula_is_sampled_over_the_run_before_it_starts(tmp_path, cap
     assert main(["check", "examples/hypo_osmotic_eighth.toml", "--set", f'volume.mode="{mode}"',
                  "--set", f'volume.formula="{formula}"']) == 2
     assert message in _error(capsys)
+
+
+def test_examples_are_described_by_whole_sentences():
+    # the listing shows each example's first sentence, which may run over several comment
+    # lines, never a line cut mid-sentence; the script example is listed with its suffix
+    from activeshell.cli import list_examples
+
+    listing = list_examples()
+    assert "one_step.py" in listing
+    for name, text in listing.items():
+        sentence = text.split(" [")[0]   # the wall-time estimate follows in brackets
+        assert sentence.endswith("."), (name, text)
+    assert listing["cytokinesis_axisymmetric"].startswith(
+        "Cytokinesis on an axisymmetric cell: the paper's band of over-activity (zeta0 = 1, "
+        "delta zeta = 20")
