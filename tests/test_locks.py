@@ -100,3 +100,20 @@ def test_a_sweep_removes_the_run_folders_an_earlier_sweep_left(tmp_path, capsys)
     with pytest.raises(RunDirectoryError, match="not a run directory"):
         with claimed(out, set()):
             pass
+
+
+def test_extending_a_live_run_is_refused_before_its_config_is_touched(holder):
+    # resume --set time.t_end rewrites config.toml: on a run another process holds, the
+    # refusal must come first, leaving the file as it was
+    from activeshell.simulation import resume
+
+    run, proc = holder
+    from activeshell.io.config import load_config
+
+    config = run / "config.toml"
+    config.write_text(load_config("examples/cytokinesis_axisymmetric.toml").to_toml())
+    (run / "manifest.json").write_text('{"status": "completed"}')
+    before = config.read_text()
+    with pytest.raises(RunDirectoryError, match=rf"process {proc.pid}"):
+        resume(run, t_end=1000.0)
+    assert config.read_text() == before

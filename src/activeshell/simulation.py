@@ -225,15 +225,22 @@ def resume(path: str | Path, progress: bool | None = None, t_end: float | None =
     ``announce`` gets one line saying where the run continues from."""
     status = read_manifest(path).get("status")
     run_dir = RunDirectory(path)
-    config = load_run_config(run_dir.path / "config.toml")
-    if t_end is not None:
-        config = _extended(config, status, t_end, path)
+    run_dir.lock.acquire()   # before anything is written: a live run is refused untouched
+    try:
+        config = load_run_config(run_dir.path / "config.toml")
+        if t_end is not None:
+            config = _extended(config, status, t_end, path)
+        elif status in FINISHED:
+            raise RunDirectoryError(f"{path} has finished (status {status!r}); nothing to "
+                                    "resume")
+        ckpt = run_dir.latest_checkpoint()
+        sim = Simulation(config)
+        state = sim.initial_state() if ckpt is None else load_checkpoint(ckpt, sim.cell)
+    except BaseException:
+        run_dir.release()
+        raise
+    if t_end is not None:   # only once the extended run is known to build
         atomic_write_text(run_dir.path / "config.toml", config.to_toml())
-    elif status in FINISHED:
-        raise RunDirectoryError(f"{path} has finished (status {status!r}); nothing to resume")
-    ckpt = run_dir.latest_checkpoint()
-    sim = Simulation(config)
-    state = sim.initial_state() if ckpt is None else load_checkpoint(ckpt, sim.cell)
     if announce is not None:
         announce(f"resumed {path} from step {state.step}, t = {state.time:.6g}" if ckpt else
                  f"{path} has no checkpoint: it restarts from t = 0")
