@@ -20,41 +20,41 @@ outcomes by δζ and the bracket of δζ_c.
 from __future__ import annotations
 
 import argparse
-import csv
 from pathlib import Path
 
 import numpy as np
 
+from activeshell.enums import StopReason
 from activeshell.io.results import read_manifest, read_timeseries
+from activeshell.sweep import OUTCOME_MARKERS, read_table
 
 DELTA = "activity.overactivity"
 RIGIDITY = "material.bending_rigidity"
-MARKERS = {"divided": ("s", "divided"), "stalled": ("v", "stalled, open"),
-           "thin_shell_limit": ("^", "thin-shell limit"), "open_at_t_end": ("o", "open at t_end")}
-
-
-#: a run directory's status -> the sweep outcome it stands for
-OUTCOMES = {"divided": "divided", "stalled": "stalled", "completed": "open_at_t_end",
-            "left_thin_shell_regime": "thin_shell_limit"}
-
-
 def read_sweep(path: Path) -> list[dict]:
     """The rows of a sweep's sweep.csv, with the swept values as floats, each run read as it
     stands now (a run extended by ``activeshell resume --set time.t_end=...`` after the
     sweep has its new outcome, final time and radius)."""
-    with (path / "sweep.csv").open(newline="") as f:
-        rows = list(csv.DictReader(f))
+    rows = read_table(path / "sweep.csv")
     for row in rows:
         for key in (DELTA, RIGIDITY):
             if row.get(key) not in (None, ""):
                 row[key] = float(row[key])
         row["path"] = path / row["run"]
-        manifest = read_manifest(row["path"])
         series = read_timeseries(row["path"])
-        row["outcome"] = OUTCOMES.get(manifest.get("status"), manifest.get("status", ""))
+        row["outcome"] = str(StopReason(read_manifest(row["path"])["stop_reason"]).outcome)
         row["final_time"] = float(series["time"][-1])
         row["final_furrow_radius"] = float(series["furrow_radius"][-1])
     return rows
+
+
+def _finish(fig, ax, xlabel: str, ylabel: str, path: str, legend_size: int) -> None:
+    """Labels, legend and grid of a figure, saved to ``path``."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=legend_size)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
 
 
 def bracket(rows: list[dict]) -> tuple[float, float]:
@@ -98,27 +98,18 @@ def main() -> None:
         ax.plot(ts["time"], ts["furrow_radius"], color=cmap(i / max(1, len(shown) - 1)),
                 label=f"δζ = {r[DELTA]:.4g} ({r['outcome']})")
     ax.axhline(0.06, color="k", lw=0.8, ls=":")
-    ax.set_xlabel("time")
-    ax.set_ylabel("furrow radius")
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(f"docs/figures/{args.name}_furrow_radius.png", dpi=110)
+    _finish(fig, ax, "time", "furrow radius", f"docs/figures/{args.name}_furrow_radius.png", 7)
 
     fig, ax = plt.subplots(figsize=(6, 4))
-    for outcome, (marker, text) in MARKERS.items():
+    for outcome, marker, text in OUTCOME_MARKERS:
         sel = [r for r in rows if r["outcome"] == outcome]
         if sel:
             ax.plot([r[DELTA] for r in sel], [r["final_furrow_radius"] for r in sel], marker,
                     ls="", label=text)
     if np.isfinite(high):
         ax.axvspan(low, high, color="0.85", label="δζ_c")
-    ax.set_xlabel("δζ/ζ0")
-    ax.set_ylabel("final furrow radius")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(f"docs/figures/{args.name}_threshold.png", dpi=110)
+    _finish(fig, ax, "δζ/ζ0", "final furrow radius", f"docs/figures/{args.name}_threshold.png",
+            8)
 
     if args.grid:
         grid = read_sweep(args.grid)

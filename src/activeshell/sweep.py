@@ -308,10 +308,9 @@ def plot_sweep(sweep_dir: str | Path, quantity: str = "furrow_radius",
     """Redraw a finished sweep's figure from its sweep.csv (bifurcation.png over one swept
     key, phase_diagram.png over two), with the final value of any time-series column."""
     sweep_dir = Path(sweep_dir)
-    with (sweep_dir / "sweep.csv").open(newline="") as f:
-        reader = csv.DictReader(f)
-        keys = reader.fieldnames[: reader.fieldnames.index("run")]
-        rows = list(reader)
+    rows = read_table(sweep_dir / "sweep.csv")
+    columns = list(rows[0]) if rows else ["run"]
+    keys = columns[: columns.index("run")]
     for r in rows:
         for k in keys:
             r[k] = float(r[k])

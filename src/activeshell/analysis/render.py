@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from activeshell.errors import ParameterError
-from activeshell.geometry.mirror import reflect_copies
+from activeshell.geometry.mirror import coincident_nodes, reflect_copies
 from activeshell.geometry.symmetry import planes_from_rows
 from activeshell.io.fields import read_frame as load_frame
 
@@ -117,11 +117,9 @@ def whole_cell(frame: dict) -> dict:
     with the nodes). Nodes that coincide on a mirror plane are merged."""
     nodes, tri6, source, signs = reflect_copies(frame["nodes"], frame["triangles"],
                                                 planes_from_rows(frame["planes"]))
-    size = max(float(np.ptp(nodes, axis=0).max()), np.finfo(float).tiny)
-    key = np.round((nodes - nodes.min(axis=0)) / size * 1e9).astype(np.int64)
-    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    first, inverse = coincident_nodes(nodes)
     nodes, source, signs = nodes[first], source[first], signs[first]
-    triangles = inverse.reshape(-1)[_flat_triangles(tri6)]
+    triangles = inverse[_flat_triangles(tri6)]
     fields = {}
     for name, values in frame["node"].items():
         values = np.asarray(values)[source]

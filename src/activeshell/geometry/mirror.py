@@ -52,10 +52,7 @@ def mirror(mesh: SurfaceMesh, planes: tuple[SymmetryPlane, ...] | None = None,
     for plane in planes:
         nodes, tri, source, signs = _reflect(nodes, tri, source, signs, plane)
         # merge the nodes lying on the plane with their images
-        scale = float(np.ptp(nodes, axis=0).max())
-        key = np.round(nodes / (1e-9 * scale)).astype(np.int64)
-        _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
-        inverse = inverse.ravel()
+        first, inverse = coincident_nodes(nodes)
         nodes, source, signs = nodes[first], source[first], signs[first]
         tri = inverse[tri]
     remaining = tuple(p for p in mesh.symmetry_planes if p not in planes)
@@ -66,6 +63,16 @@ def mirror(mesh: SurfaceMesh, planes: tuple[SymmetryPlane, ...] | None = None,
     key_new = np.round(whole.nodes / (1e-9 * scale)).astype(np.int64)
     order = _match_rows(key_new, key_old)
     return whole, source[order], signs[order]
+
+
+def coincident_nodes(nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(first, inverse)`` merging the nodes that coincide to 1e-9 of the extent (a node on
+    a mirror plane and its image): ``nodes[first]`` are the distinct ones, and node ``i`` is
+    ``nodes[first][inverse[i]]``."""
+    scale = max(float(np.ptp(nodes, axis=0).max()), np.finfo(float).tiny)
+    key = np.round(nodes / (1e-9 * scale)).astype(np.int64)
+    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    return first, inverse.ravel()
 
 
 def _match_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
