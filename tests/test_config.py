@@ -59,6 +59,8 @@ MISTAKES = [
     ({"material": {"initial_thickness": -0.02}}, r"material\.initial_thickness: must be > 0"),
     ({"time": {"dt": 0.5, "t_end": 1.0}}, r"time\.dt = 0.5 is too large.*turnover time"),
     ({"time": {"dt": 2.0, "t_end": 1.0}}, r"dt = 2.0 is larger than t_end = 1.0"),
+    ({"time": {"implicit_tension": "total"}}, r"implicit_tension = 'total' needs "
+                                              r"geometry_update = 'linearly_implicit'"),
     ({"activity": {"kind": "gausian_band"}}, r"unknown activity kind 'gausian_band'.*did you "
                                              r"mean 'gaussian_band'"),
     ({"volume": {"mode": "rate"}}, r"mode 'rate' needs volume\.formula"),

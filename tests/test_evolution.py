@@ -260,3 +260,33 @@ def test_mesh_distortion_time_ignores_rigid_motion_and_sees_stretching():
     mesh = sphere_mesh(0.3)
     assert mesh_distortion_time(mesh, np.tile([0.3, -1.0, 2.0], (mesh.n_nodes, 1))) == np.inf
     assert mesh_distortion_time(mesh, 2.5 * mesh.nodes) == pytest.approx(1 / 2.5, rel=1e-12)
+
+
+HYPO_LARGE_STEP = ["time.dt=0.1", 'time.geometry_update="linearly_implicit"',
+                   'time.scheme="extrapolated"', 'time.thickness_scheme="exponential"']
+
+
+@pytest.mark.parametrize("formulation", ["rayleighian", "virtual_power"])
+@pytest.mark.parametrize("cell", [pytest.param("eighth_sphere", marks=pytest.mark.slow),
+                                  "axisymmetric"])
+def test_hypo_osmotic_shock_is_stable_at_large_steps_with_the_passive_tension_implicit(
+        cell, formulation):
+    # Near the peak of the swelling a shape mode is relaxed by the passive (viscous) tension at
+    # a rate of ~51, beyond the explicit limit at Δt = 0.1 (docs/model.md §7.4). With only the
+    # active tension implicit (here clipped to 0: turnover makes it compressive) the second-order
+    # step amplifies round-off (meridian) or a seeded 1e-4 perturbation (3D) to a radius spread
+    # of 1e-2 .. 1e-1; with the previous solve's passive tension in the implicit term the
+    # sphere stays a sphere (spread 1.5e-7 on the meridian; the seed's own 4.5e-4 in 3D). The
+    # thickness then follows eq:ode_T to 5.8e-4 (measured; second order: the same runs at
+    # Δt = 0.05 give 1.4e-4), bounded here by 1e-3
+    seed = ["geometry.noise=1e-4"] if cell == "eighth_sphere" else []
+    sets = [*HYPO_LARGE_STEP, *seed, f'model.formulation="{formulation}"']
+    spreads = {}
+    for tension in ("active", "total"):
+        rows, t, V, T, R, ode = _hypo([*sets, f'time.implicit_tension="{tension}"'], cell)
+        spreads[tension] = max(r["radius_spread"] for r in rows)
+    err_T = np.abs(T / ode.sol(t)[0] - 1).max()
+    floor = 1e-3 if cell == "eighth_sphere" else 1e-5
+    assert spreads["total"] < floor, spreads
+    assert spreads["active"] > 5 * floor, spreads
+    assert err_T < 1e-3, f"thickness error {err_T:.2e}"

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from conftest import eighth_mesh, sphere_mesh
 
+import activeshell as ash
 from activeshell.geometry.furrow import furrow_measures
 from activeshell.geometry.measures import enclosed_volume
 from activeshell.geometry.remesh import element_quality, remesh
@@ -201,3 +202,29 @@ def test_the_remesher_refines_the_furrow_on_both_kinds_of_cell():
     mid_z = 0.5 * (new.nodes[:-2:2, 1] + new.nodes[2::2, 1])
     assert chords[mid_z < 0.04].max() < 0.0101
     assert chords[mid_z > 0.3].min() > 0.09
+
+
+@pytest.mark.parametrize("kind", ["triangulated", "axisymmetric"])
+def test_a_remesh_carries_a_second_nodal_field_by_interpolation(kind):
+    # the lagged passive tension (time.implicit_tension = "total") rides along a remesh as a
+    # plain P2 interpolant: a quadratic in the coordinates, exact in P2, arrives at the new
+    # nodes up to the interpolation of the coordinates on the curved elements and the volume
+    # correction's offset (measured 3.0e-4 on the ellipsoid, 3.4e-5 on the meridian), and
+    # unscaled (only the thickness keeps its integral)
+    from activeshell.geometry.meridian import ellipse_meridian
+    from activeshell.solver.cells import AxisymmetricCell, RemeshRequest, TriangulatedCell
+
+    if kind == "triangulated":
+        cell, mesh = TriangulatedCell(), ash.ellipsoid((1.2, 1.0, 0.8), 0.2)
+        z = lambda nodes: nodes[:, 2]  # noqa: E731
+    else:
+        cell, mesh = AxisymmetricCell(), ellipse_meridian(1.2, 0.8, 24, False)
+        z = lambda nodes: nodes[:, 1]  # noqa: E731
+    field = 1.0 + z(mesh.nodes) ** 2
+    request = RemeshRequest(size=0.12, hmin=0.03, points_per_radius=0.0, hausd=0.01,
+                            hgrad=1.3)
+    out = cell.remesh(mesh, np.full(mesh.n_nodes, 0.02), np.zeros(1), request, field)
+    assert out.mesh.n_nodes != mesh.n_nodes
+    assert out.carried.shape == (out.mesh.n_nodes,)
+    assert np.abs(out.carried - (1.0 + z(out.mesh.nodes) ** 2)).max() < 2e-3
+    assert cell.remesh(mesh, np.full(mesh.n_nodes, 0.02), np.zeros(1), request).carried is None

@@ -4,7 +4,7 @@ rest states alone, and lifts the explicit update's step limit (docs/model.md §7
 import numpy as np
 import pytest
 import scipy.sparse as sp
-from conftest import PAPER, interrupted_and_resumed, sphere_mesh
+from conftest import PAPER, eighth_mesh, interrupted_and_resumed, sphere_mesh
 
 import activeshell as ash
 from activeshell.fem.element_geometry import element_geometry
@@ -108,3 +108,52 @@ def test_resume_is_exact_on_a_closed_surface_under_the_implicit_update(tmp_path)
     for a, b in zip(ref, rows, strict=True):
         for key in ("pressure", "max_speed", "furrow_radius", "D_stretch", "thickness_max"):
             assert b[key] == pytest.approx(a[key], rel=1e-10, abs=1e-14), (a["step"], key)
+
+
+@pytest.mark.parametrize("formulation", ["rayleighian", "virtual_power"])
+def test_passive_tension_of_a_swelling_sphere_is_the_laplace_tension(formulation):
+    # A sphere swelling at Ṙ/R = e has Δ = e a, so N_p = 4μT 𝒜:Δ = 6μT e a, counted w times
+    # in the force balance (w = 2 under the rayleighian): τ_p = 6 w μ T e. Laplace's law for
+    # the whole tension, P R / 2 = τ_a + τ_p, then holds up to the O(T²κ²) share of the
+    # bending terms (T = 0.02: 4e-4); the quadrature spread of τ_p is the P2 sphere's (5e-5
+    # at h = 0.2), so 1e-3 bounds both
+    from activeshell.geometry.measures import enclosed_volume
+
+    mesh = eighth_mesh(0.2)
+    terms = ash.Terms(formulation=formulation)
+    T, zeta, e = 0.02, 1.0, 0.1
+    volume = enclosed_volume(mesh)   # the whole cell's
+    result = ash.ShellSolver(PAPER, terms).solve(mesh, T, zeta, volume_rate=3 * e * volume)
+    tau_p = result.passive_tension
+    expected = 6 * terms.passive_weight * PAPER.viscosity * T * e
+    assert tau_p.min() == pytest.approx(expected, rel=1e-3)
+    assert tau_p.max() == pytest.approx(expected, rel=1e-3)
+    radius = (3 * volume / (4 * np.pi)) ** (1 / 3)
+    tau_a = zeta * T / 2 + 2 * PAPER.viscosity * (PAPER.depolymerization * T
+                                                 - PAPER.polymerization)
+    assert result.pressure * radius / 2 == pytest.approx(tau_a + tau_p.mean(), rel=1e-3)
+
+
+@pytest.mark.parametrize("config", ["examples/cytokinesis_eighth.toml",
+                                    "examples/cytokinesis_axisymmetric.toml"])
+def test_resume_is_exact_with_the_lagged_passive_tension_through_a_remesh(tmp_path, config):
+    # with time.implicit_tension = "total" the state carries the previous solve's passive
+    # tension: the checkpoint saves it and a remesh carries it over, so a run interrupted right
+    # after a remesh and resumed equals the uninterrupted one in every column
+    from activeshell.io.config import load_config
+    from activeshell.simulation import Simulation
+
+    h = "geometry.h=0.25" if "eighth" in config else "geometry.h=0.05"
+    sets = [h, "time.t_end=0.2", "time.dt=0.02", "time.adaptive=false",
+            'time.geometry_update="linearly_implicit"', 'time.implicit_tension="total"',
+            "remeshing.every=3", "output.checkpoint_every=3", "output.fields_every=0",
+            "output.progress=false"]
+    ref = Simulation(load_config(config, sets)).run(tmp_path / "ref", progress=False).rows
+    assert ref[9]["remeshed"] == 1.0  # step 9 starts from a new mesh
+
+    _, cut = interrupted_and_resumed(config, sets, 9, tmp_path / "cut")
+    assert len(cut) == len(ref)
+    for a, b in zip(ref, cut, strict=True):
+        for key in a:
+            if key != "wall_time":
+                assert b[key] == pytest.approx(a[key], rel=1e-10, abs=1e-14), (a["step"], key)

@@ -57,6 +57,14 @@ class GeometryUpdate(StrEnum):
     LINEARLY_IMPLICIT = "linearly_implicit"  # the tension's load taken on x + Δt U, to first order
 
 
+class ImplicitTension(StrEnum):
+    """Which tension the linearly implicit update takes on the moved surface (docs/model.md
+    §7.4)."""
+
+    ACTIVE = "active"  # the active and turnover tension (known before the solve)
+    TOTAL = "total"    # that plus the passive (viscous) tension of the previous solve
+
+
 class TimeScheme(StrEnum):
     """How a step's result is formed from the linearised updates (docs/model.md §7.5)."""
 

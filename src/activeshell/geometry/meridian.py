@@ -323,25 +323,27 @@ def axis_centroid(meridian: Meridian) -> tuple[float, float, float]:
 @dataclass(frozen=True, eq=False)
 class MeridianRemesh:
     """A redistributed meridian, its thickness, and the relative errors of the volume and of
-    ``∫T dA`` before they were restored (both are restored to round-off)."""
+    ``∫T dA`` before they were restored (both are restored to round-off); ``carried``: the
+    other nodal field interpolated onto it, if one was given."""
 
     meridian: Meridian
     thickness: np.ndarray
     volume_error: float
     cortex_error: float
+    carried: np.ndarray | None = None
 
 
 def remesh_meridian(meridian: Meridian, thickness: np.ndarray, size: float, hmin: float,
                     points_per_radius: float = 0.0, curvature: np.ndarray | None = None,
                     size_cap: Callable[[np.ndarray], np.ndarray] | None = None,
-                    samples: int = 16) -> MeridianRemesh:
+                    samples: int = 16, carried: np.ndarray | None = None) -> MeridianRemesh:
     """Redistribute the nodes along the arc, with element lengths
     ``h = clip(1 / (points_per_radius κ), hmin, size)`` (uniform ``size`` without curvature),
     and at most ``size_cap((r, z) points)`` where that is given (the furrow refinement).
 
     The new nodes lie on the old P2 curve (found by arc length on ``samples`` points per
-    element), the thickness is its P2 interpolant there, the cell is dilated back onto its
-    volume and the thickness scaled back onto its ``∫T dA``."""
+    element), the thickness (and a ``carried`` nodal field) is its P2 interpolant there, the
+    cell is dilated back onto its volume and the thickness scaled back onto its ``∫T dA``."""
     sub = np.linspace(0.0, 1.0, samples + 1)[:-1]
     xi = np.concatenate([e + sub for e in range(meridian.n_elements)] + [[meridian.n_elements]])
     points, values = _on_curve(meridian, xi, thickness)
@@ -369,8 +371,9 @@ def remesh_meridian(meridian: Meridian, thickness: np.ndarray, size: float, hmin
     volume_error = moved.volume() / volume - 1.0
     moved = moved.with_nodes(dilated_to(moved, volume))
     cortex_error = _cortex(moved, T) / cortex - 1.0
+    moved_carried = None if carried is None else _on_curve(meridian, new_xi, carried)[1]
     return MeridianRemesh(moved, T / (1.0 + cortex_error), float(volume_error),
-                          float(cortex_error))
+                          float(cortex_error), moved_carried)
 
 
 def _on_curve(meridian: Meridian, xi: np.ndarray, field: np.ndarray

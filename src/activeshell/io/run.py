@@ -171,6 +171,8 @@ class RunDirectory:
             "remeshed": np.array(json.dumps(asdict(state.remeshed))),
             **cell.checkpoint_arrays(state.mesh),
         }
+        if state.lagged_tension is not None:
+            arrays["lagged_tension"] = state.lagged_tension
 
         def write(tmp: Path) -> None:
             with tmp.open("wb") as f:
@@ -192,5 +194,6 @@ def load_checkpoint(path: Path, cell: CellKind) -> State:
     with np.load(path) as d:
         mesh = cell.mesh_from_checkpoint(d)
         remeshed = json.loads(str(d["remeshed"])) if "remeshed" in d else {}
+        lagged = d["lagged_tension"].copy() if "lagged_tension" in d else None
         return State(int(d["step"]), float(d["time"]), mesh, d["thickness"].copy(),
-                     float(d["dt"]), RemeshDiagnostics(**remeshed))
+                     float(d["dt"]), RemeshDiagnostics(**remeshed), lagged)

@@ -51,12 +51,14 @@ def tension_stiffness(geo: ElementGeometry, tension: np.ndarray) -> np.ndarray:
                      SG.reshape(ne, nq * 6, 18))
 
 
-def isotropic_tension(active: dict[str, np.ndarray]) -> np.ndarray | None:
-    """τ = tr N_act / 2 of the in-plane (N) active and turnover resultants among ``active``
-    (name -> Mandel ``(ne, nq, 8)``, as in ``PointModel.active``), counted where it pulls
-    (τ > 0): a compressive tension is a physical instability, which an implicit treatment must
-    not hide. None: no in-plane term is on."""
-    total = None
+def isotropic_tension(active: dict[str, np.ndarray],
+                      passive: np.ndarray | None = None) -> np.ndarray | None:
+    """τ = tr N / 2 of the in-plane (N) active and turnover resultants among ``active`` (name ->
+    Mandel ``(ne, nq, 8)``, as in ``PointModel.active``), plus the isotropic ``passive``
+    tension ``(ne, nq)`` where that is given, counted where it pulls (τ > 0): a compressive
+    tension is a physical instability, which an implicit treatment must not hide. None: no
+    in-plane term is on and no passive tension is given."""
+    total = passive
     for name, sigma in active.items():
         if ACTIVE_TERMS[name].resultant is not Resultant.N:
             continue
@@ -65,3 +67,12 @@ def isotropic_tension(active: dict[str, np.ndarray]) -> np.ndarray | None:
     if total is None:
         return None
     return np.maximum(total, 0.0)
+
+
+def passive_isotropic_tension(stiffness: np.ndarray, strain_rates: np.ndarray) -> np.ndarray:
+    """τ_p = tr N_p / 2 ``(ne, nq)`` of the passive resultants ``N_p = C E`` the discrete force
+    balance carries (``C (ne, nq, 8, 8)`` the modulus of the element matrices,
+    ``PointModel.stiffness``; ``E (ne, nq, 8)`` the Mandel strain rates): the viscous tension
+    a fast imposed deformation makes (docs/model.md §7.4)."""
+    return 0.5 * np.einsum("eqj,eqj->eq", stiffness[..., 0, :] + stiffness[..., 1, :],
+                           strain_rates)

@@ -32,6 +32,7 @@ class Snapshot:
     divergence: np.ndarray      # a:Δ at the nodes
     mean_curvature: np.ndarray  # H at the nodes
     max_curvature: np.ndarray   # κ_max, the largest principal curvature in magnitude, at nodes
+    passive_tension: np.ndarray | None = None  # τ_p at the nodes (when the update lags it)
 
 
 @dataclass(frozen=True)

@@ -63,12 +63,12 @@ class Remesher:
 
     def apply(self, state: State, record: StepRecord) -> State:
         """A new mesh for ``state``, sized by the curvature of the step just taken, with the
-        thickness carried over."""
+        thickness (and the lagged passive tension, if the state has one) carried over."""
         p = self.policy
         request = RemeshRequest(self.size, p.hmin or self.size / 4, p.points_per_radius,
                                 p.hausd, p.hgrad,
                                 self._furrow_cap if p.furrow_size is not None else None)
         out = self.cell.remesh(state.mesh, state.thickness, record.snapshot.max_curvature,
-                               request)
+                               request, state.lagged_tension)
         return replace(state, mesh=out.mesh, thickness=out.thickness,
-                       remeshed=out.diagnostics())
+                       remeshed=out.diagnostics(), lagged_tension=out.carried)

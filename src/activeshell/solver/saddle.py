@@ -37,7 +37,7 @@ from activeshell.model.constitutive import max_principal_curvature
 from activeshell.model.diagnostics import dissipation_and_power
 from activeshell.model.operator import PointModel, element_loads, element_matrices, point_model
 from activeshell.model.parameters import Material, Terms
-from activeshell.model.tension_stiffness import isotropic_tension
+from activeshell.model.tension_stiffness import isotropic_tension, passive_isotropic_tension
 from activeshell.solver.volume import pressure_for_target
 
 Geometry = ElementGeometry | MeridianGeometry
@@ -85,6 +85,8 @@ class StepResult:
     bending_time: float = float("inf")  # elastic bending relaxation (bending_relaxation_time)
     #: max T κ_max over the quadrature points: below 1 in the thin-shell regime
     thickness_curvature_max: float = 0.0
+    #: the isotropic passive tension τ_p = tr N_p / 2 at the quadrature points, (ne, nq)
+    passive_tension: np.ndarray | None = None
 
 
 @dataclass(eq=False)
@@ -178,7 +180,7 @@ class Kind(Protocol):
 def solve_saddle(kind: Kind, surface: Any, thickness: Nodal, activity: Activity,
                  volume_rate: float | None = 0.0,
                  volume_target: tuple[float, float] | None = None,
-                 implicit_dt: float = 0.0) -> StepResult:
+                 implicit_dt: float = 0.0, lagged_tension: Nodal | None = None) -> StepResult:
     """The one pipeline: discretise -> assemble -> constrain -> solve -> diagnose (see
     ``ShellSolver.solve`` for the arguments)."""
     timings: dict[str, float] = {}
@@ -187,7 +189,7 @@ def solve_saddle(kind: Kind, surface: Any, thickness: Nodal, activity: Activity,
         d = kind.discretise(surface, thickness, activity)
         thinness = _check_thin(d.T, d.H, d.G, kind.thin_check is ThinCheck.ERROR)
     with timed_phase(timings, "assemble"):
-        system = assemble(d, kind, implicit_dt)
+        system = assemble(d, kind, implicit_dt, lagged_tension)
     with timed_phase(timings, "constraints"):
         constrained = kind.constrain(d, system, implicit_dt > 0)
     rhs = np.stack([-system.f, system.g], axis=1)
@@ -204,17 +206,23 @@ def solve_saddle(kind: Kind, surface: Any, thickness: Nodal, activity: Activity,
     return result
 
 
-def assemble(d: Discretisation, kind: Kind, implicit_dt: float = 0.0) -> System:
+def assemble(d: Discretisation, kind: Kind, implicit_dt: float = 0.0,
+             lagged_tension: Nodal | None = None) -> System:
     """Element matrices and loads of the formulation (eq:discr-Rayleighian or eq:weak_form),
     the volume-flux vector g, and their global assembly.
 
     ``implicit_dt`` > 0 adds ``implicit_dt K_τ`` (the kind's tension stiffness) on the velocity
-    dofs: the active tension's load on the surface moved by ``implicit_dt U``, to first order."""
+    dofs: the active tension's load on the surface moved by ``implicit_dt U``, to first order.
+    ``lagged_tension`` (nodal) adds a passive tension, known from the previous solve, to the
+    tension of ``K_τ``."""
     pm = point_model(d.T, d.zeta, d.curvature, kind.material, kind.terms)
     K_e = element_matrices(d.B, d.geo.weights, pm.stiffness, d.work)
     n_u = _velocity_dofs(d.geo)
     if implicit_dt > 0:
-        tension = isotropic_tension(pm.active)
+        passive = (None if lagged_tension is None
+                   else d.geo.interpolate(nodal_field("lagged tension", lagged_tension,
+                                                      d.surface)))
+        tension = isotropic_tension(pm.active, passive)
         if tension is not None:
             K_e[:, :n_u, :n_u] += implicit_dt * kind.tension_stiffness(d.geo, tension)
     f_e = element_loads(d.B, d.geo.weights, pm.sigma_active) if pm.active else None
@@ -298,6 +306,7 @@ def diagnose(d: Discretisation, kind: Kind, system: System, x: np.ndarray, press
         densities=densities, residual=residual, solver=kind.linear_name, n_dofs=d.n_dofs,
         mean_curvature=d.H, max_curvature=max_principal_curvature(d.H, d.G), geometry=d.geo,
         pressure_rate=pressure_rate,
+        passive_tension=passive_isotropic_tension(system.pm.stiffness, E),
         bending_time=bending_relaxation_time(d.T, kind.material, kind.terms.passive_weight),
         tension_time=tension_relaxation_time(d.T, d.zeta, d.H, d.G, kind.material,
                                              kind.terms.passive_weight))

@@ -22,8 +22,10 @@ class RemeshDiagnostics:
 
 @dataclass(frozen=True, eq=False)
 class State:
-    """Time, geometry, thickness, the next step size, and the remeshing diagnostics of how this
-    state was reached (reported in its time-series row)."""
+    """Time, geometry, thickness, the next step size, the remeshing diagnostics of how this
+    state was reached (reported in its time-series row), and the nodal passive tension of the
+    solve that led here (``time.implicit_tension = "total"``; None otherwise and at the
+    start)."""
 
     step: int
     time: float
@@ -31,3 +33,4 @@ class State:
     thickness: np.ndarray
     dt: float
     remeshed: RemeshDiagnostics = field(default_factory=RemeshDiagnostics)
+    lagged_tension: np.ndarray | None = None

@@ -135,7 +135,7 @@ class ShellSolver:
     def solve(self, mesh: SurfaceMesh, thickness: Nodal, activity: Activity,
               volume_rate: float | None = 0.0,
               volume_target: tuple[float, float] | None = None,
-              implicit_dt: float = 0.0) -> StepResult:
+              implicit_dt: float = 0.0, lagged_tension: Nodal | None = None) -> StepResult:
         """Solve ``(U, ω, P)`` on ``mesh`` for nodal ``thickness`` and ``activity``.
 
         ``volume_rate`` is the imposed dV/dt of the whole cell (0: conserved volume; None: no
@@ -147,10 +147,12 @@ class ShellSolver:
         ``implicit_dt`` > 0 evaluates the active tension's load on the surface moved by
         ``implicit_dt U`` (to first order: the tension stiffness of
         :mod:`activeshell.model.tension_stiffness` enters the operator), the linearly implicit
-        surface update. The diagnostics stay those of the laws on the current surface.
+        surface update. ``lagged_tension`` (nodal) adds a passive tension known from the
+        previous solve to the active one there (``time.implicit_tension = "total"``). The
+        diagnostics stay those of the laws on the current surface.
         """
         return solve_saddle(self, mesh, thickness, activity, volume_rate, volume_target,
-                            implicit_dt)
+                            implicit_dt, lagged_tension)
 
     #: the element Hessian of ∫ τ dA on the 18 velocity dofs of a triangle
     tension_stiffness = staticmethod(tension_stiffness)

@@ -144,22 +144,28 @@ class Stepper:
 
     def snapshot(self, state: State, dt: float) -> Snapshot:
         """Solve at ``state`` for a step of size ``dt`` (``dt = 0``: the instantaneous rate
-        the volume program prescribes), with a:Δ, H and κ_max projected onto the nodes."""
+        the volume program prescribes), with a:Δ, H and κ_max (and, when the implicit update
+        lags it, the passive tension) projected onto the nodes."""
         mesh, cell = state.mesh, self.cell
         volume = cell.volume(mesh)
         area = cell.area(mesh)
         rate = self.volume.rate(state.time, volume, area)
+        lagging = self.control.lags_passive_tension
         if dt > 0:
             target = self.volume.target(state.time, state.time + dt, volume, area)
             res = self.solver.solve(mesh, state.thickness, self.activity, volume_rate=rate,
                                     volume_target=None if target is None else (target, dt),
-                                    implicit_dt=dt if self.control.implicit_geometry else 0.0)
+                                    implicit_dt=dt if self.control.implicit_geometry else 0.0,
+                                    lagged_tension=state.lagged_tension if lagging else None)
         else:
             res = self.solver.solve(mesh, state.thickness, self.activity, volume_rate=rate)
         div_q = res.strain_rates[..., 0] + res.strain_rates[..., 1]
-        nodal = cell.project(mesh, res.geometry, np.stack([div_q, res.mean_curvature,
-                                                           res.max_curvature], axis=-1))
-        return Snapshot(state, res, dt, volume, area, nodal[:, 0], nodal[:, 1], nodal[:, 2])
+        columns = [div_q, res.mean_curvature, res.max_curvature]
+        if lagging:
+            columns.append(res.passive_tension)
+        nodal = cell.project(mesh, res.geometry, np.stack(columns, axis=-1))
+        return Snapshot(state, res, dt, volume, area, nodal[:, 0], nodal[:, 1], nodal[:, 2],
+                        nodal[:, 3] if lagging else None)
 
     def update(self, snap: Snapshot) -> State:
         """Apply the thickness and geometry updates of the snapshot's step."""
@@ -167,7 +173,8 @@ class Stepper:
         nodes = state.mesh.nodes + dt * snap.result.velocity
         return replace(state, step=state.step + 1, time=state.time + dt,
                        mesh=state.mesh.with_nodes(nodes), thickness=self.thickness(snap, nodes),
-                       dt=self.controller.next_dt(self, snap, dt), remeshed=RemeshDiagnostics())
+                       dt=self.controller.next_dt(self, snap, dt), remeshed=RemeshDiagnostics(),
+                       lagged_tension=snap.passive_tension)
 
 
 def _timings(solves: list[Snapshot], update: float, record: float) -> dict[str, float]:

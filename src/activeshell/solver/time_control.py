@@ -6,7 +6,7 @@ from collections.abc import Mapping
 
 from pydantic import Field, model_validator
 
-from activeshell.enums import GeometryUpdate, ThicknessScheme, TimeScheme
+from activeshell.enums import GeometryUpdate, ImplicitTension, ThicknessScheme, TimeScheme
 from activeshell.errors import ParameterError
 from activeshell.model.parameters import Material
 from activeshell.settings import Settings
@@ -30,6 +30,11 @@ class TimeControl(Settings):
     def implicit_geometry(self) -> bool:
         return self.geometry_update is GeometryUpdate.LINEARLY_IMPLICIT
 
+    @property
+    def lags_passive_tension(self) -> bool:
+        """The linearly implicit update also takes the previous solve's passive tension."""
+        return self.implicit_geometry and self.implicit_tension is ImplicitTension.TOTAL
+
     dt: float = Field(0.02, gt=0, description="time step (maximum step if adaptive)")
     t_end: float = Field(1.0, gt=0)
     adaptive: bool = Field(False, description="limit dt by cfl and max_thickness_change")
@@ -49,6 +54,11 @@ class TimeControl(Settings):
         GeometryUpdate.EXPLICIT, description="explicit x + Δt U (the paper's), or linearly "
         "implicit in the active tension, which lifts the tension step limit (docs/model.md "
         "§7.4)")
+    implicit_tension: ImplicitTension = Field(
+        ImplicitTension.ACTIVE, description="the tension the linearly implicit update takes on "
+        "the moved surface: 'active' (contractility and turnover), or 'total', which adds the "
+        "passive (viscous) tension of the previous solve, so that the shape modes a fast "
+        "imposed swelling's own tension relaxes are stable too (docs/model.md §7.4)")
 
     scheme: TimeScheme = Field(
         TimeScheme.EULER, description="'euler': one first-order step (the paper's); "
@@ -63,6 +73,9 @@ class TimeControl(Settings):
     def _step_fits(self):
         if self.dt > self.t_end:
             raise ValueError(f"dt = {self.dt} is larger than t_end = {self.t_end}")
+        if self.implicit_tension is ImplicitTension.TOTAL and not self.implicit_geometry:
+            raise ValueError("implicit_tension = 'total' needs geometry_update = "
+                             "'linearly_implicit'")
         return self
 
     def check_turnover(self, material: Material, *,

@@ -138,7 +138,7 @@ class AxisymmetricCell(CellKind):
         return axi.element_quality(mesh)
 
     def remesh(self, mesh: Meridian, thickness: np.ndarray, max_curvature: np.ndarray,
-               request: RemeshRequest) -> RemeshOutcome:
+               request: RemeshRequest, carried: np.ndarray | None = None) -> RemeshOutcome:
         """Nodes redistributed along the meridian (the MMG settings do not apply to a curve)."""
         r = request
         cap = None
@@ -146,8 +146,9 @@ class AxisymmetricCell(CellKind):
             def cap(rz: np.ndarray) -> np.ndarray:
                 return r.cap(np.column_stack([rz[:, 0], np.zeros(len(rz)), rz[:, 1]]))
         out = remesh_meridian(mesh, thickness, r.size, r.hmin, r.points_per_radius,
-                              max_curvature, cap)
-        return RemeshOutcome(out.meridian, out.thickness, out.volume_error, out.cortex_error)
+                              max_curvature, cap, carried=carried)
+        return RemeshOutcome(out.meridian, out.thickness, out.volume_error, out.cortex_error,
+                             out.carried)
 
     # -- output -------------------------------------------------------------------------------
     def n_dofs(self, mesh: Meridian) -> int:

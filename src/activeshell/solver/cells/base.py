@@ -33,12 +33,14 @@ class FurrowMeasures:
 
 @dataclass(frozen=True)
 class RemeshOutcome:
-    """A remeshed cell, its thickness carried over, and the diagnostics of the transfer."""
+    """A remeshed cell, its thickness (and any other nodal field given) carried over, and the
+    diagnostics of the transfer."""
 
     mesh: Any
     thickness: np.ndarray
     volume_error: float
     cortex_error: float
+    carried: np.ndarray | None = None
 
     def diagnostics(self) -> RemeshDiagnostics:
         """What the remeshing changed, for the time series."""
@@ -160,8 +162,9 @@ class CellKind(ABC):
 
     @abstractmethod
     def remesh(self, mesh, thickness: np.ndarray, max_curvature: np.ndarray,
-               request: RemeshRequest) -> RemeshOutcome:
-        """A new mesh of the same cell, with the thickness carried over."""
+               request: RemeshRequest, carried: np.ndarray | None = None) -> RemeshOutcome:
+        """A new mesh of the same cell, with the thickness (conserving ``∫T dA``) and the
+        nodal field ``carried``, if any, interpolated onto it."""
 
     # -- output -------------------------------------------------------------------------------
     @abstractmethod

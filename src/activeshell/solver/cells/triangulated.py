@@ -118,17 +118,19 @@ class TriangulatedCell(CellKind):
         return element_quality(mesh)
 
     def remesh(self, mesh: SurfaceMesh, thickness: np.ndarray, max_curvature: np.ndarray,
-               request: RemeshRequest) -> RemeshOutcome:
+               request: RemeshRequest, carried: np.ndarray | None = None) -> RemeshOutcome:
         """MMG on the surface, sized by the curvature of the step just taken (see
         :mod:`activeshell.geometry.remesh`)."""
         r = request
         sizes = None
         if r.points_per_radius > 0:
             sizes = curvature_sizes(mesh, max_curvature, r.size, r.hmin, r.points_per_radius)
-        out = remesh(mesh, {"thickness": thickness}, r.hausd, r.size, r.hgrad, sizes,
-                     size_cap=r.cap)
+        fields = {"thickness": thickness}
+        if carried is not None:
+            fields["carried"] = carried
+        out = remesh(mesh, fields, r.hausd, r.size, r.hgrad, sizes, size_cap=r.cap)
         return RemeshOutcome(out.mesh, out.fields["thickness"], out.volume_error,
-                             out.integral_errors.get("thickness", 0.0))
+                             out.integral_errors.get("thickness", 0.0), out.fields.get("carried"))
 
     # -- output -------------------------------------------------------------------------------
     def n_dofs(self, mesh: SurfaceMesh) -> int:
