@@ -61,6 +61,12 @@ MISTAKES = [
     ({"time": {"dt": 2.0, "t_end": 1.0}}, r"dt = 2.0 is larger than t_end = 1.0"),
     ({"time": {"implicit_tension": "total"}}, r"implicit_tension = 'total' needs "
                                               r"geometry_update = 'linearly_implicit'"),
+    ({"time": {"scheme": "bdf2"}}, r"scheme = 'bdf2' needs geometry_update = "
+                                   r"'linearly_implicit'"),
+    ({"time": {"scheme": "bdf2", "geometry_update": "linearly_implicit",
+               "thickness_scheme": "exponential"}}, r"thickness_scheme must be 'semi_implicit'"),
+    ({"time": {"scheme": "bdf2", "geometry_update": "linearly_implicit", "tolerance": 1e-3}},
+     r"scheme = 'bdf2' has no error control"),
     ({"activity": {"kind": "gausian_band"}}, r"unknown activity kind 'gausian_band'.*did you "
                                              r"mean 'gaussian_band'"),
     ({"volume": {"mode": "rate"}}, r"mode 'rate' needs volume\.formula"),

@@ -121,6 +121,29 @@ def test_extrapolated_scheme_is_second_order_on_the_hypo_osmotic_shock(formulati
     assert abs(order - 2.0) < 0.3, f"errors {errors}: observed order {order:.2f}"
 
 
+@pytest.mark.parametrize("cell", [pytest.param("eighth_sphere", marks=pytest.mark.slow),
+                                  "axisymmetric"])
+@pytest.mark.parametrize("formulation", ["rayleighian", "virtual_power"])
+def test_bdf2_scheme_is_second_order_on_the_hypo_osmotic_shock(formulation, cell):
+    # time.scheme = "bdf2": one solve per step, on the surface extrapolated from the last two
+    # steps. Against eq:ode_T to t = 3 on the meridian: 8.69e-4 and 2.23e-4 at dt = 0.05 and
+    # 0.025, order 1.96, both formulations (the extrapolated scheme: 1.46e-4 at 0.05 for three
+    # solves a step; to t = 5, 3.29e-3 / 8.69e-4 / 2.23e-4 / 5.79e-5 from dt = 0.1, ratios
+    # 3.8-3.9). The volume is the programmed one to round-off: the pressure is chosen for the
+    # step's end surface. Asserted: 1e-3 at dt = 0.05 and an order within 0.3 of 2
+    errors = []
+    for dt in (0.05, 0.025):
+        rows, t, V, T, R, ode = _hypo([f"time.dt={dt}", "time.t_end=3.0", 'time.scheme="bdf2"',
+                                       'time.geometry_update="linearly_implicit"',
+                                       f'model.formulation="{formulation}"'], cell)
+        errors.append(np.abs(T / ode.sol(t)[0] - 1).max())
+        err_V = np.abs(V / (4 / 3 * np.pi * R(t) ** 3) - 1).max()
+        assert err_V < 1e-9, f"volume error {err_V:.2e}"
+    order = np.log2(errors[0] / errors[1])
+    assert errors[0] < 1e-3, f"thickness error {errors[0]:.2e}"
+    assert abs(order - 2.0) < 0.3, f"errors {errors}: observed order {order:.2f}"
+
+
 def test_step_doubling_holds_the_tolerance_and_records_rejected_steps():
     # hypo-osmotic shock from Δt = 0.2 with error control by step doubling. Each accepted
     # step's estimate is at most the tolerance; rejected attempts are counted in the row. For
@@ -140,7 +163,7 @@ def test_step_doubling_holds_the_tolerance_and_records_rejected_steps():
     assert rejected > 0 and n_fine > n_coarse
 
 
-@pytest.mark.parametrize("scheme", ["euler", "extrapolated"])
+@pytest.mark.parametrize("scheme", ["euler", "extrapolated", "bdf2"])
 @pytest.mark.parametrize("mode,formula,expected", [
     ("conserved", None, lambda t, V0: V0),
     ("rate", "0.3*cos(t)", lambda t, V0: V0 + 0.3 * np.sin(t)),
@@ -151,13 +174,16 @@ def test_volume_programs_are_followed_exactly(mode, formula, expected, scheme):
             "activity": {"kind": "gaussian_band", "axis": [0, 0, 1], "overactivity": 5.0},
             "volume": {"mode": mode} | ({"formula": formula} if formula else {}),
             "time": {"dt": 0.05, "t_end": 0.5, "scheme": scheme}, "output": {"progress": False}}
+    if scheme == "bdf2":  # the two-step scheme needs the linearly implicit update
+        data["time"]["geometry_update"] = "linearly_implicit"
     rows = Simulation(parse_config(data)).run(None, progress=False).rows
     V0 = rows[0]["volume"]
     assert [r["step"] for r in rows] == list(range(len(rows)))  # one row per accepted step
     assert rows[-1]["time"] == 0.5
     for r in rows[1:]:
         # exact: the pressure is chosen so that the moved P2 surface encloses the target (the
-        # extrapolated surface is dilated back onto it)
+        # extrapolated surface is dilated back onto it; the BDF2 step's end surface is the
+        # one the pressure is chosen for)
         assert r["volume"] == pytest.approx(expected(r["time"], V0), rel=1e-9)
 
 
@@ -236,6 +262,26 @@ def test_flat_sheet_growth_rate_is_second_order_in_dt_under_the_extrapolated_sch
     fine = abs(_growth_rate(zeta, formulation=formulation, scheme="extrapolated", dt=0.01)
                / sigma(zeta) - 1)
     assert 3.0 < errors[zeta] / fine < 5.0, f"errors {errors[zeta]:.2e}, {fine:.2e}"
+
+
+@pytest.mark.parametrize("formulation", sorted(FLAT_SHEET))
+def test_flat_sheet_growth_rate_is_second_order_in_dt_under_the_bdf2_scheme(formulation):
+    # the two-step scheme misses σ by 0.10-0.38 % at dt = 0.02 and by 8e-6 to 7e-4 at
+    # dt = 0.01 (all four ζ of both formulations); on the unstable side the ratio is 5.4-5.5,
+    # at least second order (the first step is a linearly implicit Euler step). Asserted:
+    # within 1 % at dt = 0.02 on both sides of the threshold, a ratio above 3 on the unstable
+    # side (a first-order scheme gives 2)
+    sigma, zetas = FLAT_SHEET[formulation]
+    errors = {}
+    for zeta in zetas[1:3]:
+        rate = _growth_rate(zeta, formulation=formulation, geometry_update="linearly_implicit",
+                            scheme="bdf2", dt=0.02)
+        errors[zeta] = abs(rate / sigma(zeta) - 1)
+        assert errors[zeta] < 0.01, f"ζ = {zeta}: σ = {rate:.4f}, theory {sigma(zeta)}"
+    zeta = zetas[2]
+    fine = abs(_growth_rate(zeta, formulation=formulation, geometry_update="linearly_implicit",
+                            scheme="bdf2", dt=0.01) / sigma(zeta) - 1)
+    assert errors[zeta] / fine > 3.0, f"errors {errors[zeta]:.2e}, {fine:.2e}"
 
 
 @pytest.mark.parametrize("formulation", sorted(FLAT_SHEET))

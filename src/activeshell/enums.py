@@ -70,6 +70,7 @@ class TimeScheme(StrEnum):
 
     EULER = "euler"                # one step of the update: first order (the paper's)
     EXTRAPOLATED = "extrapolated"  # 2 × (two half steps) − (one step): second order
+    BDF2 = "bdf2"                  # two-step BDF, solved on the extrapolated surface: second order
 
 
 class Shape(StrEnum):

@@ -378,14 +378,14 @@ def remesh_meridian(meridian: Meridian, thickness: np.ndarray, size: float, hmin
 
 def _on_curve(meridian: Meridian, xi: np.ndarray, field: np.ndarray
               ) -> tuple[np.ndarray, np.ndarray]:
-    """Points of the P2 curve and the P2 interpolant of a nodal ``field`` at the global
-    parameters ``xi`` (element e spans [e, e + 1])."""
+    """Points of the P2 curve and the P2 interpolant of a nodal ``field`` (``(n,)`` or ``(n,
+    k)``) at the global parameters ``xi`` (element e spans [e, e + 1])."""
     e = np.minimum(np.floor(xi).astype(int), meridian.n_elements - 1)
     s = xi - e
     shape = p2_values_1d(s)
     nodes = p2_chain(meridian.n_elements)[e]
     return (np.einsum("pa,pac->pc", shape, meridian.nodes[nodes]),
-            np.einsum("pa,pa->p", shape, np.asarray(field)[nodes]))
+            np.einsum("pa,pa...->p...", shape, np.asarray(field)[nodes]))
 
 
 def _cortex(meridian: Meridian, thickness: np.ndarray) -> float:

@@ -29,7 +29,7 @@ from activeshell.io.fields import FieldWriter
 from activeshell.io.lock import DirectoryLock
 from activeshell.io.results import TIMESERIES, read_manifest, read_timeseries
 from activeshell.solver.cells import CellKind
-from activeshell.solver.state import RemeshDiagnostics, State
+from activeshell.solver.state import History, RemeshDiagnostics, State
 
 #: the files a run writes (patterns relative to the run directory)
 RUN_FILES = ("manifest.json", "config.toml", TIMESERIES, "fields.xdmf", "fields_*.h5",
@@ -173,6 +173,10 @@ class RunDirectory:
         }
         if state.lagged_tension is not None:
             arrays["lagged_tension"] = state.lagged_tension
+        if state.history is not None:
+            arrays.update(history_displacement=state.history.displacement,
+                          history_thickness=state.history.thickness,
+                          history_dt=np.array(state.history.dt))
 
         def write(tmp: Path) -> None:
             with tmp.open("wb") as f:
@@ -195,5 +199,9 @@ def load_checkpoint(path: Path, cell: CellKind) -> State:
         mesh = cell.mesh_from_checkpoint(d)
         remeshed = json.loads(str(d["remeshed"])) if "remeshed" in d else {}
         lagged = d["lagged_tension"].copy() if "lagged_tension" in d else None
+        history = None
+        if "history_dt" in d:
+            history = History(d["history_displacement"].copy(), d["history_thickness"].copy(),
+                              float(d["history_dt"]))
         return State(int(d["step"]), float(d["time"]), mesh, d["thickness"].copy(),
-                     float(d["dt"]), RemeshDiagnostics(**remeshed), lagged)
+                     float(d["dt"]), RemeshDiagnostics(**remeshed), lagged, history)

@@ -77,15 +77,17 @@ class AxisymmetricSolver:
     def solve(self, meridian: Meridian, thickness: Nodal, activity: Activity,
               volume_rate: float | None = 0.0,
               volume_target: tuple[float, float] | None = None,
-              implicit_dt: float = 0.0, lagged_tension: Nodal | None = None) -> StepResult:
+              implicit_dt: float = 0.0, lagged_tension: Nodal | None = None,
+              base_nodes: np.ndarray | None = None) -> StepResult:
         """Solve ``(U, θ, P)`` on ``meridian`` for nodal ``thickness`` and ``activity`` (a
         number, nodal values, or a pattern evaluated at ``(r, 0, z)``). ``volume_rate`` is the
         whole cell's dV/dt (None: no constraint, P = 0); ``volume_target = (V, dt)`` instead
         chooses P so that ``x + dt U`` encloses exactly V (as the 3D solver does);
         ``implicit_dt`` > 0 adds the tension stiffness, the linearly implicit update, with the
-        nodal ``lagged_tension`` added to the active one where it is given."""
+        nodal ``lagged_tension`` added to the active one where it is given; ``base_nodes``:
+        the step ends at ``base_nodes + implicit_dt U`` (``time.scheme = "bdf2"``)."""
         return solve_saddle(self, meridian, thickness, activity, volume_rate, volume_target,
-                            implicit_dt, lagged_tension)
+                            implicit_dt, lagged_tension, base_nodes)
 
     def discretise(self, meridian: Meridian, thickness: Nodal, activity: Activity
                    ) -> _MeridianDiscretisation:

@@ -12,7 +12,7 @@ from activeshell.geometry.remesh import furrow_sizes
 from activeshell.settings import Settings
 from activeshell.solver.cells import CellKind, RemeshRequest
 from activeshell.solver.record import StepRecord
-from activeshell.solver.state import State
+from activeshell.solver.state import History, State
 
 
 class RemeshPolicy(Settings):
@@ -63,12 +63,41 @@ class Remesher:
 
     def apply(self, state: State, record: StepRecord) -> State:
         """A new mesh for ``state``, sized by the curvature of the step just taken, with the
-        thickness (and the lagged passive tension, if the state has one) carried over."""
+        thickness carried over, and the lagged passive tension and the previous step of a
+        two-step scheme where the state has them (interpolated at the same material
+        points)."""
         p = self.policy
         request = RemeshRequest(self.size, p.hmin or self.size / 4, p.points_per_radius,
                                 p.hausd, p.hgrad,
                                 self._furrow_cap if p.furrow_size is not None else None)
+        columns = _carried_columns(state)
         out = self.cell.remesh(state.mesh, state.thickness, record.snapshot.max_curvature,
-                               request, state.lagged_tension)
-        return replace(state, mesh=out.mesh, thickness=out.thickness,
-                       remeshed=out.diagnostics(), lagged_tension=out.carried)
+                               request, columns)
+        return _with_carried(replace(state, mesh=out.mesh, thickness=out.thickness,
+                                     remeshed=out.diagnostics()), out.carried, self.cell)
+
+
+def _carried_columns(state: State) -> np.ndarray | None:
+    """The state's other nodal fields as columns: the lagged tension, then the history's
+    displacement and thickness (None: the state has neither)."""
+    parts = []
+    if state.lagged_tension is not None:
+        parts.append(state.lagged_tension[:, None])
+    if state.history is not None:
+        parts += [state.history.displacement, state.history.thickness[:, None]]
+    return np.hstack(parts) if parts else None
+
+
+def _with_carried(state: State, columns: np.ndarray | None, cell: CellKind) -> State:
+    """``state`` with the columns of :func:`_carried_columns`, carried to its new mesh (the
+    displacement held on the mirror planes: an interpolant is only near-tangent to them)."""
+    if columns is None:
+        return state
+    lagged = None
+    if state.lagged_tension is not None:
+        lagged, columns = columns[:, 0], columns[:, 1:]
+    history = state.history
+    if history is not None:
+        displacement = cell.held_on_mirrors(state.mesh, columns[:, :-1])
+        history = History(displacement, columns[:, -1], history.dt)
+    return replace(state, lagged_tension=lagged, history=history)

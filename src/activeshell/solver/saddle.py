@@ -180,7 +180,8 @@ class Kind(Protocol):
 def solve_saddle(kind: Kind, surface: Any, thickness: Nodal, activity: Activity,
                  volume_rate: float | None = 0.0,
                  volume_target: tuple[float, float] | None = None,
-                 implicit_dt: float = 0.0, lagged_tension: Nodal | None = None) -> StepResult:
+                 implicit_dt: float = 0.0, lagged_tension: Nodal | None = None,
+                 base_nodes: np.ndarray | None = None) -> StepResult:
     """The one pipeline: discretise -> assemble -> constrain -> solve -> diagnose (see
     ``ShellSolver.solve`` for the arguments)."""
     timings: dict[str, float] = {}
@@ -189,7 +190,7 @@ def solve_saddle(kind: Kind, surface: Any, thickness: Nodal, activity: Activity,
         d = kind.discretise(surface, thickness, activity)
         thinness = _check_thin(d.T, d.H, d.G, kind.thin_check is ThinCheck.ERROR)
     with timed_phase(timings, "assemble"):
-        system = assemble(d, kind, implicit_dt, lagged_tension)
+        system = assemble(d, kind, implicit_dt, lagged_tension, base_nodes)
     with timed_phase(timings, "constraints"):
         constrained = kind.constrain(d, system, implicit_dt > 0)
     rhs = np.stack([-system.f, system.g], axis=1)
@@ -197,7 +198,7 @@ def solve_saddle(kind: Kind, surface: Any, thickness: Nodal, activity: Activity,
     if not (np.all(np.isfinite(x_f)) and np.all(np.isfinite(x_g))):
         raise SolverError("the linear solve returned non-finite values")
     x, pressure, pressure_rate = with_pressure(d, system.g, x_f, x_g, volume_rate,
-                                               volume_target)
+                                               volume_target, base_nodes)
     x = kind.without_rigid_motion(d, x)
     with timed_phase(timings, "diagnostics"):
         result = diagnose(d, kind, system, x, pressure, pressure_rate)
@@ -207,25 +208,36 @@ def solve_saddle(kind: Kind, surface: Any, thickness: Nodal, activity: Activity,
 
 
 def assemble(d: Discretisation, kind: Kind, implicit_dt: float = 0.0,
-             lagged_tension: Nodal | None = None) -> System:
+             lagged_tension: Nodal | None = None, base_nodes: np.ndarray | None = None
+             ) -> System:
     """Element matrices and loads of the formulation (eq:discr-Rayleighian or eq:weak_form),
     the volume-flux vector g, and their global assembly.
 
     ``implicit_dt`` > 0 adds ``implicit_dt K_τ`` (the kind's tension stiffness) on the velocity
     dofs: the active tension's load on the surface moved by ``implicit_dt U``, to first order.
     ``lagged_tension`` (nodal) adds a passive tension, known from the previous solve, to the
-    tension of ``K_τ``."""
+    tension of ``K_τ``. With ``base_nodes`` the step ends at ``base + implicit_dt U`` rather
+    than at ``x + implicit_dt U`` (a two-step scheme), so the load there adds ``K_τ (x - base)``
+    to the right-hand side."""
     pm = point_model(d.T, d.zeta, d.curvature, kind.material, kind.terms)
     K_e = element_matrices(d.B, d.geo.weights, pm.stiffness, d.work)
     n_u = _velocity_dofs(d.geo)
+    tension = None
     if implicit_dt > 0:
         passive = (None if lagged_tension is None
                    else d.geo.interpolate(nodal_field("lagged tension", lagged_tension,
                                                       d.surface)))
         tension = isotropic_tension(pm.active, passive)
         if tension is not None:
-            K_e[:, :n_u, :n_u] += implicit_dt * kind.tension_stiffness(d.geo, tension)
+            K_tau = kind.tension_stiffness(d.geo, tension)
+            K_e[:, :n_u, :n_u] += implicit_dt * K_tau
     f_e = element_loads(d.B, d.geo.weights, pm.sigma_active) if pm.active else None
+    if implicit_dt > 0 and base_nodes is not None and tension is not None:
+        offset = np.zeros(d.n_dofs)
+        offset[: base_nodes.size] = (d.surface.nodes - base_nodes).ravel()
+        if f_e is None:
+            f_e = np.zeros(d.l2g.shape)
+        f_e[:, :n_u] -= np.einsum("eij,ej->ei", K_tau, offset[d.l2g[:, :n_u]])
     g_e = volume_flux(d.geo, d.l2g.shape[1])
     f = assemble_vector(d.l2g, f_e, d.n_dofs) if f_e is not None else np.zeros(d.n_dofs)
     g = assemble_vector(d.l2g, g_e, d.n_dofs)
@@ -243,21 +255,22 @@ def volume_flux(geo: Geometry, n_local: int) -> np.ndarray:
 
 
 def with_pressure(d: Discretisation, g: np.ndarray, x_f: np.ndarray, x_g: np.ndarray,
-                  volume_rate: float | None, volume_target: tuple[float, float] | None
+                  volume_rate: float | None, volume_target: tuple[float, float] | None,
+                  base_nodes: np.ndarray | None = None
                   ) -> tuple[np.ndarray, float, float | None]:
     """``x = x_f + P x_g`` with the pressure of the volume constraint (Schur complement).
 
     ``pressure_rate`` is the multiplier of the instantaneous constraint ``g·x = V̇`` (None
     without a rate, or when ``g·K⁻¹g <= 0``); ``volume_target = (V, dt)`` instead chooses P so
-    that ``x + dt U`` encloses V. A degenerate constraint is an error only where the rate
-    constraint gives P."""
+    that ``x + dt U`` (``base_nodes + dt U`` where given) encloses V. A degenerate constraint
+    is an error only where the rate constraint gives P."""
     multiplicity = d.surface.multiplicity
     stiffness = float(g @ x_g)
     pressure_rate = None
     if volume_rate is not None and stiffness > 0:
         pressure_rate = (volume_rate / multiplicity - float(g @ x_f)) / stiffness
     if volume_target is not None:
-        pressure = pressure_for_volume(d, x_f, x_g, g, *volume_target)
+        pressure = pressure_for_volume(d, x_f, x_g, g, *volume_target, base_nodes)
     elif volume_rate is None:
         return x_f, 0.0, pressure_rate
     elif pressure_rate is None:
@@ -268,10 +281,12 @@ def with_pressure(d: Discretisation, g: np.ndarray, x_f: np.ndarray, x_g: np.nda
 
 
 def pressure_for_volume(d: Discretisation, x_f: np.ndarray, x_g: np.ndarray, g: np.ndarray,
-                        target: float, dt: float) -> float:
+                        target: float, dt: float, base_nodes: np.ndarray | None = None
+                        ) -> float:
     """P such that ``x + dt (U_f + P U_g)`` encloses the whole-cell volume ``target``
-    (eq:Lagrangian-volume-change over one step)."""
-    nodes, m = d.surface.nodes, d.surface.multiplicity
+    (eq:Lagrangian-volume-change over one step; ``x`` is ``base_nodes`` where given)."""
+    m = d.surface.multiplicity
+    nodes = d.surface.nodes if base_nodes is None else base_nodes
     return pressure_for_target(
         d.volume, nodes, x_f[: nodes.size].reshape(nodes.shape),
         x_g[: nodes.size].reshape(nodes.shape), float(g @ x_f) * m, float(g @ x_g) * m,

@@ -21,11 +21,21 @@ class RemeshDiagnostics:
 
 
 @dataclass(frozen=True, eq=False)
+class History:
+    """The previous step, as a two-step scheme needs it: ``x_{n-1} - x_n`` at the nodes, the
+    nodal ``T_{n-1}`` and ``Δt_{n-1}`` (carried by a remesh as nodal fields)."""
+
+    displacement: np.ndarray
+    thickness: np.ndarray
+    dt: float
+
+
+@dataclass(frozen=True, eq=False)
 class State:
     """Time, geometry, thickness, the next step size, the remeshing diagnostics of how this
     state was reached (reported in its time-series row), and the nodal passive tension of the
     solve that led here (``time.implicit_tension = "total"``; None otherwise and at the
-    start)."""
+    start), and the previous step (``time.scheme = "bdf2"``; None at the start)."""
 
     step: int
     time: float
@@ -34,3 +44,4 @@ class State:
     dt: float
     remeshed: RemeshDiagnostics = field(default_factory=RemeshDiagnostics)
     lagged_tension: np.ndarray | None = None
+    history: History | None = None

@@ -135,7 +135,8 @@ class ShellSolver:
     def solve(self, mesh: SurfaceMesh, thickness: Nodal, activity: Activity,
               volume_rate: float | None = 0.0,
               volume_target: tuple[float, float] | None = None,
-              implicit_dt: float = 0.0, lagged_tension: Nodal | None = None) -> StepResult:
+              implicit_dt: float = 0.0, lagged_tension: Nodal | None = None,
+              base_nodes: np.ndarray | None = None) -> StepResult:
         """Solve ``(U, ω, P)`` on ``mesh`` for nodal ``thickness`` and ``activity``.
 
         ``volume_rate`` is the imposed dV/dt of the whole cell (0: conserved volume; None: no
@@ -148,11 +149,13 @@ class ShellSolver:
         ``implicit_dt U`` (to first order: the tension stiffness of
         :mod:`activeshell.model.tension_stiffness` enters the operator), the linearly implicit
         surface update. ``lagged_tension`` (nodal) adds a passive tension known from the
-        previous solve to the active one there (``time.implicit_tension = "total"``). The
-        diagnostics stay those of the laws on the current surface.
+        previous solve to the active one there (``time.implicit_tension = "total"``).
+        ``base_nodes``: the step ends at ``base_nodes + implicit_dt U`` (the two-step scheme
+        ``time.scheme = "bdf2"``), where the volume target and the implicit tension are then
+        taken. The diagnostics stay those of the laws on the current surface.
         """
         return solve_saddle(self, mesh, thickness, activity, volume_rate, volume_target,
-                            implicit_dt, lagged_tension)
+                            implicit_dt, lagged_tension, base_nodes)
 
     #: the element Hessian of ∫ τ dA on the 18 velocity dofs of a triangle
     tension_stiffness = staticmethod(tension_stiffness)

@@ -1,5 +1,5 @@
-"""How a step is taken and sized: once (fixed or adaptive Δt), or against two half steps
-(step doubling: error control, Richardson extrapolation).
+"""How a step is taken and sized: once (fixed or adaptive Δt), against two half steps
+(step doubling: error control, Richardson extrapolation), or from the last two states (BDF2).
 
 A controller turns the solve at a state (a :class:`~activeshell.solver.record.Snapshot`) into
 the next state through the stepper's ``snapshot(state, dt)`` and ``update(snap)``, and reports
@@ -19,7 +19,7 @@ from activeshell.enums import TimeScheme
 from activeshell.errors import ParameterError
 from activeshell.solver.cells import CellKind
 from activeshell.solver.record import Snapshot
-from activeshell.solver.state import State
+from activeshell.solver.state import History, RemeshDiagnostics, State
 from activeshell.solver.thickness import ThicknessUpdate
 from activeshell.solver.time_control import TimeControl
 
@@ -30,12 +30,24 @@ class Steps(Protocol):
     cell: CellKind
     thickness: ThicknessUpdate
 
-    def snapshot(self, state: State, dt: float) -> Snapshot: ...
+    def snapshot(self, state: State, dt: float, at: TwoStepSolve | None = None
+                 ) -> Snapshot: ...
 
     def update(self, snap: Snapshot) -> State: ...
 
     @property
     def volume_constrained(self) -> bool: ...
+
+
+@dataclass(frozen=True, eq=False)
+class TwoStepSolve:
+    """Where a two-step scheme solves: the extrapolated surface and thickness, and the step's
+    end ``base_nodes + weight Δt U``."""
+
+    mesh: object
+    thickness: np.ndarray
+    base_nodes: np.ndarray
+    weight: float
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,6 +67,10 @@ class StepController(ABC):
 
     def __init__(self, control: TimeControl) -> None:
         self.control = control
+
+    def solve(self, steps: Steps, state: State, dt: float) -> Snapshot:
+        """The solve a step of size ``dt`` from ``state`` starts from (on the state itself)."""
+        return steps.snapshot(state, dt)
 
     @abstractmethod
     def advance(self, steps: Steps, snap: Snapshot) -> Advance:
@@ -163,12 +179,75 @@ class DoublingStep(StepController):
         return max(dx, dT) / self.control.tolerance
 
 
+class TwoStep(StepController):
+    """The two-step backward differentiation formula, solved on the extrapolated surface
+    (SBDF2; docs/model.md §7.6). With ``ω = Δt_n / Δt_{n-1}`` and ``y = (x, T)``::
+
+        y* = y_n + ω (y_n - y_{n-1})                       (the solve's surface)
+        x_{n+1} = a x_n - b x_{n-1} + β Δt U(y*),          a = (1+ω)²/(1+2ω), b = ω²/(1+2ω),
+        T_{n+1} (1 + β Δt λ*) = a T_n - b T_{n-1} + β Δt v_p,   β = (1+ω)/(1+2ω),
+
+    with ``λ* = a:Δ + k_d + v_p H`` of that solve. ``U`` is solved with the tension's load on
+    the end surface ``x_{n+1}`` (linearly implicit: ``β Δt K_τ`` in the operator, ``K_τ (y* -
+    base)`` on the right-hand side), and the volume target there. ``y*`` is within O(Δt²) of
+    ``y_{n+1}``, so the explicit part is evaluated to second order: one solve per step. The first
+    step of a run has no history and is the linearly implicit Euler step."""
+
+    def solve(self, steps: Steps, state: State, dt: float) -> Snapshot:
+        h = state.history
+        if h is None or dt <= 0:
+            return steps.snapshot(state, dt)
+        omega = dt / h.dt
+        a, b, beta = _bdf2_weights(omega)
+        x, T = state.mesh.nodes, state.thickness
+        star_T = T + omega * (T - h.thickness)
+        if np.any(star_T <= 0):
+            raise _positivity_error(state, dt)
+        at = TwoStepSolve(state.mesh.with_nodes(x - omega * h.displacement), star_T,
+                          (a - b) * x - b * h.displacement, beta)
+        return steps.snapshot(state, dt, at)
+
+    def advance(self, steps: Steps, snap: Snapshot) -> Advance:
+        t0 = time.perf_counter()
+        state, dt = snap.state, snap.dt
+        h = state.history
+        if h is None:  # the start: one linearly implicit Euler step
+            following = steps.update(snap)
+        else:
+            a, b, beta = _bdf2_weights(dt / h.dt)
+            x, T, m = state.mesh.nodes, state.thickness, steps.thickness.material
+            nodes = (a - b) * x - b * h.displacement + beta * dt * snap.result.velocity
+            lam = snap.divergence + m.depolymerization + m.polymerization * snap.mean_curvature
+            numerator = a * T - b * h.thickness + beta * dt * m.polymerization
+            denominator = 1.0 + beta * dt * lam
+            if np.any(numerator <= 0) or np.any(denominator <= 0):
+                raise _positivity_error(state, dt)
+            following = replace(
+                state, step=state.step + 1, time=state.time + dt,
+                mesh=state.mesh.with_nodes(nodes), thickness=numerator / denominator,
+                dt=self.next_dt(steps, snap, dt), remeshed=RemeshDiagnostics(),
+                lagged_tension=snap.passive_tension)
+        history = History(state.mesh.nodes - following.mesh.nodes, state.thickness, dt)
+        return Advance(snap, replace(following, history=history),
+                       update_time=time.perf_counter() - t0)
+
+
+def _bdf2_weights(omega: float) -> tuple[float, float, float]:
+    """``(a, b, β)`` of the variable-step BDF2 ``y_{n+1} = a y_n - b y_{n-1} + β Δt f``."""
+    return ((1 + omega) ** 2 / (1 + 2 * omega), omega ** 2 / (1 + 2 * omega),
+            (1 + omega) / (1 + 2 * omega))
+
+
 def step_controller(control: TimeControl) -> StepController:
-    """The controller of ``control``: step doubling for a tolerance or the extrapolation."""
+    """The controller of ``control``: step doubling for a tolerance or the extrapolation, the
+    two-step BDF2, or one step."""
+    if control.two_step:
+        return TwoStep(control)
     return DoublingStep(control) if control.doubles_steps else SingleStep(control)
 
 
 def _positivity_error(state: State, dt: float) -> ParameterError:
     return ParameterError(
         f"time step {dt:g} too large at t = {state.time:g}: the extrapolated thickness is "
-        "not positive (strong compression); reduce time.dt or set time.tolerance")
+        "not positive (strong compression); reduce time.dt (or, under 'extrapolated', set "
+        "time.tolerance)")

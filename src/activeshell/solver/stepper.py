@@ -29,6 +29,7 @@ from pydantic import Field
 
 from activeshell.activity import ActivityPattern
 from activeshell.enums import RunStatus, StopReason, VolumeMode
+from activeshell.errors import ParameterError
 from activeshell.geometry.furrow import DEFAULT_FURROW_PLANE
 from activeshell.settings import Settings
 from activeshell.solver.axisymmetric import AxisymmetricSolver
@@ -36,7 +37,7 @@ from activeshell.solver.cells import CellKind
 from activeshell.solver.record import Snapshot, StepRecord, StepRow, measure
 from activeshell.solver.state import RemeshDiagnostics, State
 from activeshell.solver.step import ShellSolver
-from activeshell.solver.step_control import step_controller
+from activeshell.solver.step_control import TwoStepSolve, step_controller
 from activeshell.solver.thickness import ThicknessUpdate
 from activeshell.solver.time_control import TimeControl
 from activeshell.solver.volume import VolumeProgram
@@ -89,6 +90,9 @@ class Stepper:
                  activity: ActivityPattern, volume: VolumeProgram, control: TimeControl,
                  stop: StopRule | None = None, furrow_plane=DEFAULT_FURROW_PLANE) -> None:
         control.check_turnover(solver.material)
+        if control.two_step and solver.material.thickness_diffusion > 0:
+            raise ParameterError("time.scheme = 'bdf2' does not take a thickness diffusion "
+                                 "(material.thickness_diffusion > 0): use 'extrapolated'")
         self.cell = cell
         self.solver = solver
         self.activity = activity
@@ -114,13 +118,13 @@ class Stepper:
         t0 = time.perf_counter()
         dt = self.control.step_size(state.time, state.dt)
         final = self.control.is_final(dt)
-        snap = self.snapshot(state, 0.0 if final else dt)
+        snap = self.controller.solve(self, state, 0.0 if final else dt)
         solves = [snap]
         if self.control.adaptive and state.step == 0 and not final:
             # the first step of a run has no previous solve to size it: check it
             safe = self.controller.next_dt(self, snap, dt)
             if safe < dt:
-                snap = self.snapshot(state, safe)
+                snap = self.controller.solve(self, state, safe)
                 solves.append(snap)
         t1 = time.perf_counter()
         row = measure(snap, self.cell, self.furrow_plane, t1 - t0)
@@ -142,23 +146,27 @@ class Stepper:
         timings = _timings(solves, advance.update_time, recording)
         return advance.state, StepRecord(advance.snapshot, row, timings=timings)
 
-    def snapshot(self, state: State, dt: float) -> Snapshot:
+    def snapshot(self, state: State, dt: float, at: TwoStepSolve | None = None) -> Snapshot:
         """Solve at ``state`` for a step of size ``dt`` (``dt = 0``: the instantaneous rate
         the volume program prescribes), with a:Δ, H and κ_max (and, when the implicit update
-        lags it, the passive tension) projected onto the nodes."""
-        mesh, cell = state.mesh, self.cell
-        volume = cell.volume(mesh)
-        area = cell.area(mesh)
+        lags it, the passive tension) projected onto the nodes. ``at``: solve instead on the
+        extrapolated surface of a two-step scheme, for the step that ends at
+        ``at.base_nodes + at.weight Δt U`` (the snapshot still belongs to ``state``)."""
+        cell = self.cell
+        volume, area = cell.volume(state.mesh), cell.area(state.mesh)
         rate = self.volume.rate(state.time, volume, area)
+        mesh, thickness = (state.mesh, state.thickness) if at is None else (at.mesh, at.thickness)
         lagging = self.control.lags_passive_tension
         if dt > 0:
+            moved = dt if at is None else at.weight * dt
             target = self.volume.target(state.time, state.time + dt, volume, area)
-            res = self.solver.solve(mesh, state.thickness, self.activity, volume_rate=rate,
-                                    volume_target=None if target is None else (target, dt),
-                                    implicit_dt=dt if self.control.implicit_geometry else 0.0,
-                                    lagged_tension=state.lagged_tension if lagging else None)
+            res = self.solver.solve(mesh, thickness, self.activity, volume_rate=rate,
+                                    volume_target=None if target is None else (target, moved),
+                                    implicit_dt=moved if self.control.implicit_geometry else 0.0,
+                                    lagged_tension=state.lagged_tension if lagging else None,
+                                    base_nodes=None if at is None else at.base_nodes)
         else:
-            res = self.solver.solve(mesh, state.thickness, self.activity, volume_rate=rate)
+            res = self.solver.solve(mesh, thickness, self.activity, volume_rate=rate)
         div_q = res.strain_rates[..., 0] + res.strain_rates[..., 1]
         columns = [div_q, res.mean_curvature, res.max_curvature]
         if lagging:
@@ -174,7 +182,7 @@ class Stepper:
         return replace(state, step=state.step + 1, time=state.time + dt,
                        mesh=state.mesh.with_nodes(nodes), thickness=self.thickness(snap, nodes),
                        dt=self.controller.next_dt(self, snap, dt), remeshed=RemeshDiagnostics(),
-                       lagged_tension=snap.passive_tension)
+                       lagged_tension=snap.passive_tension, history=None)
 
 
 def _timings(solves: list[Snapshot], update: float, record: float) -> dict[str, float]:

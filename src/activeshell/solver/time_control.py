@@ -63,7 +63,10 @@ class TimeControl(Settings):
     scheme: TimeScheme = Field(
         TimeScheme.EULER, description="'euler': one first-order step (the paper's); "
         "'extrapolated': 2 × (two half steps) − (one step), second order in Δt for the "
-        "coupled geometry and thickness, three solves per step (docs/model.md §7.5)")
+        "coupled geometry and thickness, three solves per step (docs/model.md §7.5); 'bdf2': "
+        "the two-step backward differentiation formula with the solve on the surface "
+        "extrapolated from the last two steps, second order at one solve per step (needs the "
+        "linearly implicit update and the semi-implicit thickness scheme; docs/model.md §7.6)")
     tolerance: float | None = Field(
         None, gt=0, description="local error per step by step doubling: the largest node "
         "displacement error relative to the cell size, and the largest relative thickness "
@@ -76,6 +79,15 @@ class TimeControl(Settings):
         if self.implicit_tension is ImplicitTension.TOTAL and not self.implicit_geometry:
             raise ValueError("implicit_tension = 'total' needs geometry_update = "
                              "'linearly_implicit'")
+        if self.scheme is TimeScheme.BDF2:
+            if not self.implicit_geometry:
+                raise ValueError("scheme = 'bdf2' needs geometry_update = 'linearly_implicit'")
+            if self.thickness_scheme is not ThicknessScheme.SEMI_IMPLICIT:
+                raise ValueError("scheme = 'bdf2' takes the thickness with its own two-step "
+                                 "form of eq:thickness_discrete: thickness_scheme must be "
+                                 "'semi_implicit'")
+            if self.tolerance is not None:
+                raise ValueError("scheme = 'bdf2' has no error control: remove tolerance")
         return self
 
     def check_turnover(self, material: Material, *,
@@ -89,6 +101,11 @@ class TimeControl(Settings):
             raise ParameterError(
                 f"{name('dt', 'dt')} = {self.dt} is too large: it exceeds the turnover time "
                 f"1/k_d = {1 / kd:g} ({name('depolymerization', 'depolymerization')} = {kd})")
+
+    @property
+    def two_step(self) -> bool:
+        """The step uses the last two states (``scheme = "bdf2"``)."""
+        return self.scheme is TimeScheme.BDF2
 
     @property
     def doubles_steps(self) -> bool:

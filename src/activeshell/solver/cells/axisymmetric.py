@@ -127,6 +127,12 @@ class AxisymmetricCell(CellKind):
     def mirror_planes(self, mesh: Meridian) -> tuple[tuple[int, float], ...]:
         return ((2, 0.0),) if mesh.mirrored else ()
 
+    def held_on_mirrors(self, mesh: Meridian, displacement: np.ndarray) -> np.ndarray:
+        out = np.array(displacement, dtype=float, copy=True)
+        out[0, 0] = 0.0                       # the pole stays on the axis
+        out[-1, 1 if mesh.mirrored else 0] = 0.0  # the other end: the mirror plane or the axis
+        return out
+
     def furrow(self, mesh: Meridian, thickness: np.ndarray, axis, center) -> FurrowMeasures:
         vertices = mesh.nodes[mesh.vertex_nodes]
         centre_z = 0.0 if mesh.mirrored else float(vertices[:, 1].mean())

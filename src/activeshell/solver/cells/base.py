@@ -153,6 +153,12 @@ class CellKind(ABC):
         cell (its images make the whole cell)."""
 
     @abstractmethod
+    def held_on_mirrors(self, mesh, displacement: np.ndarray) -> np.ndarray:
+        """``displacement (n_nodes, dim)`` without the components that would move a node off
+        its mirror plane (or, on a meridian, off the axis): a field carried over a remesh keeps
+        the constraints of the new mesh exactly."""
+
+    @abstractmethod
     def furrow(self, mesh, thickness: np.ndarray, axis, center) -> FurrowMeasures:
         """The furrow measures about the plane ``(axis, center)``."""
 
@@ -164,7 +170,7 @@ class CellKind(ABC):
     def remesh(self, mesh, thickness: np.ndarray, max_curvature: np.ndarray,
                request: RemeshRequest, carried: np.ndarray | None = None) -> RemeshOutcome:
         """A new mesh of the same cell, with the thickness (conserving ``∫T dA``) and the
-        nodal field ``carried``, if any, interpolated onto it."""
+        nodal field ``carried`` (``(n,)`` or ``(n, k)``), if any, interpolated onto it."""
 
     # -- output -------------------------------------------------------------------------------
     @abstractmethod

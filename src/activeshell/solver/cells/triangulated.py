@@ -18,7 +18,12 @@ from activeshell.geometry.mesh import SurfaceMesh
 from activeshell.geometry.normals import nodal_area_ratio, nodal_normals
 from activeshell.geometry.perturb import perturb
 from activeshell.geometry.remesh import curvature_sizes, element_quality, remesh
-from activeshell.geometry.symmetry import SymmetryPlane, plane_rows, planes_from_rows
+from activeshell.geometry.symmetry import (
+    SymmetryPlane,
+    plane_rows,
+    plane_tolerance,
+    planes_from_rows,
+)
 from activeshell.model.parameters import Material, Terms
 from activeshell.solver.cells.base import (
     CellKind,
@@ -107,6 +112,13 @@ class TriangulatedCell(CellKind):
 
     def mirror_planes(self, mesh: SurfaceMesh) -> tuple[tuple[int, float], ...]:
         return tuple((p.axis, p.offset) for p in mesh.symmetry_planes)
+
+    def held_on_mirrors(self, mesh: SurfaceMesh, displacement: np.ndarray) -> np.ndarray:
+        out = np.array(displacement, dtype=float, copy=True)
+        tol = plane_tolerance(mesh.nodes)
+        for plane in mesh.symmetry_planes:
+            out[plane.contains(mesh.nodes, tol), plane.axis] = 0.0
+        return out
 
     def furrow(self, mesh: SurfaceMesh, thickness: np.ndarray, axis, center) -> FurrowMeasures:
         radii = np.linalg.norm(mesh.nodes[: mesh.n_vertices] - surface_centroid(mesh), axis=1)
