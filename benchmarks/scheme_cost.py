@@ -60,13 +60,14 @@ REFERENCE = ("reference_extrapolated_0.005",
               0.005))
 
 
-def run(example: Path, out: Path, settings: tuple[str, ...], dt: float | None) -> float:
+def run(example: Path, out: Path, settings: tuple[str, ...], dt: float | None,
+        remesh_interval: float = REMESH_INTERVAL) -> float:
     """Run ``example`` into ``out`` with ``settings``; the wall time of the whole command."""
     sets = list(settings) + [f"time.t_end={T_END}", "output.fields_every=0",
                              "output.checkpoint_every=0"]
     if dt is not None:
         sets += ["time.adaptive=false", f"time.dt={dt}",
-                 f"remeshing.every={max(1, round(REMESH_INTERVAL / dt))}"]
+                 f"remeshing.every={max(1, round(remesh_interval / dt))}"]
     args = [sys.executable, "-m", "activeshell", "run", str(example), "--out", str(out),
             "--quiet", "--overwrite"]
     for s in sets:
@@ -81,11 +82,11 @@ def run(example: Path, out: Path, settings: tuple[str, ...], dt: float | None) -
 
 
 def read(out: Path) -> tuple[dict, float] | None:
-    path = out / "timeseries.csv"
-    if not path.exists():
+    path, wall_file = out / "timeseries.csv", out / "wall_seconds.txt"
+    if not (path.exists() and wall_file.exists()):  # not run, or still running
         return None
     data = np.genfromtxt(path, delimiter=",", names=True)
-    wall = float((out / "wall_seconds.txt").read_text())
+    wall = float(wall_file.read_text())
     return {k: np.atleast_1d(data[k]) for k in data.dtype.names}, wall
 
 
@@ -102,14 +103,22 @@ def main() -> None:
     parser.add_argument("--example", type=Path, default=Path("examples/cytokinesis_eighth.toml"))
     parser.add_argument("--analyse", action="store_true", help="re-read the runs in OUT")
     parser.add_argument("--only", nargs="*", default=None, help="run only these schemes")
+    parser.add_argument("--remesh-interval", type=float, default=REMESH_INTERVAL,
+                        help="time between remeshes of the fixed-step runs (the name of each "
+                        "run gets it as a suffix when it is not the default)")
     args = parser.parse_args()
     runs = dict(SCHEMES)
     runs[REFERENCE[0]] = REFERENCE[1]
+    todo = dict(runs)
+    if args.remesh_interval != REMESH_INTERVAL:
+        todo = {f"{name}_every{args.remesh_interval:g}": spec
+                for name, spec in SCHEMES.items() if spec[1] is not None}
+        runs.update(todo)
     if not args.analyse:
-        for name, (settings, dt) in runs.items():
-            if args.only is not None and name not in args.only:
+        for name, (settings, dt) in todo.items():
+            if args.only is not None and name.split("_every")[0] not in args.only:
                 continue
-            wall = run(args.example, args.out / name, settings, dt)
+            wall = run(args.example, args.out / name, settings, dt, args.remesh_interval)
             print(f"ran {name}: {wall:.1f} s", flush=True)
     ref = read(args.out / REFERENCE[0])
     if ref is None:
@@ -138,17 +147,17 @@ def main() -> None:
         print(f"{name:30s} {steps:6d} {wall:7.1f} {wall / steps:7.2f} {r2:9.6f} {err:9.2e} "
               f"{curve:9.2e} {speed_jump(s):10.3f}")
         if name != REFERENCE[0]:
-            points[name] = (wall, err)
+            points[name] = (wall, err, curve)
     figure(args.out / "scheme_cost.png", points)
 
 
-def figure(path: Path, points: dict[str, tuple[float, float]]) -> None:
+def figure(path: Path, points: dict[str, tuple[float, float, float]]) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharex=True)
     families = {"explicit_adaptive": ("o", "explicit, adaptive (tension_cfl)"),
                 "implicit_euler": ("s", "linearly implicit, Euler"),
                 "implicit_extrapolated": ("^", "linearly implicit, extrapolated"),
@@ -156,20 +165,21 @@ def figure(path: Path, points: dict[str, tuple[float, float]]) -> None:
                                                 "extrapolated"),
                 "implicit_bdf2": ("D", "linearly implicit, BDF2"),
                 "implicit_bdf2_total": ("d", "linearly implicit (total tension), BDF2")}
-    for family, (marker, label) in families.items():
-        pts = sorted((w, e, n) for n, (w, e) in points.items()
-                     if n.rsplit("_", 1)[0] == family)
-        if not pts:
-            continue
-        ax.loglog([p[0] for p in pts], [max(p[1], 1e-7) for p in pts], marker=marker,
-                  label=label)
-        for w, e, n in pts:
-            ax.annotate(n.rsplit("_", 1)[-1], (w, max(e, 1e-7)), fontsize=7,
-                        textcoords="offset points", xytext=(4, 4))
-    ax.axhline(5e-3, color="grey", ls=":", lw=1, label="0.5 %")
-    ax.set_xlabel("wall time to t = 2 (s, 2 cores)")
-    ax.set_ylabel("relative error of the furrow radius at t = 2")
-    ax.legend(fontsize=7)
+    for ax, column, title in ((axes[0], 1, "at t = 2"), (axes[1], 2, "largest over t ≤ 2")):
+        for family, (marker, label) in families.items():
+            pts = sorted((p[0], p[column], n) for n, p in points.items()
+                         if n.rsplit("_", 1)[0] == family)
+            if not pts:
+                continue
+            ax.loglog([p[0] for p in pts], [max(p[1], 1e-7) for p in pts], marker=marker,
+                      label=label)
+            for w, e, n in pts:
+                ax.annotate(n.rsplit("_", 1)[-1], (w, max(e, 1e-7)), fontsize=7,
+                            textcoords="offset points", xytext=(4, 4))
+        ax.axhline(5e-3, color="grey", ls=":", lw=1, label="0.5 %")
+        ax.set_xlabel("wall time to t = 2 (s, 2 cores)")
+        ax.set_title(f"relative error of the furrow radius, {title}", fontsize=9)
+    axes[1].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -266,11 +266,10 @@ def test_flat_sheet_growth_rate_is_second_order_in_dt_under_the_extrapolated_sch
 
 @pytest.mark.parametrize("formulation", sorted(FLAT_SHEET))
 def test_flat_sheet_growth_rate_is_second_order_in_dt_under_the_bdf2_scheme(formulation):
-    # the two-step scheme misses σ by 0.10-0.38 % at dt = 0.02 and by 8e-6 to 7e-4 at
-    # dt = 0.01 (all four ζ of both formulations); on the unstable side the ratio is 5.4-5.5,
-    # at least second order (the first step is a linearly implicit Euler step). Asserted:
+    # the two-step scheme misses σ by 0.07-0.14 % at dt = 0.02 and by 0.022-0.037 % at
+    # dt = 0.01 (all four ζ of both formulations), ratios 3.1-3.8: second order. Asserted:
     # within 1 % at dt = 0.02 on both sides of the threshold, a ratio above 3 on the unstable
-    # side (a first-order scheme gives 2)
+    # side (measured 3.8 and 3.6; a first-order scheme gives 2)
     sigma, zetas = FLAT_SHEET[formulation]
     errors = {}
     for zeta in zetas[1:3]:

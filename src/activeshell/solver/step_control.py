@@ -109,7 +109,13 @@ class DoublingStep(StepController):
     """The step against two half steps. The result is the half-step state (``euler``) or the
     extrapolation of the two (``extrapolated``). With a tolerance, the error estimate is the
     difference of the two relative to it; above 1 the step is retried with
-    ``Δt · max(0.2, 0.9/√e)`` (the local error of a first-order step is O(Δt²))."""
+    ``Δt · max(0.2, 0.9/√e)`` (the local error of a first-order step is O(Δt²)).
+    ``extrapolate`` overrides the scheme's choice (the first step of the BDF2 scheme)."""
+
+    def __init__(self, control: TimeControl, extrapolate: bool | None = None) -> None:
+        super().__init__(control)
+        self.extrapolate = (control.scheme is TimeScheme.EXTRAPOLATED if extrapolate is None
+                            else extrapolate)
 
     def advance(self, steps: Steps, snap: Snapshot) -> Advance:
         state, c = snap.state, self.control
@@ -131,7 +137,7 @@ class DoublingStep(StepController):
             solves.append(steps.snapshot(middle, 0.5 * dt))
             half = timed(steps.update, solves[-1])
             following = (timed(self.extrapolated, steps, full, half)
-                         if c.scheme is TimeScheme.EXTRAPOLATED else half)
+                         if self.extrapolate else half)
             error = 0.0 if c.tolerance is None else self.doubling_error(full, half)
             if following is None:  # the extrapolated thickness is not positive
                 if c.tolerance is None:
@@ -191,7 +197,13 @@ class TwoStep(StepController):
     the end surface ``x_{n+1}`` (linearly implicit: ``β Δt K_τ`` in the operator, ``K_τ (y* -
     base)`` on the right-hand side), and the volume target there. ``y*`` is within O(Δt²) of
     ``y_{n+1}``, so the explicit part is evaluated to second order: one solve per step. The first
-    step of a run has no history and is the linearly implicit Euler step."""
+    step of a run has no history: it is the extrapolated step of :class:`DoublingStep` (three
+    solves), second order like the rest, so that the fast relaxation where the activity
+    switches on is not taken by a first-order step."""
+
+    def __init__(self, control: TimeControl) -> None:
+        super().__init__(control)
+        self.start = DoublingStep(control, extrapolate=True)
 
     def solve(self, steps: Steps, state: State, dt: float) -> Snapshot:
         h = state.history
@@ -211,25 +223,24 @@ class TwoStep(StepController):
         t0 = time.perf_counter()
         state, dt = snap.state, snap.dt
         h = state.history
-        if h is None:  # the start: one linearly implicit Euler step
-            following = steps.update(snap)
-        else:
-            a, b, beta = _bdf2_weights(dt / h.dt)
-            x, T, m = state.mesh.nodes, state.thickness, steps.thickness.material
-            nodes = (a - b) * x - b * h.displacement + beta * dt * snap.result.velocity
-            lam = snap.divergence + m.depolymerization + m.polymerization * snap.mean_curvature
-            numerator = a * T - b * h.thickness + beta * dt * m.polymerization
-            denominator = 1.0 + beta * dt * lam
-            if np.any(numerator <= 0) or np.any(denominator <= 0):
-                raise _positivity_error(state, dt)
-            following = replace(
-                state, step=state.step + 1, time=state.time + dt,
-                mesh=state.mesh.with_nodes(nodes), thickness=numerator / denominator,
-                dt=self.next_dt(steps, snap, dt), remeshed=RemeshDiagnostics(),
-                lagged_tension=snap.passive_tension)
-        history = History(state.mesh.nodes - following.mesh.nodes, state.thickness, dt)
-        return Advance(snap, replace(following, history=history),
-                       update_time=time.perf_counter() - t0)
+        if h is None:  # the start: one extrapolated step
+            advance = self.start.advance(steps, snap)
+            history = History(state.mesh.nodes - advance.state.mesh.nodes, state.thickness, dt)
+            return replace(advance, state=replace(advance.state, history=history))
+        a, b, beta = _bdf2_weights(dt / h.dt)
+        x, T, m = state.mesh.nodes, state.thickness, steps.thickness.material
+        nodes = (a - b) * x - b * h.displacement + beta * dt * snap.result.velocity
+        lam = snap.divergence + m.depolymerization + m.polymerization * snap.mean_curvature
+        numerator = a * T - b * h.thickness + beta * dt * m.polymerization
+        denominator = 1.0 + beta * dt * lam
+        if np.any(numerator <= 0) or np.any(denominator <= 0):
+            raise _positivity_error(state, dt)
+        following = replace(
+            state, step=state.step + 1, time=state.time + dt, mesh=state.mesh.with_nodes(nodes),
+            thickness=numerator / denominator, dt=self.next_dt(steps, snap, dt),
+            remeshed=RemeshDiagnostics(), lagged_tension=snap.passive_tension,
+            history=History(x - nodes, T, dt))
+        return Advance(snap, following, update_time=time.perf_counter() - t0)
 
 
 def _bdf2_weights(omega: float) -> tuple[float, float, float]:
