@@ -2,19 +2,29 @@
 
     python benchmarks/reproduce.py run OUT        # every example (the long ones shortened)
     python benchmarks/reproduce.py compare A B    # largest relative difference per example
+    python benchmarks/reproduce.py curves A B     # the same, at matched times (new schemes)
+    python benchmarks/reproduce.py costs A B      # steps, s/step and phase shares
 
 A refactoring must not change a single result: ``compare`` prints, per example, the number of
 rows and the largest difference between the two runs over every column both have but
 ``wall_time``, relative to the column's largest magnitude, and the column where it occurs.
+Where a scheme changed, the rows no longer match: ``curves`` interpolates the finer series at
+the times of the coarser one (over the times both reach) and prints the largest relative
+difference of the furrow radius, the mean thickness and the volume, and the last time of each.
+``costs`` prints, per example and run, the steps, the wall time of the steps (the manifest's
+phase timings), the seconds per step and the share of each phase.
 """
 
 from __future__ import annotations
 
 import csv
+import json
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+import numpy as np
 
 #: example -> overrides; the eighth-sphere examples run to their end, the full spheres shortened
 EXAMPLES = {
@@ -25,6 +35,7 @@ EXAMPLES = {
     "hyper_osmotic": ["time.t_end=0.3"],
     "cytokinesis": ["time.t_end=0.1"],
     "cytokinesis_axisymmetric": [],
+    "cytokinesis_division_axisymmetric": [],
 }
 IGNORED = {"wall_time"}
 
@@ -68,11 +79,50 @@ def compare(a: Path, b: Path) -> float:
     return worst
 
 
+CURVES = ("furrow_radius", "thickness_mean", "volume")
+PHASES = ("geometry", "assemble", "factor", "solve", "remesh", "diagnostics")
+
+
+def curves(a: Path, b: Path) -> None:
+    print(f"{'example':>22s} " + " ".join(f"{c:>15s}" for c in CURVES) + "   t_end A / B")
+    for name in EXAMPLES:
+        ta, tb = read(a / name / "timeseries.csv"), read(b / name / "timeseries.csv")
+        # the finer series, interpolated at the times of the coarser one (within both)
+        fine, coarse = (ta, tb) if len(ta["time"]) >= len(tb["time"]) else (tb, ta)
+        t_f, t_c = np.array(fine["time"]), np.array(coarse["time"])
+        keep = t_c <= t_f[-1] + 1e-12
+        cells = []
+        for key in CURVES:
+            vc = np.array(coarse[key])[keep]
+            vf = np.interp(t_c[keep], t_f, np.array(fine[key]))
+            cells.append(f"{np.abs(vf / vc - 1).max():15.2e}")
+        print(f"{name:>22s} " + " ".join(cells) + f"   {ta['time'][-1]:.3f} / {tb['time'][-1]:.3f}")
+
+
+def costs(*runs: Path) -> None:
+    print(f"{'example':>22s} {'run':>12s} {'steps':>6s} {'wall s':>8s} {'s/step':>7s}  "
+          + " ".join(f"{p[:8]:>8s}" for p in PHASES) + f" {'other':>8s}")
+    for name in EXAMPLES:
+        for run_dir in runs:
+            manifest = json.loads((run_dir / name / "manifest.json").read_text())
+            timings = manifest.get("timings", {})
+            total = sum(timings.values())
+            steps = sum(1 for dt in read(run_dir / name / "timeseries.csv")["dt"] if dt > 0)
+            shares = [timings.get(p, 0.0) / total for p in PHASES]
+            print(f"{name:>22s} {run_dir.name[-12:]:>12s} {steps:6d} {total:8.1f} "
+                  f"{total / max(steps, 1):7.3f}  " + " ".join(f"{x:8.1%}" for x in shares)
+                  + f" {1 - sum(shares):8.1%}")
+
+
 def main() -> None:
     if len(sys.argv) == 3 and sys.argv[1] == "run":
         run(Path(sys.argv[2]))
     elif len(sys.argv) == 4 and sys.argv[1] == "compare":
         print(f"largest: {compare(Path(sys.argv[2]), Path(sys.argv[3])):.3e}")
+    elif len(sys.argv) == 4 and sys.argv[1] == "curves":
+        curves(Path(sys.argv[2]), Path(sys.argv[3]))
+    elif len(sys.argv) >= 3 and sys.argv[1] == "costs":
+        costs(*map(Path, sys.argv[2:]))
     else:
         sys.exit(__doc__)
 

@@ -6,7 +6,8 @@ eighth-sphere cytokinesis), to t = 2.
     python benchmarks/scheme_cost.py OUT --example examples/cytokinesis_axisymmetric.toml
 
 Each scheme runs the example with the settings below (``--set`` overrides of the example); the
-fixed-step runs remesh every ~0.08 time units, as the shipped adaptive run does every 20 steps.
+fixed-step runs of an example that remeshes every so many steps remesh every ~0.08 time units
+(``--remesh-interval``), as the shipped adaptive eighth sphere did every 20 steps.
 The reference is the extrapolated scheme at Δt = 0.005. For each run it prints the steps to
 t = 2, the wall time (the whole command, idle machine), the seconds per step, the furrow radius
 at t = 2, its relative error, the largest relative error of the furrow radius over t ≤ 2, and
@@ -20,6 +21,7 @@ import argparse
 import subprocess
 import sys
 import time
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -66,8 +68,9 @@ def run(example: Path, out: Path, settings: tuple[str, ...], dt: float | None,
     sets = list(settings) + [f"time.t_end={T_END}", "output.fields_every=0",
                              "output.checkpoint_every=0"]
     if dt is not None:
-        sets += ["time.adaptive=false", f"time.dt={dt}",
-                 f"remeshing.every={max(1, round(remesh_interval / dt))}"]
+        sets += ["time.adaptive=false", f"time.dt={dt}"]
+        if _remeshes(example):  # at the same interval in time, whatever the step
+            sets.append(f"remeshing.every={max(1, round(remesh_interval / dt))}")
     args = [sys.executable, "-m", "activeshell", "run", str(example), "--out", str(out),
             "--quiet", "--overwrite"]
     for s in sets:
@@ -79,6 +82,12 @@ def run(example: Path, out: Path, settings: tuple[str, ...], dt: float | None,
         print(f"  {out.name}: {done.stderr.strip().splitlines()[-1]}", flush=True)
     (out / "wall_seconds.txt").write_text(f"{wall}\n")
     return wall
+
+
+def _remeshes(example: Path) -> bool:
+    """The example remeshes every so many steps."""
+    with example.open("rb") as f:
+        return bool(tomllib.load(f).get("remeshing", {}).get("every", 0))
 
 
 def read(out: Path) -> tuple[dict, float] | None:

@@ -16,6 +16,13 @@ import activeshell as ash
 
 PAPER = ash.Material(viscosity=1.0, depolymerization=4.0, polymerization=0.08)
 
+#: the cytokinesis examples' time stepping before they took the BDF2 step (docs/model.md §7.7):
+#: the paper's explicit first-order update, adaptive under the tension limit. Tests whose
+#: figures were measured under it, or that check a property of that update, set it back
+EXPLICIT_ADAPTIVE = ["time.dt=0.02", "time.adaptive=true", "time.tension_cfl=0.5",
+                     'time.geometry_update="explicit"', 'time.implicit_tension="active"',
+                     'time.scheme="euler"', 'time.thickness_scheme="exponential"']
+
 
 @functools.cache
 def sphere_mesh(h: float, radius: float = 1.0):

@@ -3,7 +3,7 @@ formulation), the power balance, and the 3D solver on the cytokinesis band."""
 
 import numpy as np
 import pytest
-from conftest import PAPER, sphere_mesh
+from conftest import EXPLICIT_ADAPTIVE, PAPER, sphere_mesh
 from test_sphere_pressure import EACH_TERM, MU, STEADY_TERMS_BY_SET, T0, TERM_SETS, ZETA
 
 import activeshell as ash
@@ -181,13 +181,13 @@ AXI_CYTO = "examples/cytokinesis_axisymmetric.toml"
 
 
 def _hypo_axisymmetric(extra=()):
-    from test_evolution import KD, VP, _u_n
+    from test_evolution import KD, PAPER_STEP, VP, _u_n
 
     from activeshell.io.config import load_config
     from activeshell.simulation import Simulation
 
     sets = ['geometry.shape="axisymmetric"', "geometry.mirror=true", "geometry.h=0.05",
-            "output.progress=false", *extra]
+            *PAPER_STEP, "output.progress=false", *extra]
     rows = Simulation(load_config("examples/hypo_osmotic.toml", sets)).run(
         None, progress=False).rows
     t = np.array([r["time"] for r in rows])
@@ -243,7 +243,8 @@ def test_axisymmetric_resume_is_exact(tmp_path):
     from activeshell.io.config import load_config
     from activeshell.simulation import Simulation
 
-    sets = ["time.t_end=0.2", "output.checkpoint_every=4", "output.fields_every=20",
+    # as shipped (the BDF2 step, whose history the checkpoint carries)
+    sets = ["time.t_end=0.6", "output.checkpoint_every=4", "output.fields_every=20",
             "output.progress=false", "remeshing.every=6", "remeshing.points_per_radius=6",
             "remeshing.hmin=0.004"]
     ref = Simulation(load_config(AXI_CYTO, sets)).run(tmp_path / "ref", progress=False).rows
@@ -334,8 +335,8 @@ def test_axisymmetric_implicit_update_matches_the_3d_implicit_update():
     from activeshell.io.config import load_config
     from activeshell.simulation import Simulation
 
-    sets = ["time.adaptive=false", "time.t_end=2.0", 'time.geometry_update="linearly_implicit"',
-            "output.progress=false"]
+    sets = [*EXPLICIT_ADAPTIVE, "time.adaptive=false", "time.t_end=2.0",
+            'time.geometry_update="linearly_implicit"', "output.progress=false"]
     rows = Simulation(load_config(AXI_CYTO, sets)).run(None, progress=False).rows
     t = np.array([r["time"] for r in rows])
     r = np.array([r["furrow_radius"] for r in rows])
@@ -358,8 +359,8 @@ def test_mirrored_meridian_agrees_with_the_whole_one_at_fifth_order():
     for n in (50, 100):
         runs = {}
         for mirror in ("true", "false"):
-            sets = [f"geometry.mirror={mirror}", f"geometry.h={np.pi / n}", "time.t_end=0.5",
-                    "output.progress=false"]
+            sets = [*EXPLICIT_ADAPTIVE, f"geometry.mirror={mirror}", f"geometry.h={np.pi / n}",
+                    "time.t_end=0.5", "output.progress=false"]
             runs[mirror] = Simulation(load_config(AXI_CYTO, sets)).run(None, progress=False).rows
         half, whole = runs["true"], runs["false"]
         assert len(half) == len(whole)

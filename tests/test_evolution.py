@@ -28,9 +28,16 @@ CELLS = {"eighth_sphere": ['geometry.shape="eighth_sphere"', "geometry.h=0.1"],
                           "geometry.h=0.05"]}
 
 
+#: the paper's step (explicit Euler, semi-implicit thickness), which the tests vary from; the
+#: example itself ships the BDF2 step at dt = 0.1 (docs/model.md §7.7)
+PAPER_STEP = ["time.dt=0.05", 'time.scheme="euler"', 'time.implicit_tension="active"',
+              'time.geometry_update="explicit"']
+
+
 def _hypo(overrides, cell="eighth_sphere"):
     sim = Simulation(load_config("examples/hypo_osmotic.toml",
-                                 [*CELLS[cell], "output.progress=false", *overrides]))
+                                 [*CELLS[cell], *PAPER_STEP, "output.progress=false",
+                                  *overrides]))
     rows = sim.run(None, progress=False).rows
     t = np.array([r["time"] for r in rows])
     V = np.array([r["volume"] for r in rows])

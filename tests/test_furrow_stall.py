@@ -3,6 +3,7 @@
 
 import numpy as np
 import pytest
+from conftest import EXPLICIT_ADAPTIVE
 
 import activeshell as ash
 from activeshell.enums import RunStatus, StopReason
@@ -19,7 +20,7 @@ def _rows(config: str, sets: list[str]):
 def _forward_gap(config: str, sets: list[str]) -> float:
     """Largest relative gap between the recorded furrow rate and the forward difference of
     the recorded radii, on a run without remeshing."""
-    rows = _rows(config, [*sets, "remeshing.every=0"]).rows
+    rows = _rows(config, [*EXPLICIT_ADAPTIVE, *sets, "remeshing.every=0"]).rows
     t = np.array([r["time"] for r in rows])
     radius = np.array([r["furrow_radius"] for r in rows])
     rate = np.array([r["furrow_rate"] for r in rows])

@@ -78,7 +78,8 @@ def test_a_finished_run_releases_its_lock(tmp_path):
     import activeshell as ash
 
     sim = ash.Simulation.from_file("examples/cytokinesis_axisymmetric.toml",
-                                   ["time.t_end=0.02", "output.progress=false"])
+                                   ["time.dt=0.02", "time.t_end=0.02",
+                                    "output.progress=false"])
     sim.run(tmp_path / "run", progress=False)
     with DirectoryLock(tmp_path / "run") as lock:
         assert lock.held

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import interrupted_and_resumed
+from conftest import EXPLICIT_ADAPTIVE, interrupted_and_resumed
 
 from activeshell.cli import main
 from activeshell.io.atomic import atomic_write_text
@@ -290,7 +290,7 @@ def test_resume_with_adaptive_steps_and_remeshing_is_exact(tmp_path):
     from activeshell.io.config import load_config
     from activeshell.simulation import Simulation
 
-    sets = ["geometry.h=0.25", "time.t_end=0.08", "remeshing.every=3",
+    sets = [*EXPLICIT_ADAPTIVE, "geometry.h=0.25", "time.t_end=0.08", "remeshing.every=3",
             "output.checkpoint_every=3", "output.fields_every=0", "output.progress=false"]
     ref = Simulation(load_config("examples/cytokinesis_eighth.toml", sets)).run(
         tmp_path / "ref", progress=False).rows
