@@ -407,9 +407,9 @@ def test_axisymmetric_neck_matches_the_unremeshed_3d_eighth_sphere():
     # the axisymmetric cell: measured gaps at t = 1 / 2 / 3 of 1.1e-5 / 4.7e-5 / 1.2e-4 in the
     # furrow radius and 8.8e-4 / 1.8e-4 / 5.0e-4 in the furrow thickness. Remeshed as shipped
     # the 3D neck is 8.8 % thicker at t = 3 (docs/axisymmetric.md §5). Bounds: 5e-4 and 3e-3
-    axi = _furrow_curves(AXI_CYTO, [], 3.0)
+    axi = _furrow_curves(AXI_CYTO, EXPLICIT_ADAPTIVE, 3.0)
     shell = _furrow_curves("examples/cytokinesis_eighth.toml",
-                           ["remeshing.every=0", "remeshing.min_quality=0",
+                           [*EXPLICIT_ADAPTIVE, "remeshing.every=0", "remeshing.min_quality=0",
                             "output.fields_every=0"], 3.0)
     for t in (1.0, 2.0, 3.0):
         assert shell["furrow_radius"](t) == pytest.approx(axi["furrow_radius"](t), rel=5e-4)
@@ -424,10 +424,10 @@ def test_axisymmetric_neck_matches_the_3d_eighth_sphere_remeshed_with_furrow_ref
     # 2.1e-4 / 3.7e-4 / 8.7e-4, radius gaps below 2e-5. Remeshed as shipped (no furrow
     # refinement) the thickness gaps are 4.6e-3 / 9.3e-3 / 1.9e-2 (docs/axisymmetric.md §5).
     # Bounds: 5e-4 (radius), 3e-3 (thickness), which the shipped remeshing fails from t = 1
-    axi = _furrow_curves(AXI_CYTO, [], 2.0)
+    axi = _furrow_curves(AXI_CYTO, EXPLICIT_ADAPTIVE, 2.0)
     shell = _furrow_curves("examples/cytokinesis_eighth.toml",
-                           ["remeshing.furrow_size=0.003", "remeshing.furrow_width=0.03",
-                            "output.fields_every=0"], 2.0)
+                           [*EXPLICIT_ADAPTIVE, "remeshing.every=20", "remeshing.furrow_size=0.003",
+                            "remeshing.furrow_width=0.03", "output.fields_every=0"], 2.0)
     for t in (1.0, 1.5, 2.0):
         assert shell["furrow_radius"](t) == pytest.approx(axi["furrow_radius"](t), rel=5e-4)
         assert shell["furrow_thickness"](t) == pytest.approx(axi["furrow_thickness"](t),

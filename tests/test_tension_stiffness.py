@@ -4,7 +4,7 @@ rest states alone, and lifts the explicit update's step limit (docs/model.md §7
 import numpy as np
 import pytest
 import scipy.sparse as sp
-from conftest import PAPER, eighth_mesh, interrupted_and_resumed, sphere_mesh
+from conftest import EXPLICIT_ADAPTIVE, PAPER, eighth_mesh, interrupted_and_resumed, sphere_mesh
 
 import activeshell as ash
 from activeshell.fem.element_geometry import element_geometry
@@ -73,7 +73,7 @@ def test_cytokinesis_band_is_stable_at_large_steps_under_the_implicit_update():
     from activeshell.simulation import Simulation
 
     def run(dt, update):
-        sets = [f"time.dt={dt}", "time.adaptive=false", "time.t_end=1.0",
+        sets = [*EXPLICIT_ADAPTIVE, f"time.dt={dt}", "time.adaptive=false", "time.t_end=1.0",
                 f'time.geometry_update="{update}"', f"remeshing.every={round(0.05 / dt)}",
                 "output.progress=false"]
         rows = Simulation(load_config("examples/cytokinesis_eighth.toml", sets)).run(
