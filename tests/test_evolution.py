@@ -113,19 +113,25 @@ def test_extrapolated_scheme_is_second_order_on_the_hypo_osmotic_shock(formulati
     # To t = 3, which holds the largest error, the target of 0.05 % at the example's
     # dt = 0.05 and an observed order within 0.3 of 2 are asserted (the 3D runs, 540 solves,
     # are slow; the stepper's extrapolation is the same code on both kinds of cell)
-    errors = []
-    for dt in (0.05, 0.025):
-        rows, t, V, T, R, ode = _hypo([f"time.dt={dt}", "time.t_end=3.0",
-                                       'time.scheme="extrapolated"',
-                                       'time.thickness_scheme="exponential"',
-                                       f'model.formulation="{formulation}"',
-                                       f'time.geometry_update="{update}"'], cell)
-        errors.append(np.abs(T / ode.sol(t)[0] - 1).max())
-        err_V = np.abs(V / (4 / 3 * np.pi * R(t) ** 3) - 1).max()
-        assert err_V < 1e-6, f"volume error {err_V:.2e}"
+    errors = _hypo_errors_to_t3(['time.scheme="extrapolated"',
+                                 'time.thickness_scheme="exponential"',
+                                 f'model.formulation="{formulation}"',
+                                 f'time.geometry_update="{update}"'], cell, volume_bound=1e-6)
     order = np.log2(errors[0] / errors[1])
     assert errors[0] < 5e-4, f"thickness error {errors[0]:.2e}"
     assert abs(order - 2.0) < 0.3, f"errors {errors}: observed order {order:.2f}"
+
+
+def _hypo_errors_to_t3(sets, cell, volume_bound):
+    """The largest thickness errors against eq:ode_T to t = 3 at dt = 0.05 and 0.025, each
+    run's volume checked against R(t) to ``volume_bound``."""
+    errors = []
+    for dt in (0.05, 0.025):
+        rows, t, V, T, R, ode = _hypo([f"time.dt={dt}", "time.t_end=3.0", *sets], cell)
+        errors.append(np.abs(T / ode.sol(t)[0] - 1).max())
+        err_V = np.abs(V / (4 / 3 * np.pi * R(t) ** 3) - 1).max()
+        assert err_V < volume_bound, f"volume error {err_V:.2e}"
+    return errors
 
 
 @pytest.mark.parametrize("cell", [pytest.param("eighth_sphere", marks=pytest.mark.slow),
@@ -138,14 +144,8 @@ def test_bdf2_scheme_is_second_order_on_the_hypo_osmotic_shock(formulation, cell
     # solves a step; to t = 5, 3.29e-3 / 8.69e-4 / 2.23e-4 / 5.79e-5 from dt = 0.1, ratios
     # 3.8-3.9). The volume is the programmed one to round-off: the pressure is chosen for the
     # step's end surface. Asserted: 1e-3 at dt = 0.05 and an order within 0.3 of 2
-    errors = []
-    for dt in (0.05, 0.025):
-        rows, t, V, T, R, ode = _hypo([f"time.dt={dt}", "time.t_end=3.0", 'time.scheme="bdf2"',
-                                       'time.geometry_update="linearly_implicit"',
-                                       f'model.formulation="{formulation}"'], cell)
-        errors.append(np.abs(T / ode.sol(t)[0] - 1).max())
-        err_V = np.abs(V / (4 / 3 * np.pi * R(t) ** 3) - 1).max()
-        assert err_V < 1e-9, f"volume error {err_V:.2e}"
+    errors = _hypo_errors_to_t3(['time.scheme="bdf2"', 'time.geometry_update="linearly_implicit"',
+                                 f'model.formulation="{formulation}"'], cell, volume_bound=1e-9)
     order = np.log2(errors[0] / errors[1])
     assert errors[0] < 1e-3, f"thickness error {errors[0]:.2e}"
     assert abs(order - 2.0) < 0.3, f"errors {errors}: observed order {order:.2f}"

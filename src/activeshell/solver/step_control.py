@@ -216,7 +216,7 @@ class TwoStep(StepController):
         if np.any(star_T <= 0):
             raise _positivity_error(state, dt)
         at = TwoStepSolve(state.mesh.with_nodes(x - omega * h.displacement), star_T,
-                          (a - b) * x - b * h.displacement, beta)
+                          x - b * h.displacement, beta)  # a x_n - b x_{n-1}, as a - b = 1
         return steps.snapshot(state, dt, at)
 
     def advance(self, steps: Steps, snap: Snapshot) -> Advance:
@@ -228,16 +228,14 @@ class TwoStep(StepController):
             history = History(state.mesh.nodes - advance.state.mesh.nodes, state.thickness, dt)
             return replace(advance, state=replace(advance.state, history=history))
         a, b, beta = _bdf2_weights(dt / h.dt)
-        x, T, m = state.mesh.nodes, state.thickness, steps.thickness.material
-        nodes = (a - b) * x - b * h.displacement + beta * dt * snap.result.velocity
-        lam = snap.divergence + m.depolymerization + m.polymerization * snap.mean_curvature
-        numerator = a * T - b * h.thickness + beta * dt * m.polymerization
-        denominator = 1.0 + beta * dt * lam
-        if np.any(numerator <= 0) or np.any(denominator <= 0):
+        x, T = state.mesh.nodes, state.thickness
+        nodes = x - b * h.displacement + beta * dt * snap.result.velocity
+        thickness = steps.thickness.two_step(snap, h.thickness, a, b, beta)
+        if thickness is None:
             raise _positivity_error(state, dt)
         following = replace(
             state, step=state.step + 1, time=state.time + dt, mesh=state.mesh.with_nodes(nodes),
-            thickness=numerator / denominator, dt=self.next_dt(steps, snap, dt),
+            thickness=thickness, dt=self.next_dt(steps, snap, dt),
             remeshed=RemeshDiagnostics(), lagged_tension=snap.passive_tension,
             history=History(x - nodes, T, dt))
         return Advance(snap, following, update_time=time.perf_counter() - t0)

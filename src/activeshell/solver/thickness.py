@@ -54,7 +54,7 @@ class ThicknessUpdate:
         a smaller first-order error, and positive for any Δt.
         """
         state, dt, m = snap.state, snap.dt, self.material
-        lam = snap.divergence + m.depolymerization + m.polymerization * snap.mean_curvature
+        lam = self.decay_rate(snap)
         if self.scheme is ThicknessScheme.EXPONENTIAL:
             z = -lam * dt
             small = np.abs(z) < 1e-8
@@ -67,6 +67,23 @@ class ThicknessUpdate:
                 "update loses positivity (strong compression); reduce time.dt, use adaptive "
                 "steps or time.thickness_scheme = 'exponential'")
         return (state.thickness + dt * m.polymerization) / denom
+
+    def decay_rate(self, snap: Snapshot) -> np.ndarray:
+        """``λ = a:Δ + k_d + v_p H`` at the nodes: eq:thickness is ``Ṫ = -λ T + v_p``."""
+        m = self.material
+        return snap.divergence + m.depolymerization + m.polymerization * snap.mean_curvature
+
+    def two_step(self, snap: Snapshot, previous: np.ndarray, a: float, b: float,
+                 beta: float) -> np.ndarray | None:
+        """``T_{n+1}`` of the two-step form of eq:thickness_discrete,
+        ``T_{n+1} (1 + β Δt λ) = a T_n - b T_{n-1} + β Δt v_p`` with λ of the snapshot's solve
+        (``time.scheme = "bdf2"``); None where that is not positive."""
+        dt, vp = snap.dt, self.material.polymerization
+        numerator = a * snap.state.thickness - b * previous + beta * dt * vp
+        denominator = 1.0 + beta * dt * self.decay_rate(snap)
+        if np.any(numerator <= 0) or np.any(denominator <= 0):
+            return None
+        return numerator / denominator
 
     def conservative(self, snap: Snapshot, moved_nodes: np.ndarray) -> np.ndarray:
         """``T_{n+1}`` from the cortex per material area, ``Θ = T J`` (J = dA/dA_n):
