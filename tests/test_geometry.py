@@ -32,6 +32,19 @@ def test_eighth_sphere_closes_by_three_mirror_planes():
     assert np.all(m.nodes >= -1e-14)
 
 
+def test_quarter_sphere_closes_by_two_mirror_planes_with_none_at_the_equator():
+    # P2 sphere measures to O(h^4) (the test above); the equator z = 0 lies inside the mesh
+    m = ash.quarter_sphere(1.0, h=0.1)
+    assert m.multiplicity == 4 and not m.is_closed
+    assert [p.axis for p in m.symmetry_planes] == [0, 1]
+    assert enclosed_volume(m) == pytest.approx(4 * np.pi / 3, rel=1e-5)
+    assert surface_area(m) * 4 == pytest.approx(4 * np.pi, rel=1e-5)
+    assert np.all(m.nodes[:, :2] >= -1e-14) and m.nodes[:, 2].min() == pytest.approx(-1.0)
+    whole, source, signs = ash.mirror(m)
+    assert whole.is_closed and whole.n_elements == 4 * m.n_elements
+    assert np.allclose(whole.nodes, signs * m.nodes[source])
+
+
 def test_ellipsoid_volume():
     m = ash.ellipsoid((1.2, 1.0, 0.8), h=0.1)
     assert enclosed_volume(m) == pytest.approx(4 * np.pi / 3 * 1.2 * 0.8, rel=1e-4)

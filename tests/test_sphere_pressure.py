@@ -62,6 +62,18 @@ def test_uniform_sphere_at_rest_pressure_all_terms(formulation, term_set):
     assert res.residual < 1e-9
 
 
+@pytest.mark.parametrize("formulation", FORMULATIONS)
+def test_uniform_quarter_sphere_at_rest_pressure(formulation):
+    # the quarter sphere (mirror planes x, y; no plane at the equator) is the same cell
+    mesh = ash.quarter_sphere(R, h=0.05)
+    res = ash.solve_step(mesh, T0, ZETA, material=PAPER, volume_rate=0.0,
+                         terms=ash.Terms(formulation=formulation))
+    # the tolerances of the whole sphere above: the same O(h^2) director curvature error
+    assert res.pressure == pytest.approx(sum(STEADY_TERMS.values()), rel=1e-4)
+    assert np.abs(res.velocity).max() < 1e-4 * ZETA * R / MU
+    assert res.residual < 1e-9
+
+
 # every term under the complete set; under paper_code only those whose forms differ (the
 # others are the same functions)
 EACH_TERM = [("complete", term) for term in sorted(STEADY_TERMS)] + [

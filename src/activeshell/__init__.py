@@ -13,6 +13,7 @@ from activeshell.geometry import (
     ellipsoid,
     load_mesh,
     mirror,
+    quarter_sphere,
     sphere,
 )
 from activeshell.io.config import ConfigError, load_config
@@ -44,6 +45,7 @@ __all__ = [
     "load_mesh",
     "make_activity",
     "mirror",
+    "quarter_sphere",
     "read_run",
     "resume",
     "solve_step",

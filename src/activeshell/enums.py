@@ -78,6 +78,7 @@ class Shape(StrEnum):
 
     SPHERE = "sphere"
     EIGHTH_SPHERE = "eighth_sphere"  # one octant, closed by the three coordinate planes
+    QUARTER_SPHERE = "quarter_sphere"  # x, y >= 0, closed by the planes x = 0, y = 0 only
     ELLIPSOID = "ellipsoid"
     FLAT_PATCH = "flat_patch"        # a periodic flat sheet (no volume)
     FILE = "file"                    # a mesh read from geometry.path
@@ -86,7 +87,7 @@ class Shape(StrEnum):
     @property
     def spherical(self) -> bool:
         """A sphere or a mirror-reduced part of one (its radius is ``geometry.radius``)."""
-        return self in (Shape.SPHERE, Shape.EIGHTH_SPHERE)
+        return self in (Shape.SPHERE, Shape.EIGHTH_SPHERE, Shape.QUARTER_SPHERE)
 
 
 class Profile(StrEnum):

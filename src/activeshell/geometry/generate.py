@@ -1,4 +1,4 @@
-"""Initial cell surfaces meshed with gmsh: sphere, eighth of a sphere, ellipsoid.
+"""Initial cell surfaces meshed with gmsh: sphere, eighth and quarter of a sphere, ellipsoid.
 
 The meshes are second order: gmsh places the edge nodes on the exact curved surface, so the P2
 geometry error is O(h^3).
@@ -93,20 +93,37 @@ def ellipsoid(semi_axes=(1.2, 1.0, 0.8), h: float = 0.1) -> SurfaceMesh:
 
 def eighth_sphere(radius: float = 1.0, h: float = 0.1) -> SurfaceMesh:
     """The octant x, y, z >= 0 of a sphere, closed by the symmetry planes x = 0, y = 0, z = 0."""
+    return _sphere_part(radius, h, (0.0, math.pi / 2), (0, 1, 2))
+
+
+def quarter_sphere(radius: float = 1.0, h: float = 0.1) -> SurfaceMesh:
+    """The quarter x, y >= 0 of a sphere, closed by the symmetry planes x = 0 and y = 0.
+
+    Unlike the eighth sphere it has no plane at the equator z = 0, so a furrow there lies inside
+    the mesh rather than on a line of boundary edges."""
+    return _sphere_part(radius, h, (-math.pi / 2, math.pi / 2), (0, 1))
+
+
+def _sphere_part(radius: float, h: float, latitudes: tuple[float, float],
+                 axes: tuple[int, ...]) -> SurfaceMesh:
+    """The part x, y >= 0 of a sphere between two ``latitudes``, closed by the coordinate
+    planes of ``axes``."""
     _check_size(h, radius)
     if radius <= 0:
         raise ParameterError(f"radius must be positive, got {radius}")
     with _gmsh_session() as gmsh:
-        vol = gmsh.model.occ.addSphere(0, 0, 0, radius, -1, 0.0, math.pi / 2, math.pi / 2)
+        vol = gmsh.model.occ.addSphere(0, 0, 0, radius, -1, *latitudes, math.pi / 2)
         gmsh.model.occ.synchronize()
         curved = []
         for _, s in gmsh.model.getBoundary([(3, vol)], oriented=False):
             com = np.array(gmsh.model.occ.getCenterOfMass(2, s))
-            if np.all(np.abs(com) > 1e-6 * radius):
+            if np.all(np.abs(com[list(axes)]) > 1e-6 * radius):   # not a plane face
                 curved.append(s)
         nodes, tri = _mesh_surfaces(gmsh, curved, h)
-    nodes = np.where(np.abs(nodes) < 1e-10 * radius, 0.0, nodes)  # exactly on the planes
-    planes = (SymmetryPlane(0), SymmetryPlane(1), SymmetryPlane(2))
+    on_plane = np.zeros_like(nodes, dtype=bool)
+    on_plane[:, list(axes)] = np.abs(nodes[:, list(axes)]) < 1e-10 * radius
+    nodes = np.where(on_plane, 0.0, nodes)                        # exactly on the planes
+    planes = tuple(SymmetryPlane(axis) for axis in axes)
     return from_p2(nodes, tri, symmetry_planes=planes, closed=True)
 
 

@@ -10,7 +10,7 @@ from activeshell.errors import ParameterError
 from activeshell.fem.diffusion import SurfaceDiffusion
 from activeshell.fem.projection import P2Projector
 from activeshell.fem.topology_cache import TopologyCache
-from activeshell.geometry import eighth_sphere, ellipsoid, load_mesh, sphere
+from activeshell.geometry import eighth_sphere, ellipsoid, load_mesh, quarter_sphere, sphere
 from activeshell.geometry.furrow import furrow_measures
 from activeshell.geometry.generate import flat_patch
 from activeshell.geometry.measures import enclosed_volume, surface_area, surface_centroid
@@ -36,6 +36,7 @@ from activeshell.solver.step import ShellSolver
 
 _GENERATED = {Shape.SPHERE: lambda g: sphere(g.radius, g.h),
               Shape.EIGHTH_SPHERE: lambda g: eighth_sphere(g.radius, g.h),
+              Shape.QUARTER_SPHERE: lambda g: quarter_sphere(g.radius, g.h),
               Shape.ELLIPSOID: lambda g: ellipsoid(g.semi_axes, g.h),
               Shape.FLAT_PATCH: lambda g: flat_patch(g.size, g.h)}
 
