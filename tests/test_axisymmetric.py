@@ -460,10 +460,10 @@ def _furrow_curve_gap(a, b, above: float = 0.0) -> float:
 
 @pytest.mark.slow
 def test_the_furrow_divides_converged_in_h_with_the_elastic_bending_rigidity():
-    # examples/cytokinesis_division_axisymmetric.toml (k_b = 1e-4, D = 1e-3, mirrored):
-    # measured division (furrow radius < 0.06) at t = 25.200 and 25.205 for h = 0.008 and
-    # 0.004, a gap of 0.02 %, and furrow curves within 0.17 %. The bounds: division
-    # times within 3 %, curves within 1 %
+    # examples/cytokinesis_division_axisymmetric.toml (k_b = 1e-4 alone, mirrored, bdf2 at
+    # dt = 0.04): measured division (furrow radius < 0.06) at t = 24.794 and 24.796 for
+    # h = 0.008 and 0.004 (interpolated crossings), a gap of 0.006 %, and furrow curves within
+    # 0.09 %. The bounds: division times within 3 %, curves within 1 %
     runs = _division_runs({h: [f"geometry.h={h}"] for h in (0.008, 0.004)})
     coarse, fine = runs[0.008], runs[0.004]
     assert coarse.time == pytest.approx(fine.time, rel=0.03)
@@ -472,12 +472,14 @@ def test_the_furrow_divides_converged_in_h_with_the_elastic_bending_rigidity():
 
 @pytest.mark.slow
 def test_mirrored_and_whole_meridian_divide_together_with_the_squared_mirror_element():
-    # the same cell at h = 0.016, half and whole: measured division at t = 25.165 and 25.184
-    # (0.08 %), curves within 0.26 % while r > 0.1. Before the mirror's last element was
-    # squared to the plane, the half cell grew a one-element fin there and "divided" at
-    # t = 17.09. Bounds: 0.5 % in time, 1 % in the curves while r > 0.1
+    # the division example at h = 0.016, half and whole: measured division at t = 24.785 and
+    # 24.790 (0.02 %), curves within 0.14 % while r > 0.1. Before the mirror's last element
+    # was squared to the plane, the half cell grew a one-element fin there and "divided" at
+    # t = 17.09 (h = 0.016, against 25.18 whole).
+    # Bounds: 0.5 % in time, 1 % in the curves while r > 0.1
     runs = _division_runs({m: ["geometry.h=0.016", f"geometry.mirror={m}"]
                            for m in ("true", "false")})
     half, whole = runs["true"], runs["false"]
     assert half.time == pytest.approx(whole.time, rel=5e-3)
     assert _furrow_curve_gap(half, whole, above=0.1) < 0.01
+

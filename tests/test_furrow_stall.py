@@ -70,18 +70,18 @@ def test_a_stall_rate_that_is_not_positive_is_refused():
 
 @pytest.mark.slow
 def test_the_threshold_of_division_lies_between_a_stalled_and_a_dividing_band():
-    # the neck model's δζ_c = 17.51 ± 0.02 (docs/paper.md §3.1): at h = 0.016 with a stall
-    # rate of 1e-5, δζ = 17.40 settles at r = 0.565 (measured, t = 83.4) and 17.62 divides at
-    # t = 152.8 after crawling through the saddle-node bottleneck near r ≈ 0.52. Bounds: the
-    # outcomes, the stalled radius to 1 %, the division time to 2 % (its fit at h = 0.008
-    # gives 151.4)
+    # the neck model's threshold (k_b = 1e-4 alone, docs/paper.md §3.1), from the bisection's
+    # runs of the division example with a stall rate of 1e-5: δζ = 17 + 4/9 settles at
+    # r = 0.5410 (measured, t = 142.7) and 17 + 5/9 divides at t = 167.1 after crawling through
+    # the saddle-node bottleneck near r ≈ 0.52. Bounds: the outcomes, the stalled radius to 1 %,
+    # the division time to 2 % (near the threshold t_div ~ (δζ - δζ_c)^(-1/2), so 2 % of
+    # t_div here is a shift of δζ_c by about 0.003)
     outcomes = {}
-    for delta in (17.40, 17.62):
-        summary = _rows(DIVISION, ["geometry.h=0.016", f"activity.overactivity={delta}",
-                                   "time.t_end=400", "stop.furrow_stall_rate=1e-5"])
-        outcomes[delta] = summary
-    below, above = outcomes[17.40], outcomes[17.62]
+    for delta in (17 + 4 / 9, 17 + 5 / 9):
+        outcomes[delta] = _rows(DIVISION, [f"activity.overactivity={delta}", "time.t_end=400",
+                                           "stop.furrow_stall_rate=1e-5"])
+    below, above = outcomes[17 + 4 / 9], outcomes[17 + 5 / 9]
     assert below.stop_reason is StopReason.FURROW_STALLED
-    assert below.rows[-1]["furrow_radius"] == pytest.approx(0.565, rel=0.01)
+    assert below.rows[-1]["furrow_radius"] == pytest.approx(0.5410, rel=0.01)
     assert above.stop_reason is StopReason.FURROW_CLOSED
-    assert above.time == pytest.approx(152.8, rel=0.02)
+    assert above.time == pytest.approx(167.1, rel=0.02)
