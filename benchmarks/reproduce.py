@@ -26,7 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-#: example -> overrides; the eighth-sphere examples run to their end, the full spheres shortened
+#: example -> overrides; the eighth-sphere and axisymmetric examples run to their end, the full
+#: spheres and the quarter-sphere division shortened
 EXAMPLES = {
     "hypo_osmotic_eighth": [],
     "hyper_osmotic_eighth": [],
@@ -36,6 +37,7 @@ EXAMPLES = {
     "cytokinesis": ["time.t_end=0.1"],
     "cytokinesis_axisymmetric": [],
     "cytokinesis_division_axisymmetric": [],
+    "cytokinesis_division_quarter": ["time.t_end=2"],
 }
 IGNORED = {"wall_time"}
 

@@ -483,3 +483,29 @@ def test_mirrored_and_whole_meridian_divide_together_with_the_squared_mirror_ele
     assert half.time == pytest.approx(whole.time, rel=5e-3)
     assert _furrow_curve_gap(half, whole, above=0.1) < 0.01
 
+
+@pytest.mark.slow
+def test_quarter_sphere_neck_follows_the_axisymmetric_one_where_the_eighth_sphere_kinked():
+    # examples/cytokinesis_division_quarter.toml (no mirror plane at the equator) against
+    # examples/cytokinesis_division_axisymmetric.toml, both k_b = 1e-4 under bdf2 at dt = 0.04,
+    # to t = 12. Measured: furrow radius within 5.2e-4, furrow thickness within 2.6e-3, and the
+    # largest T·κ up to t = 12 is 0.312 against 0.297 (ratio 1.05). On the eighth sphere the
+    # ring on the equatorial plane kinked: T·κ 0.88 against 0.28 by t = 11 (ratio 3), then the
+    # thin-shell limit at t = 11.9 (docs/paper.md §3.1). Bounds: 2e-3, 1e-2 and a ratio of 1.2
+    t_end = 12.0
+    curves = {}
+    for name, path in (("axi", "examples/cytokinesis_division_axisymmetric.toml"),
+                       ("quarter", "examples/cytokinesis_division_quarter.toml")):
+        sim = ash.Simulation.from_file(path, [f"time.t_end={t_end}", "output.fields_every=0",
+                                              "output.progress=false"])
+        rows = sim.run(None, progress=False).rows
+        curves[name] = {key: np.array([r[key] for r in rows])
+                        for key in ("time", "furrow_radius", "furrow_thickness",
+                                    "thickness_curvature_max")}
+    axi, quarter = curves["axi"], curves["quarter"]
+    s = np.linspace(0.0, t_end, 500)
+    for key, bound in (("furrow_radius", 2e-3), ("furrow_thickness", 1e-2)):
+        gap = np.interp(s, quarter["time"], quarter[key]) / np.interp(s, axi["time"], axi[key])
+        assert np.abs(gap - 1).max() < bound, key
+    ratio = quarter["thickness_curvature_max"].max() / axi["thickness_curvature_max"].max()
+    assert ratio < 1.2
