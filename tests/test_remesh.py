@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 from conftest import eighth_mesh, sphere_mesh
+from scipy.spatial import cKDTree
 
 import activeshell as ash
 from activeshell.geometry.furrow import furrow_measures
@@ -137,6 +138,30 @@ def test_closest_points_are_found_on_a_mesh_of_thin_triangles():
     centroids_only = locate(mesh, points, candidates=8, nearest_nodes=0).distance
     assert (centroids_only - exact).max() > 1e-4   # what the earlier search got wrong
 
+
+
+def test_pruned_closest_point_search_equals_refining_every_candidate():
+    # locate refines only the candidates whose lower bound (flat distance less the P2 bulge)
+    # can beat the best upper bound; refining all of them instead must pick the same element,
+    # barycentric point and distance bit for bit (the pruning drops only losers)
+    from activeshell.geometry import closest_point as cp
+
+    mesh = _compressed_toward_the_equator(eighth_mesh(0.05))
+    rng = np.random.default_rng(2)
+    points = mesh.nodes[rng.choice(mesh.n_nodes, 400)] * rng.uniform(0.99, 1.01, (400, 1))
+    found = cp.locate(mesh, points)
+    x = mesh.nodes[mesh.triangles]
+    _, cand = cKDTree(x[:, :3].mean(axis=1)).query(points, k=16)
+    _, near = cKDTree(mesh.nodes).query(points, k=4)
+    cand = np.concatenate([cand, cp.node_elements(mesh)[near].reshape(len(points), -1)], axis=1)
+    start = cp._flat_closest(x[cand, :3], points[:, None, :])[0]
+    k = cand.shape[1]
+    bary, dist = cp._refine(x[cand.ravel()], np.repeat(points, k, axis=0), start.reshape(-1, 3), 3)
+    best = np.argmin(dist.reshape(-1, k), axis=1)
+    rows = np.arange(len(points))
+    assert np.array_equal(found.element, cand[rows, best])
+    assert np.array_equal(found.distance, dist.reshape(-1, k)[rows, best])
+    assert np.array_equal(found.barycentric, bary.reshape(-1, k, 3)[rows, best])
 
 def test_furrow_refinement_resolves_a_creased_neck():
     # a broad pinch with a narrow crease at the equator, r = (1 - A e^{-z²/0.1})(1 - a e^{-z²/2s²})

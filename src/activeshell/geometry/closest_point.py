@@ -50,7 +50,12 @@ def node_elements(mesh) -> np.ndarray:
 
 def locate(mesh, points: np.ndarray, candidates: int = 16, nearest_nodes: int = 4,
            newton_steps: int = 3) -> SurfaceLocation:
-    """Closest point on ``mesh`` of each of ``points (n, 3)``."""
+    """Closest point on ``mesh`` of each of ``points (n, 3)``.
+
+    Each candidate element's exact distance to its flat corner triangle, less the most the
+    curved P2 element departs from that triangle, is a lower bound of its distance to the
+    point; only the candidates whose bound does not exceed the best upper bound are refined on
+    the curved element (a few per point instead of some fifty)."""
     points = np.asarray(points, dtype=float)
     x = mesh.nodes[mesh.triangles]                            # (ne, 6, 3)
     centroids = x[:, :3].mean(axis=1)
@@ -61,42 +66,94 @@ def locate(mesh, points: np.ndarray, candidates: int = 16, nearest_nodes: int = 
         _, near = cKDTree(mesh.nodes).query(points, k=min(nearest_nodes, mesh.n_nodes))
         held = node_elements(mesh)[near.reshape(points.shape[0], -1)]
         cand = np.concatenate([cand, held.reshape(points.shape[0], -1)], axis=1)
-    k = cand.shape[1]
-    xe = x[cand]                                              # (n, k, 6, 3)
-    p = points[:, None, :]
 
-    # flat closest point on the corner triangle, from the normal equations, then clamp
-    a, b, c = xe[..., 0, :], xe[..., 1, :], xe[..., 2, :]
+    # bounds on each candidate's distance to its curved element: first a ball about its
+    # centroid, then its flat triangle, each widened by how far the element bulges from it
+    bulge = _bulge(x)
+    radius = np.linalg.norm(x[:, :3] - centroids[:, None], axis=-1).max(axis=1)
+    upper = _flat_closest(x[cand[:, 0], :3], points)[2] + bulge[cand[:, 0]]
+    ball = np.linalg.norm(points[:, None] - centroids[cand], axis=-1) - radius[cand] - bulge[cand]
+    rows, cols = np.nonzero((ball <= upper[:, None]) & _first_occurrences(cand))
+    element = cand[rows, cols]                                # row-major: cols ascend per row
+    flat_bary, flat_distance, start_distance = _flat_closest(x[element, :3], points[rows])
+    starts = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])   # every row keeps cols 0
+    bound = np.minimum.reduceat(start_distance + bulge[element], starts)
+    near = flat_distance - bulge[element] <= bound[rows]
+    rows, element = rows[near], element[near]
+    bary, dist = _refine(x[element], points[rows], flat_bary[near], newton_steps)
+    # per point the nearest refined candidate, the first of equals as np.argmin picks
+    order = np.lexsort((dist, rows))
+    first = order[np.concatenate([[True], rows[order][1:] != rows[order][:-1]])]
+    return SurfaceLocation(element[first], bary[first], dist[first])
+
+
+def _first_occurrences(cand: np.ndarray) -> np.ndarray:
+    """``(n, k)`` mask of the entries of each row of ``cand`` not repeated from earlier."""
+    order = np.argsort(cand, axis=1, kind="stable")
+    ranked = np.take_along_axis(cand, order, axis=1)
+    repeat = np.zeros(cand.shape, dtype=bool)
+    repeat[:, 1:] = ranked[:, 1:] == ranked[:, :-1]
+    first = np.ones(cand.shape, dtype=bool)
+    np.put_along_axis(first, order, ~repeat, axis=1)
+    return first
+
+
+def _flat_closest(corners: np.ndarray, p: np.ndarray):
+    """On flat triangles ``corners (..., 3, 3)`` for points ``p (..., 3)``: the clamped
+    barycentric start of the curved search, the exact distance to the triangle and the
+    distance to the clamped point."""
+    a, b, c = corners[..., 0, :], corners[..., 1, :], corners[..., 2, :]
     e1, e2, r = b - a, c - a, p - a
-    m11 = np.einsum("nki,nki->nk", e1, e1)
-    m12 = np.einsum("nki,nki->nk", e1, e2)
-    m22 = np.einsum("nki,nki->nk", e2, e2)
-    r1 = np.einsum("nki,nki->nk", e1, r)
-    r2 = np.einsum("nki,nki->nk", e2, r)
+    m11 = np.einsum("...i,...i->...", e1, e1)
+    m12 = np.einsum("...i,...i->...", e1, e2)
+    m22 = np.einsum("...i,...i->...", e2, e2)
+    r1 = np.einsum("...i,...i->...", e1, r)
+    r2 = np.einsum("...i,...i->...", e2, r)
     det = m11 * m22 - m12**2
     s = (m22 * r1 - m12 * r2) / det
     t = (m11 * r2 - m12 * r1) / det
     bary = _clamp(np.stack([1 - s - t, s, t], axis=-1))
+    start = np.linalg.norm(np.einsum("...a,...ai->...i", bary, corners) - p, axis=-1)
+    inside = (s >= 0) & (t >= 0) & (s + t <= 1)
+    plane = np.linalg.norm(a + s[..., None] * e1 + t[..., None] * e2 - p, axis=-1)
+    edges = np.minimum(np.minimum(_segment_distance(p, a, b), _segment_distance(p, b, c)),
+                       _segment_distance(p, c, a))
+    return bary, np.where(inside, plane, edges), start
 
+
+def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance from ``p`` to the segments ``[a, b]`` (broadcast over leading axes)."""
+    d = b - a
+    t = np.clip(np.einsum("...i,...i->...", p - a, d) / np.einsum("...i,...i->...", d, d),
+                0.0, 1.0)
+    return np.linalg.norm(a + t[..., None] * d - p, axis=-1)
+
+
+def _bulge(x: np.ndarray) -> np.ndarray:
+    """The most each P2 element ``x (ne, 6, 3)`` departs from its flat corner triangle.
+
+    ``x(λ) − x_flat(λ) = Σ 4 λ_i λ_j d_ij`` with ``d_ij`` the offset of the edge's mid-node
+    from the middle of its chord, and ``Σ 4 λ_i λ_j ≤ 4/3`` on the triangle."""
+    chord_middles = 0.5 * (x[:, [1, 2, 0]] + x[:, [2, 0, 1]])
+    offset = np.linalg.norm(x[:, 3:] - chord_middles, axis=-1).max(axis=1)
+    return 4.0 / 3.0 * offset
+
+
+def _refine(xe: np.ndarray, p: np.ndarray, bary: np.ndarray, newton_steps: int):
+    """Gauss–Newton on the curved elements ``xe (m, 6, 3)`` from ``bary (m, 3)``, clamped to
+    the triangle: the barycentric closest points and their distances to ``p (m, 3)``."""
     for _ in range(newton_steps):
-        flat = bary.reshape(-1, 3)
-        phi = p2_values(flat).reshape(bary.shape[:2] + (6,))
-        dphi = p2_gradients(flat).reshape(bary.shape[:2] + (6, 2))
-        xq = np.einsum("nka,nkai->nki", phi, xe)
-        J = np.einsum("nkab,nkai->nkib", dphi, xe)           # (n, k, 3, 2)
-        JtJ = np.einsum("nkia,nkib->nkab", J, J)
-        Jtr = np.einsum("nkia,nki->nka", J, p - xq)
+        phi, dphi = p2_values(bary), p2_gradients(bary)
+        xq = np.einsum("ma,mai->mi", phi, xe)
+        J = np.einsum("mab,mai->mib", dphi, xe)              # (m, 3, 2)
+        JtJ = np.einsum("mia,mib->mab", J, J)
+        Jtr = np.einsum("mia,mi->ma", J, p - xq)
         step = np.linalg.solve(JtJ, Jtr[..., None])[..., 0]
-        s = bary[..., 1] + step[..., 0]
-        t = bary[..., 2] + step[..., 1]
+        s = bary[:, 1] + step[:, 0]
+        t = bary[:, 2] + step[:, 1]
         bary = _clamp(np.stack([1 - s - t, s, t], axis=-1))
-
-    phi = p2_values(bary.reshape(-1, 3)).reshape(bary.shape[:2] + (6,))
-    xq = np.einsum("nka,nkai->nki", phi, xe)
-    dist = np.linalg.norm(xq - p, axis=-1)
-    best = np.argmin(dist, axis=1)
-    rows = np.arange(points.shape[0])
-    return SurfaceLocation(cand[rows, best], bary[rows, best], dist[rows, best])
+    xq = np.einsum("ma,mai->mi", p2_values(bary), xe)
+    return bary, np.linalg.norm(xq - p, axis=-1)
 
 
 def evaluate_p2(mesh, location: SurfaceLocation, nodal: np.ndarray) -> np.ndarray:
