@@ -21,34 +21,28 @@ from activeshell.enums import Resultant
 from activeshell.fem.element_geometry import ElementGeometry
 from activeshell.model.operator import ACTIVE_TERMS
 
-#: d²(dA) in the rows [t11, t22, t12, t21, n1, n2], t_αβ = e_α·∂_β u and n_β = n·∂_β u
-SECOND_VARIATION = np.zeros((6, 6))
-SECOND_VARIATION[0, 1] = SECOND_VARIATION[1, 0] = 1.0     # tr² - t11² - t22²
-SECOND_VARIATION[2, 3] = SECOND_VARIATION[3, 2] = -1.0    # - 2 t12 t21
-SECOND_VARIATION[4, 4] = SECOND_VARIATION[5, 5] = 1.0     # |∇_s (u·n)|²
-
-
-def displacement_gradients(geo: ElementGeometry) -> np.ndarray:
-    """``G (ne, nq, 6, 18)``: the rows [t11, t22, t12, t21, n1, n2] of the surface gradient of a
-    P2 vector field as linear maps of its 18 element values (``3 a + i``)."""
-    e, n, dphi = geo.frames, geo.normals, geo.dp2   # (ne,nq,3,2), (ne,nq,3), (ne,nq,6,2)
-    ne, nq = n.shape[:2]
-    G = np.empty((ne, nq, 6, 6, 3))
-    for row, (vector, beta) in enumerate(((e[..., 0], 0), (e[..., 1], 1), (e[..., 0], 1),
-                                          (e[..., 1], 0), (n, 0), (n, 1))):
-        G[:, :, row] = dphi[..., beta][..., None] * vector[:, :, None, :]
-    return G.reshape(ne, nq, 6, 18)
-
 
 def tension_stiffness(geo: ElementGeometry, tension: np.ndarray) -> np.ndarray:
-    """``K_τ (ne, 18, 18) = Σ_q w_q τ_q Gᵀ S G``, the element Hessian of ``∫ τ dA`` in the
-    velocity dofs; ``tension (ne, nq)`` is τ at the quadrature points."""
-    G = displacement_gradients(geo)
+    """``K_τ (ne, 18, 18)``, the element Hessian of ``∫ τ dA`` in the velocity dofs (``3 a + i``);
+    ``tension (ne, nq)`` is τ at the quadrature points.
+
+    With ``t_αβ = e_α·∂_β u`` and ``n_β = n·∂_β u``, d²(dA) = t11 t22 + t22 t11 − t12 t21 − t21 t12
+    + n1² + n2² (the module docstring's form). For P2 shape gradients ``φ_a,β`` its two parts are
+    Kronecker products: ``(φ_a,1 φ_b,2 − φ_a,2 φ_b,1)(e1 ⊗ e2 − e2 ⊗ e1)_ij`` and
+    ``(∇φ_a · ∇φ_b)(n ⊗ n)_ij``, so K_τ is one small product per element instead of
+    ``Gᵀ S G`` over the 18-column gradient map."""
+    e, n, dphi = geo.frames, geo.normals, geo.dp2   # (ne,nq,3,2), (ne,nq,3), (ne,nq,6,2)
     ne, nq = tension.shape
-    SG = np.matmul(SECOND_VARIATION, G)                        # (ne, nq, 6, 18)
-    weighted = G * (geo.weights * tension)[..., None, None]
-    return np.matmul(weighted.reshape(ne, nq * 6, 18).transpose(0, 2, 1),
-                     SG.reshape(ne, nq * 6, 18))
+    cross = dphi[..., :, None, 0] * dphi[..., None, :, 1]
+    tangential = e[..., :, None, 0] * e[..., None, :, 1]
+    scalars = np.stack([cross - cross.transpose(0, 1, 3, 2),
+                        np.matmul(dphi, dphi.transpose(0, 1, 3, 2))], axis=2)   # (ne,nq,2,6,6)
+    tensors = np.stack([tangential - tangential.transpose(0, 1, 3, 2),
+                        n[..., :, None] * n[..., None, :]], axis=2)           # (ne,nq,2,3,3)
+    scalars *= (geo.weights * tension)[..., None, None, None]
+    K = np.matmul(scalars.reshape(ne, nq * 2, 36).transpose(0, 2, 1),
+                  tensors.reshape(ne, nq * 2, 9))
+    return K.reshape(ne, 6, 6, 3, 3).transpose(0, 1, 3, 2, 4).reshape(ne, 18, 18)
 
 
 def isotropic_tension(active: dict[str, np.ndarray],
