@@ -163,6 +163,39 @@ def test_pruned_closest_point_search_equals_refining_every_candidate():
     assert np.array_equal(found.distance, dist.reshape(-1, k)[rows, best])
     assert np.array_equal(found.barycentric, bary.reshape(-1, k, 3)[rows, best])
 
+
+def test_closest_points_on_flat_elements_keep_every_point():
+    # flat P2 elements (mid-nodes on their chords: no bulge) and points on the plane at the
+    # vertices, where the bounds of neighbouring elements tie exactly: every point keeps a
+    # candidate and gets its exact distance |z|
+    from types import SimpleNamespace
+
+    from activeshell.fem.elements import p2_values
+    from activeshell.geometry.closest_point import locate
+
+    n = 12
+    g = np.linspace(0.0, 1.0, n + 1)
+    X, Y = np.meshgrid(g, g, indexing="ij")
+    corners = np.column_stack([X.ravel(), Y.ravel(), np.zeros(X.size)])
+    index = np.arange(X.size).reshape(n + 1, n + 1)
+    a, b, c, d = (index[:-1, :-1].ravel(), index[1:, :-1].ravel(), index[1:, 1:].ravel(),
+                  index[:-1, 1:].ravel())
+    tri3 = np.concatenate([np.column_stack([a, b, c]), np.column_stack([a, c, d])])
+    mids = corners[tri3[:, [1, 2, 0]]] * 0.5 + corners[tri3[:, [2, 0, 1]]] * 0.5
+    nodes = np.vstack([corners, mids.reshape(-1, 3)])
+    triangles = np.column_stack([tri3, X.size + np.arange(3 * len(tri3)).reshape(-1, 3)])
+    mesh = SimpleNamespace(nodes=nodes, triangles=triangles, n_elements=len(triangles),
+                           n_nodes=len(nodes))
+    rng = np.random.default_rng(3)
+    points = np.vstack([corners, np.column_stack([rng.uniform(0, 1, (200, 2)),
+                                                  rng.uniform(-0.1, 0.1, 200)])])
+    found = locate(mesh, points)
+    assert found.element.shape == (len(points),)
+    assert np.allclose(found.distance, np.abs(points[:, 2]), rtol=0, atol=1e-14)
+    on_surface = np.einsum("na,nai->ni", p2_values(found.barycentric),
+                           nodes[triangles[found.element]])
+    assert np.allclose(on_surface[:, :2], points[:, :2], rtol=0, atol=1e-14)
+
 def test_furrow_refinement_resolves_a_creased_neck():
     # a broad pinch with a narrow crease at the equator, r = (1 - A e^{-z²/0.1})(1 - a e^{-z²/2s²})
     # √(1 - z²): the crease (depth 0.006, width s = 0.025) more than doubles H at the ring, as

@@ -71,14 +71,17 @@ def locate(mesh, points: np.ndarray, candidates: int = 16, nearest_nodes: int = 
     # centroid, then its flat triangle, each widened by how far the element bulges from it
     bulge = _bulge(x)
     radius = np.linalg.norm(x[:, :3] - centroids[:, None], axis=-1).max(axis=1)
-    upper = _flat_closest(x[cand[:, 0], :3], points)[2] + bulge[cand[:, 0]]
+    first_upper = _flat_closest(x[cand[:, 0], :3], points)[2] + bulge[cand[:, 0]]
     ball = np.linalg.norm(points[:, None] - centroids[cand], axis=-1) - radius[cand] - bulge[cand]
-    rows, cols = np.nonzero((ball <= upper[:, None]) & _first_occurrences(cand))
+    keep = (ball <= first_upper[:, None]) & _first_occurrences(cand)
+    keep[:, 0] = True                                         # the one the bound came from
+    rows, cols = np.nonzero(keep)
     element = cand[rows, cols]                                # row-major: cols ascend per row
     flat_bary, flat_distance, start_distance = _flat_closest(x[element, :3], points[rows])
     starts = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])   # every row keeps cols 0
-    bound = np.minimum.reduceat(start_distance + bulge[element], starts)
-    near = flat_distance - bulge[element] <= bound[rows]
+    upper = start_distance + bulge[element]
+    bound = np.minimum.reduceat(upper, starts)
+    near = (flat_distance - bulge[element] <= bound[rows]) | (upper == bound[rows])
     rows, element = rows[near], element[near]
     bary, dist = _refine(x[element], points[rows], flat_bary[near], newton_steps)
     # per point the nearest refined candidate, the first of equals as np.argmin picks
