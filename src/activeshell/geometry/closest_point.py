@@ -2,8 +2,9 @@
 
 Used to compare solutions on different meshes (convergence studies) and to transfer fields to a
 new mesh (remeshing). Candidates are the elements with the nearest centroids and every element
-that holds one of the nearest nodes; on each, the flat closest point is refined by Gauss–Newton
-on the curved P2 map and clamped to the triangle. (Centroids alone miss the right element when
+that holds one of the nearest nodes; on each that can hold the closest point (by distance
+bounds, see :func:`locate`), the flat closest point is refined by Gauss–Newton on the curved P2
+map and clamped to the triangle. (Centroids alone miss the right element when
 the old mesh is anisotropic — a long thin triangle's centroid can be far from a point inside it,
 as in the flow-compressed neck of a dividing cell.)
 """
