@@ -3,6 +3,10 @@ behind where nothing should be; a run that failed at its start can simply be run
 
 import json
 import re
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -184,6 +188,26 @@ def test_the_interrupt_message_names_the_run_directory(tmp_path, capsys, monkeyp
     assert _run(out) == 130
     assert f"continue the run with 'activeshell resume {out}'" in capsys.readouterr().err
 
+
+
+def test_a_terminated_run_is_interrupted_with_a_checkpoint_and_resumes(tmp_path):
+    # SIGTERM, as `kill` or a cluster scheduler at its time limit sends it, must leave what
+    # Ctrl-C leaves: status "interrupted", a checkpoint, the resume hint, exit code 130
+    out = tmp_path / "run"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "activeshell", "run", "examples/cytokinesis_axisymmetric.toml",
+         "--set", "output.checkpoint_every=2", "--set", "time.t_end=16", "--out", str(out),
+         "--quiet"], stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not list((out / "checkpoints").glob("step_*.npz")) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    err = proc.communicate(timeout=120)[1]
+    assert proc.returncode == 130, err
+    assert f"continue the run with 'activeshell resume {out}'" in err
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "interrupted"
+    assert list((out / "checkpoints").glob("step_*.npz"))
 
 def test_wall_time_adds_up_across_an_interrupt_and_a_resume(tmp_path):
     from activeshell.io.config import load_config

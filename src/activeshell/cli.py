@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
+import signal
 import sys
 import warnings
 from importlib import resources
@@ -426,10 +427,17 @@ def show_warning(message, category, filename, lineno, file=None, line=None) -> N
     tqdm.write(f"activeshell: warning: {message}", file=file or sys.stderr)
 
 
+def _terminated(signum, frame) -> None:
+    """SIGTERM (``kill``, a cluster scheduler at its time limit) stops a run as Ctrl-C does: a
+    checkpoint, the status ``interrupted`` and the resume hint, not a dead ``running`` run."""
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser()
     args = parser.parse_args(argv)
+    signal.signal(signal.SIGTERM, _terminated)
     args.argv = argv
     if not args.debug:
         warnings.showwarning = show_warning
