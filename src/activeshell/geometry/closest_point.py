@@ -53,10 +53,11 @@ def locate(mesh, points: np.ndarray, candidates: int = 16, nearest_nodes: int = 
            newton_steps: int = 3) -> SurfaceLocation:
     """Closest point on ``mesh`` of each of ``points (n, 3)``.
 
-    Each candidate element's exact distance to its flat corner triangle, less the most the
-    curved P2 element departs from that triangle, is a lower bound of its distance to the
-    point; only the candidates whose bound does not exceed the best upper bound are refined on
-    the curved element (a few per point instead of some fifty)."""
+    Each candidate element's distance to a ball holding it, then to its flat corner triangle,
+    less the most the curved P2 element departs from that triangle, is a lower bound of its
+    distance to the point. Only the candidates whose bound does not exceed the best upper
+    bound are refined on the curved element, each once (about one per point instead of some
+    forty); the others cannot win, so the result is that of refining every candidate."""
     points = np.asarray(points, dtype=float)
     x = mesh.nodes[mesh.triangles]                            # (ne, 6, 3)
     centroids = x[:, :3].mean(axis=1)
@@ -79,16 +80,20 @@ def locate(mesh, points: np.ndarray, candidates: int = 16, nearest_nodes: int = 
     rows, cols = np.nonzero(keep)
     element = cand[rows, cols]                                # row-major: cols ascend per row
     flat_bary, flat_distance, start_distance = _flat_closest(x[element, :3], points[rows])
-    starts = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])   # every row keeps cols 0
     upper = start_distance + bulge[element]
-    bound = np.minimum.reduceat(upper, starts)
+    bound = np.minimum.reduceat(upper, _group_starts(rows))   # every row kept its column 0
     near = (flat_distance - bulge[element] <= bound[rows]) | (upper == bound[rows])
     rows, element = rows[near], element[near]
     bary, dist = _refine(x[element], points[rows], flat_bary[near], newton_steps)
     # per point the nearest refined candidate, the first of equals as np.argmin picks
     order = np.lexsort((dist, rows))
-    first = order[np.concatenate([[True], rows[order][1:] != rows[order][:-1]])]
+    first = order[_group_starts(rows[order])]
     return SurfaceLocation(element[first], bary[first], dist[first])
+
+
+def _group_starts(rows: np.ndarray) -> np.ndarray:
+    """Where each run of equal values in the sorted ``rows`` begins."""
+    return np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])
 
 
 def _first_occurrences(cand: np.ndarray) -> np.ndarray:

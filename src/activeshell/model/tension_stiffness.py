@@ -29,8 +29,7 @@ def tension_stiffness(geo: ElementGeometry, tension: np.ndarray) -> np.ndarray:
     With ``t_αβ = e_α·∂_β u`` and ``n_β = n·∂_β u``, d²(dA) = t11 t22 + t22 t11 − t12 t21 − t21 t12
     + n1² + n2² (the module docstring's form). For P2 shape gradients ``φ_a,β`` its two parts are
     Kronecker products: ``(φ_a,1 φ_b,2 − φ_a,2 φ_b,1)(e1 ⊗ e2 − e2 ⊗ e1)_ij`` and
-    ``(∇φ_a · ∇φ_b)(n ⊗ n)_ij``, so K_τ is one small product per element instead of
-    ``Gᵀ S G`` over the 18-column gradient map."""
+    ``(∇φ_a · ∇φ_b)(n ⊗ n)_ij``, so K_τ is one small matrix product per element."""
     e, n, dphi = geo.frames, geo.normals, geo.dp2   # (ne,nq,3,2), (ne,nq,3), (ne,nq,6,2)
     ne, nq = tension.shape
     cross = dphi[..., :, None, 0] * dphi[..., None, :, 1]
