@@ -10,6 +10,15 @@ ACTIVITY = """## [activity]
 
 One of the registered activity kinds, chosen by `kind` (default `"uniform"`); each kind has its
 own keys, and a key of another kind is refused with the kind it belongs to.
+
+`kind = "formula"` takes ζ from a formula of the position x, y, z (about `center`, by default
+the initial cell's centroid) and the time t, evaluated at every node at the time of each solve
+(the step's end under `time.scheme = "bdf2"`, whose solve stands there). A band that switches
+on: `"1 + 19*(1 - exp(-2*t))*exp(-0.5*(z/0.15)**2)"`; one that drifts: `"1 + 19*exp(-0.5*((z -
+0.05*t)/0.15)**2)"` (whole cell only); a polar cap: `"1 + 4*exp(-(x**2 + y**2)/0.1)"`. On an
+axisymmetric cell the formula must be symmetric about the z axis, and on a mirrored cell about
+its planes; both are checked on the initial nodes at t = 0 and at later sample times, and a
+formula that breaks them is refused before the run starts.
 """
 
 HEADER = """# Configuration reference
@@ -47,7 +56,8 @@ def _table(title: str, model) -> list[str]:
             ann = ann.replace("activeshell.enums.", "")
         if f.description:
             notes.append(f.description)
-        lines.append(f"| `{key}` | `{default!r}` | {ann}; {'; '.join(notes)} |")
+        shown = "required" if f.is_required() else f"`{default!r}`"
+        lines.append(f"| `{key}` | {shown} | {ann}; {'; '.join(notes)} |")
     return [*lines, ""]
 
 

@@ -86,6 +86,12 @@ class Formula:
             return _UNARY[type(node.op)](self._eval(node.operand, env))
         return FUNCTIONS[node.func.id](*(self._eval(a, env) for a in node.args))
 
+    @property
+    def names(self) -> frozenset[str]:
+        """The variables the formula uses (a subset of ``variables``)."""
+        return frozenset(node.id for node in ast.walk(self._tree)
+                         if isinstance(node, ast.Name) and node.id in self.variables)
+
     def __call__(self, **values) -> np.ndarray | float:
         missing = set(self.variables) - set(values)
         if missing:

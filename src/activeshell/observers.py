@@ -153,7 +153,7 @@ class RunWriter(Observer):
         state, snap, res = record.state, record.snapshot, record.result
         nodal = {"velocity": res.velocity, "thickness": state.thickness,
                  "mean_curvature": snap.mean_curvature, "divergence": snap.divergence}
-        frame = self.cell.frame(state.mesh, nodal, res.densities, self.activity)
+        frame = self.cell.frame(state.mesh, nodal, res.densities, self.activity.at(state.time))
         self.run.fields.write(state.step, state.time, frame.nodes, frame.triangles,
                               frame.node_fields, frame.cell_fields, frame.planes)
         self.written.add(record.state.step)

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from activeshell.activity import ActivityPattern, GaussianBand
+from activeshell.activity.patterns import sample_times
 from activeshell.enums import RunStatus, StopReason
 from activeshell.errors import ParameterError, RunDirectoryError
 from activeshell.formula import Formula
@@ -62,7 +63,7 @@ def centred(config: Config, centroid: tuple[float, float, float]) -> Config:
     resumed run (whose mesh has moved) keeps the same band and the same measures."""
     update = {}
     act = config.activity
-    if isinstance(act, GaussianBand) and act.center is None:
+    if _awaits_centre(act):
         update["activity"] = act.model_copy(update={"center": tuple(centroid)})
     axis, center = furrow_plane(config, centroid)
     out = config.output
@@ -75,8 +76,12 @@ def centred(config: Config, centroid: tuple[float, float, float]) -> Config:
 def needs_centre(config: Config) -> bool:
     """Whether the band or the furrow measures still wait for the initial cell's centroid."""
     act, out = config.activity, config.output
-    band = isinstance(act, GaussianBand) and act.center is None
-    return band or out.furrow_axis is None or out.furrow_center is None
+    return _awaits_centre(act) or out.furrow_axis is None or out.furrow_center is None
+
+
+def _awaits_centre(activity: ActivityPattern) -> bool:
+    """A pattern placed about a ``center`` it has not been given yet."""
+    return "center" in type(activity).model_fields and activity.center is None
 
 
 class Simulation:
@@ -126,7 +131,8 @@ class Simulation:
                                  f"initial furrow radius {r0:.4g}: the run would end at once")
         points = self.cell.points(mesh)
         zeta = np.broadcast_to(self.activity(points), thickness.shape)
-        check_mirror_symmetry(self.activity, points, zeta, self.cell.mirror_planes(mesh))
+        self.cell.check_activity(self.activity, points)
+        check_mirror_symmetry(self.activity, points, self.cell.mirror_planes(mesh))
         check_bending_length(self.material.bending_rigidity, float(np.mean(zeta * thickness)),
                              float(shape.radii.max()))
         return State(0, 0.0, mesh, thickness, self.control.dt)
@@ -159,24 +165,30 @@ class Simulation:
                           time.perf_counter() - start, rows.rows, record.stop)
 
 
-def check_mirror_symmetry(activity: ActivityPattern, points: np.ndarray, values: np.ndarray,
+def check_mirror_symmetry(activity: ActivityPattern, points: np.ndarray,
                           planes: tuple[tuple[int, float], ...]) -> None:
-    """The activity is its own mirror image about every plane that closes the cell, else
-    :class:`ParameterError`: on a mirrored cell each image carries the pattern of the simulated
-    part, so a band that does not fit the planes (an axis or centre off them) would silently
-    become another pattern (two bands, patches at the poles)."""
-    scale = max(float(np.abs(values).max()), 1e-300)
+    """The activity is its own mirror image about every plane that closes the cell (at
+    several times if it changes), else :class:`ParameterError`: on a mirrored cell each image
+    carries the pattern of the simulated part, so a band that does not fit the planes (an axis
+    or centre off them) would silently become another pattern (two bands, patches at the
+    poles)."""
     names = "xyz"
-    for axis, offset in planes:
-        image = points.copy()
-        image[:, axis] = 2.0 * offset - image[:, axis]
-        gap = float(np.abs(np.broadcast_to(activity(image), values.shape) - values).max())
-        if gap > 1e-9 * scale:
-            raise ParameterError(
-                f"the activity {activity!r} is not symmetric about the mirror plane "
-                f"{names[axis]} = {offset:g} that closes this cell (it differs by up to "
-                f"{gap:.3g} on its image), so the whole cell would carry another pattern; put "
-                "the band's axis and centre on the planes, or simulate the whole cell")
+    for t in sample_times(activity):
+        pattern = activity.at(t)
+        values = pattern(points)
+        scale = max(float(np.abs(values).max()), 1e-300)
+        for axis, offset in planes:
+            image = points.copy()
+            image[:, axis] = 2.0 * offset - image[:, axis]
+            gap = float(np.abs(pattern(image) - values).max())
+            if gap > 1e-9 * scale:
+                when = f" at t = {t:g}" if activity.time_dependent else ""
+                raise ParameterError(
+                    f"the activity {activity!r} is not symmetric about the mirror plane "
+                    f"{names[axis]} = {offset:g} that closes this cell (it differs by up to "
+                    f"{gap:.3g} on its image{when}), so the whole cell would carry another "
+                    "pattern; put the pattern's axis and centre on the planes, or simulate the "
+                    "whole cell")
 
 
 def furrow_plane(config: Config, centroid=(0.0, 0.0, 0.0)):

@@ -14,9 +14,10 @@ import math
 from typing import ClassVar, Literal
 
 import numpy as np
-from pydantic import Field, field_validator
+from pydantic import Field, PrivateAttr, field_validator
 
 from activeshell.errors import ParameterError
+from activeshell.formula import Formula
 from activeshell.settings import Settings
 
 Vector = tuple[float, float, float]
@@ -33,6 +34,13 @@ class ActivityPattern(Settings):
 
     def evaluate(self, x: np.ndarray) -> np.ndarray:
         raise NotImplementedError
+
+    #: whether the pattern changes with time (then :meth:`at` gives it at a time)
+    time_dependent: ClassVar[bool] = False
+
+    def at(self, time: float) -> ActivityPattern:
+        """The pattern at ``time``: itself unless it depends on time."""
+        return self
 
     @property
     def settings(self) -> dict:
@@ -95,6 +103,92 @@ class GaussianBand(ActivityPattern):
         s = (x - self.origin) @ self.normal
         return self.basal + (self.overactivity - self.basal) * np.exp(
             -0.5 * (s / self.width) ** 2)
+
+
+@register
+class FormulaActivity(ActivityPattern):
+    """ζ as a formula of the position ``x, y, z`` about ``center`` and of the time ``t``, in
+    the sandbox of the volume formulas (:mod:`activeshell.formula`): a band that moves or
+    switches on, a polar cap, a measured map fitted by a formula. Evaluated at the time of
+    each solve (the step's end under the two-step scheme, whose solve stands there)."""
+
+    kind: Literal["formula"] = "formula"
+    formula: str = Field(description="ζ(x, y, z, t), e.g. '1 + 19*(1 - exp(-t))*exp(-z**2/0.045)'")
+    center: Vector | None = Field(
+        None, description="the origin of x, y, z (None: the initial cell's centroid in a run, "
+        "the origin in Python)")
+    _time: float = PrivateAttr(0.0)
+    _parsed: Formula | None = PrivateAttr(None)
+
+    @field_validator("formula")
+    @classmethod
+    def _parses(cls, v: str) -> str:
+        try:
+            Formula(v, FORMULA_VARIABLES)
+        except ParameterError as exc:
+            raise ValueError(str(exc)) from None
+        return v
+
+    def model_post_init(self, context) -> None:
+        self._parsed = Formula(self.formula, FORMULA_VARIABLES)
+
+    @property
+    def time_dependent(self) -> bool:  # type: ignore[override]
+        return "t" in self._parsed.names
+
+    @property
+    def time(self) -> float:
+        """The time the pattern is evaluated at."""
+        return self._time
+
+    def at(self, time: float) -> FormulaActivity:
+        if not self.time_dependent:
+            return self
+        out = self.model_copy()
+        out._time = float(time)
+        return out
+
+    def evaluate(self, x: np.ndarray) -> np.ndarray:
+        rel = x - np.asarray(self.center if self.center is not None else (0.0, 0.0, 0.0))
+        value = self._parsed(x=rel[:, 0], y=rel[:, 1], z=rel[:, 2], t=self._time)
+        zeta = np.broadcast_to(np.asarray(value, dtype=float), (x.shape[0],)).copy()
+        if not np.all(np.isfinite(zeta)):
+            bad = int(np.flatnonzero(~np.isfinite(zeta))[0])
+            raise ParameterError(
+                f"activity.formula {self.formula!r} is not finite at (x, y, z) = "
+                f"{tuple(np.round(rel[bad], 6))}, t = {self._time:g}")
+        return zeta
+
+
+#: the variables an activity formula may use
+FORMULA_VARIABLES = ("x", "y", "z", "t")
+
+#: the times a symmetry check samples a time-dependent pattern at
+SYMMETRY_CHECK_TIMES = (0.0, 0.37, 1.0, 2.9, 10.0, 31.0)
+
+
+def sample_times(activity: ActivityPattern) -> tuple[float, ...]:
+    """The times to check a property of ``activity`` at: 0 alone if it does not change."""
+    return SYMMETRY_CHECK_TIMES if activity.time_dependent else (0.0,)
+
+
+def axial_asymmetry(activity: ActivityPattern, points: np.ndarray
+                    ) -> tuple[float, np.ndarray, float]:
+    """The largest change of ``activity`` when ``points`` are turned about the z axis,
+    relative to its largest value, with where and when it is."""
+    worst, where, when = 0.0, points[0], 0.0
+    for t in sample_times(activity):
+        pattern = activity.at(t)
+        base = pattern(points)
+        scale = max(float(np.abs(base).max()), 1e-300)
+        for phi in (0.7, 1.9, 3.1, 4.4):
+            c, s = np.cos(phi), np.sin(phi)
+            turned = points @ np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+            gap = np.abs(pattern(turned) - base) / scale
+            i = int(np.argmax(gap))
+            if gap[i] > worst:
+                worst, where, when = float(gap[i]), turned[i], t
+    return worst, where, when
 
 
 def make_activity(kind: str = "uniform", **settings) -> ActivityPattern:

@@ -157,16 +157,18 @@ class Stepper:
         rate = self.volume.rate(state.time, volume, area)
         mesh, thickness = (state.mesh, state.thickness) if at is None else (at.mesh, at.thickness)
         lagging = self.control.lags_passive_tension
+        # the activity of the solve's time: the step's end where a two-step scheme solves there
+        activity = self.activity.at(state.time + (dt if at is not None else 0.0))
         if dt > 0:
             moved = dt if at is None else at.weight * dt
             target = self.volume.target(state.time, state.time + dt, volume, area)
-            res = self.solver.solve(mesh, thickness, self.activity, volume_rate=rate,
+            res = self.solver.solve(mesh, thickness, activity, volume_rate=rate,
                                     volume_target=None if target is None else (target, moved),
                                     implicit_dt=moved if self.control.implicit_geometry else 0.0,
                                     lagged_tension=state.lagged_tension if lagging else None,
                                     base_nodes=None if at is None else at.base_nodes)
         else:
-            res = self.solver.solve(mesh, thickness, self.activity, volume_rate=rate)
+            res = self.solver.solve(mesh, thickness, activity, volume_rate=rate)
         div_q = res.strain_rates[..., 0] + res.strain_rates[..., 1]
         columns = [div_q, res.mean_curvature, res.max_curvature]
         if lagging:

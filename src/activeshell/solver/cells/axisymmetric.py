@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from activeshell.activity import GaussianBand
+from activeshell.activity.patterns import FormulaActivity, axial_asymmetry
 from activeshell.enums import Profile, VolumeMode
 from activeshell.errors import ParameterError
 from activeshell.fem.meridian_elements import diffuse_on_meridian, project_to_nodes
@@ -80,9 +81,25 @@ class AxisymmetricCell(CellKind):
                 raise ParameterError("activity: the band must be symmetric about the z axis "
                                      "for shape = 'axisymmetric' (axis = [0, 0, 1], center on "
                                      "the axis)")
+        elif (isinstance(activity, FormulaActivity) and activity.center is not None
+              and np.hypot(*activity.center[:2]) > 0):
+            raise ParameterError("activity.center must lie on the z axis for shape = "
+                                 "'axisymmetric'")
         if volume_mode is VolumeMode.NONE:
             raise ParameterError("an axisymmetric cell encloses a volume: choose a volume.mode "
                                  "other than 'none'")
+
+    def check_activity(self, activity, points: np.ndarray) -> None:
+        """The activity is symmetric about the z axis: sampled on the meridian's nodes, each
+        turned about the axis, at several times if it changes (a band is checked from its
+        settings in :meth:`check_setup`)."""
+        gap, where, when = axial_asymmetry(activity, points)
+        if gap > 1e-9:
+            raise ParameterError(
+                f"activity.{'formula' if isinstance(activity, FormulaActivity) else 'kind'} "
+                "must be symmetric about the z axis for shape = 'axisymmetric': it changes by "
+                f"{gap:.3g} of its largest value under a rotation about z, e.g. at (x, y, z) = "
+                f"{tuple(float(v) for v in np.round(where, 4))}, t = {when:g}")
 
     def starts_spherical(self, geometry) -> bool:
         return geometry.profile is Profile.SPHERE

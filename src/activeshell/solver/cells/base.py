@@ -96,6 +96,10 @@ class CellKind(ABC):
         """Refuse (:class:`~activeshell.errors.ParameterError`) a ``[geometry]`` this kind of
         cell cannot build."""
 
+    def check_activity(self, activity, points: np.ndarray) -> None:  # noqa: B027
+        """Refuse an activity this kind cannot carry, checked on the initial ``points``
+        (:meth:`check_setup` checks what the settings alone tell); nothing by default."""
+
     @abstractmethod
     def check_setup(self, geometry, activity, volume_mode: VolumeMode) -> None:
         """Refuse (:class:`~activeshell.errors.ParameterError`) an activity or a volume
