@@ -5,6 +5,7 @@ from pathlib import Path
 
 from activeshell.activity import ACTIVITY_KINDS
 from activeshell.io.config import Config
+from activeshell.model.regulator import Regulator
 
 ACTIVITY = """## [activity]
 
@@ -20,6 +21,14 @@ axisymmetric cell the formula must be symmetric about the z axis, and on a mirro
 its planes; both are checked on the initial nodes at t = 0 and at later sample times, and a
 formula that breaks them is refused before the run starts.
 """
+
+REGULATOR = """## [regulator]
+
+Optional; without it nothing changes. A concentration c carried by the cortical flow, with
+d/dt (c dA) = (D Δ_s c + k_on - k_off c) dA on the moving surface, that raises the activity:
+ζ = ζ_pattern + δζ g(c), ζ_pattern from `[activity]` (docs/model.md §9). Its total ∫c dA is
+kept to round-off without reactions, through flow, remeshing, every time scheme and resume.
+The run writes a `c` field and `c_total`, `c_mean`, `c_min`, `c_max` columns."""
 
 HEADER = """# Configuration reference
 
@@ -68,6 +77,9 @@ def main() -> None:
             lines.append(ACTIVITY)
             for kind, cls in ACTIVITY_KINDS.items():
                 lines += _table(f"### kind = \"{kind}\"", cls)
+            continue
+        if section == "regulator":
+            lines += _table(REGULATOR, Regulator)
             continue
         lines += _table(f"## [{section}]", field.annotation)
     Path("docs/configuration.md").write_text("\n".join(lines))

@@ -100,5 +100,12 @@ class Formula:
             out = self._eval(self._tree, values)
         return out
 
+    def __eq__(self, other: object) -> bool:
+        return (isinstance(other, Formula) and other.text == self.text
+                and other.variables == self.variables)
+
+    def __hash__(self) -> int:
+        return hash((self.text, self.variables))
+
     def __repr__(self) -> str:
         return f"Formula({self.text!r})"

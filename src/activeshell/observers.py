@@ -10,6 +10,7 @@ from activeshell.activity import ActivityPattern
 from activeshell.enums import RunStatus
 from activeshell.io.config import OutputConfig
 from activeshell.io.run import RunDirectory
+from activeshell.model.regulator import Regulator
 from activeshell.solver.cells import CellKind
 from activeshell.solver.loop import Observer
 from activeshell.solver.record import StepRecord
@@ -84,11 +85,13 @@ class RunWriter(Observer):
     ``activity`` pattern evaluated on it); ``info`` goes into the manifest."""
 
     def __init__(self, run_dir: RunDirectory, output: OutputConfig, cell: CellKind,
-                 activity: ActivityPattern, info: dict) -> None:
+                 activity: ActivityPattern, info: dict, regulator: Regulator | None = None
+                 ) -> None:
         self.run = run_dir
         self.output = output
         self.cell = cell
         self.activity = activity
+        self.regulator = regulator
         self.info = info
         self.written: set[int] = set()
         self.start = time.perf_counter()
@@ -153,7 +156,12 @@ class RunWriter(Observer):
         state, snap, res = record.state, record.snapshot, record.result
         nodal = {"velocity": res.velocity, "thickness": state.thickness,
                  "mean_curvature": snap.mean_curvature, "divergence": snap.divergence}
-        frame = self.cell.frame(state.mesh, nodal, res.densities, self.activity.at(state.time))
+        pattern = self.activity.at(state.time)
+        if state.regulator is not None:  # the activity the step used: ζ_pattern + δζ g(c)
+            nodal["c"] = state.regulator
+            nodal["activity"] = self.regulator.activity(
+                pattern(self.cell.points(state.mesh)), state.regulator)
+        frame = self.cell.frame(state.mesh, nodal, res.densities, pattern)
         self.run.fields.write(state.step, state.time, frame.nodes, frame.triangles,
                               frame.node_fields, frame.cell_fields, frame.planes)
         self.written.add(record.state.step)

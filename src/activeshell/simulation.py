@@ -108,7 +108,7 @@ class Simulation:
         volume = make_volume_program(config.volume.mode, config.volume.formula)
         volume.check_over(0.0, self.control.t_end)
         self.stepper = Stepper(self.cell, self.solver, config.activity, volume, self.control,
-                               config.stop, plane)
+                               config.stop, plane, config.regulator)
         self.remesher = Remesher(config.remeshing, config.geometry.h, self.cell, plane)
 
     @property
@@ -135,7 +135,11 @@ class Simulation:
         check_mirror_symmetry(self.activity, points, self.cell.mirror_planes(mesh))
         check_bending_length(self.material.bending_rigidity, float(np.mean(zeta * thickness)),
                              float(shape.radii.max()))
-        return State(0, 0.0, mesh, thickness, self.control.dt)
+        regulator = (None if self.config.regulator is None
+                     else self.config.regulator.initial_values(points))
+        if regulator is not None:
+            self.config.regulator.check_mirrored(points, self.cell.mirror_planes(mesh))
+        return State(0, 0.0, mesh, thickness, self.control.dt, regulator=regulator)
 
     def run(self, out: str | Path | None = None, callbacks: tuple[Callback, ...] = (),
             state: State | None = None, run_dir: RunDirectory | None = None,
@@ -158,7 +162,7 @@ class Simulation:
         if run_dir is not None:
             info = {"solver": self.solver.linear_name, "formulation": str(self.terms.formulation)}
             observers.insert(1, RunWriter(run_dir, self.config.output, self.cell, self.activity,
-                                          info))
+                                          info, self.config.regulator))
         start = time.perf_counter()
         last, record = run_loop(self.stepper, state, (self.remesher,), tuple(observers))
         return RunSummary(run_dir.path if run_dir else None, last.step, last.time,

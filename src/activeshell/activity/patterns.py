@@ -113,7 +113,8 @@ class FormulaActivity(ActivityPattern):
     each solve (the step's end under the two-step scheme, whose solve stands there)."""
 
     kind: Literal["formula"] = "formula"
-    formula: str = Field(description="ζ(x, y, z, t), e.g. '1 + 19*(1 - exp(-t))*exp(-z**2/0.045)'")
+    formula: str = Field("1", description="ζ(x, y, z, t), e.g. "
+                         "'1 + 19*(1 - exp(-t))*exp(-z**2/0.045)'")
     center: Vector | None = Field(
         None, description="the origin of x, y, z (None: the initial cell's centroid in a run, "
         "the origin in Python)")

@@ -9,6 +9,7 @@ diffusion (``Material.thickness_diffusion``).
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 
 from activeshell.enums import ScalarSpace
 from activeshell.fem.assembly import MatrixPattern
@@ -30,3 +31,8 @@ class SurfaceDiffusion:
         rhs = self.pattern.assemble(m_loc) @ values
         system = self.pattern.assemble(m_loc + dt_diffusivity * k_loc)
         return solve_spd(system, rhs, "thickness diffusion solve", x0=values)
+
+    def matrices(self, geo: ElementGeometry) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+        """The P2 Laplace–Beltrami stiffness ``K`` and mass ``M`` on ``geo``'s surface."""
+        k_loc, m_loc = local_matrices(geo, ScalarSpace.P2)
+        return self.pattern.assemble(k_loc), self.pattern.assemble(m_loc)

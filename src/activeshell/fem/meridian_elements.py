@@ -114,10 +114,16 @@ def diffuse_on_meridian(geo: MeridianGeometry, values: np.ndarray, dt_diffusivit
     axisymmetric P2 field (the Laplace–Beltrami stiffness of a field of s alone is
     ``∫ T_{,s} φ_{,s} dA``); ``1ᵀK = 0`` keeps ``∫T dA`` exactly, and the natural condition
     is the symmetry condition on the axis and on the mirror."""
+    stiffness, mass = scalar_matrices_on_meridian(geo)
+    return spla.splu((mass + dt_diffusivity * stiffness).tocsc()).solve(mass @ values)
+
+
+def scalar_matrices_on_meridian(geo: MeridianGeometry) -> tuple[sp.csc_matrix, sp.csc_matrix]:
+    """The P2 Laplace–Beltrami stiffness ``∫ c_{,s} φ_{,s} dA`` of a field of s alone and the
+    mass ``∫ c φ dA``, with the area measure 2πr ds."""
     m_loc = np.einsum("eq,qa,qb->eab", geo.weights, geo.p2, geo.p2)
     k_loc = np.einsum("eq,eqa,eqb->eab", geo.weights, geo.dp2, geo.dp2)
-    mass = _assemble(geo, m_loc)
-    return spla.splu(_assemble(geo, m_loc + dt_diffusivity * k_loc)).solve(mass @ values)
+    return _assemble(geo, k_loc), _assemble(geo, m_loc)
 
 
 def project_to_nodes(geo: MeridianGeometry, values: np.ndarray) -> np.ndarray:

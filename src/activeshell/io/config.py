@@ -41,6 +41,7 @@ from activeshell.enums import (
 from activeshell.errors import ActiveShellError, ParameterError
 from activeshell.formula import Formula
 from activeshell.model.parameters import Material, Terms, check_thin_shell
+from activeshell.model.regulator import Regulator
 from activeshell.settings import Settings, problem
 from activeshell.solver.cells import cell_kind
 from activeshell.solver.remeshing import RemeshPolicy
@@ -198,6 +199,9 @@ class Config(_Section):
     numerics: NumericsConfig = Field(default_factory=NumericsConfig)
     remeshing: RemeshPolicy = Field(default_factory=RemeshPolicy)
     stop: StopRule = Field(default_factory=StopRule)
+    regulator: Regulator | None = Field(
+        None, description="a regulator concentration carried by the flow, raising ζ "
+        "(docs/model.md §9); without the section, none")
 
     @model_validator(mode="after")
     def _cross_checks(self):

@@ -177,6 +177,10 @@ class RunDirectory:
             arrays.update(history_displacement=state.history.displacement,
                           history_thickness=state.history.thickness,
                           history_dt=np.array(state.history.dt))
+            if state.history.regulator is not None:
+                arrays["history_regulator"] = state.history.regulator
+        if state.regulator is not None:
+            arrays["regulator"] = state.regulator
 
         def write(tmp: Path) -> None:
             with tmp.open("wb") as f:
@@ -202,6 +206,8 @@ def load_checkpoint(path: Path, cell: CellKind) -> State:
         history = None
         if "history_dt" in d:
             history = History(d["history_displacement"].copy(), d["history_thickness"].copy(),
-                              float(d["history_dt"]))
+                              float(d["history_dt"]),
+                              d["history_regulator"].copy() if "history_regulator" in d else None)
+        regulator = d["regulator"].copy() if "regulator" in d else None
         return State(int(d["step"]), float(d["time"]), mesh, d["thickness"].copy(),
-                     float(d["dt"]), RemeshDiagnostics(**remeshed), lagged, history)
+                     float(d["dt"]), RemeshDiagnostics(**remeshed), lagged, history, regulator)

@@ -15,6 +15,7 @@ from activeshell.enums import StopReason
 from activeshell.model.diagnostics import group_powers
 from activeshell.model.operator import ACTIVE_TERMS, ELASTIC_GROUP
 from activeshell.solver.cells import CellKind
+from activeshell.solver.regulator_update import RegulatorUpdate
 from activeshell.solver.state import State
 from activeshell.solver.step import StepResult
 
@@ -87,13 +88,19 @@ class StepRow:
     remesh_cortex_error: float = 0.0
     error_estimate: float = 0.0   # step-doubling estimate / tolerance (0: no error control)
     rejected_steps: float = 0.0   # attempts rejected before this step was accepted
+    #: the regulator's columns (REGULATOR_COLUMNS) in a ``[regulator]`` run, else none
+    regulator: dict[str, float] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, float]:
-        return asdict(self)
+        out = asdict(self)
+        out.update(out.pop("regulator"))
+        return out
 
 
-#: the time-series columns, in order
-COLUMNS = tuple(f.name for f in fields(StepRow))
+#: the time-series columns, in order (a ``[regulator]`` run adds REGULATOR_COLUMNS)
+COLUMNS = tuple(f.name for f in fields(StepRow) if f.name != "regulator")
+#: ``∫c dA`` over the whole cell, its mean over the area, and its nodal extremes
+REGULATOR_COLUMNS = ("c_total", "c_mean", "c_min", "c_max")
 
 
 @dataclass(eq=False)
@@ -116,7 +123,8 @@ class StepRecord:
         return self.snapshot.result
 
 
-def measure(snap: Snapshot, cell: CellKind, furrow_plane, wall_time: float) -> StepRow:
+def measure(snap: Snapshot, cell: CellKind, furrow_plane, wall_time: float,
+            regulator: RegulatorUpdate | None = None) -> StepRow:
     """The time-series row of ``snap``: integrals, shares, extremes and the ``cell``'s furrow
     measures about ``furrow_plane = (axis, center)``."""
     state, res, mesh = snap.state, snap.result, snap.state.mesh
@@ -130,8 +138,15 @@ def measure(snap: Snapshot, cell: CellKind, furrow_plane, wall_time: float) -> S
     radii = shape.radii
     rate = furrow_rate(cell, mesh, state.thickness, res.velocity, furrow_plane,
                        shape.furrow_radius)
+    columns = {}
+    if regulator is not None:
+        c = state.regulator
+        total = regulator.total(mesh, c) * mesh.multiplicity
+        columns = dict(zip(REGULATOR_COLUMNS, (total, total / snap.area, float(c.min()),
+                                               float(c.max())), strict=True))
     return StepRow(
-        time=state.time, step=state.step, dt=snap.dt, volume=snap.volume, area=snap.area,
+        regulator=columns, time=state.time, step=state.step, dt=snap.dt, volume=snap.volume,
+        area=snap.area,
         pressure=res.pressure, volume_rate=res.volume_rate,
         pressure_rate=res.pressure if res.pressure_rate is None else res.pressure_rate,
         thickness_mean=cortex / float(geo.weights.sum()),

@@ -73,18 +73,23 @@ class Remesher:
         columns = _carried_columns(state)
         out = self.cell.remesh(state.mesh, state.thickness, record.snapshot.max_curvature,
                                request, columns)
-        return _with_carried(replace(state, mesh=out.mesh, thickness=out.thickness,
-                                     remeshed=out.diagnostics()), out.carried, self.cell)
+        carried = _with_carried(replace(state, mesh=out.mesh, thickness=out.thickness,
+                                        remeshed=out.diagnostics()), out.carried, self.cell)
+        return _regulator_conserved(state, carried, self.cell)
 
 
 def _carried_columns(state: State) -> np.ndarray | None:
-    """The state's other nodal fields as columns: the lagged tension, then the history's
-    displacement and thickness (None: the state has neither)."""
+    """The state's other nodal fields as columns: the regulator, the lagged tension, then the
+    history's displacement, thickness and regulator (None: the state has none of them)."""
     parts = []
+    if state.regulator is not None:
+        parts.append(state.regulator[:, None])
     if state.lagged_tension is not None:
         parts.append(state.lagged_tension[:, None])
     if state.history is not None:
         parts += [state.history.displacement, state.history.thickness[:, None]]
+        if state.history.regulator is not None:
+            parts.append(state.history.regulator[:, None])
     return np.hstack(parts) if parts else None
 
 
@@ -93,11 +98,40 @@ def _with_carried(state: State, columns: np.ndarray | None, cell: CellKind) -> S
     displacement held on the mirror planes: an interpolant is only near-tangent to them)."""
     if columns is None:
         return state
-    lagged = None
+    regulator = lagged = None
+    if state.regulator is not None:
+        regulator, columns = columns[:, 0], columns[:, 1:]
     if state.lagged_tension is not None:
         lagged, columns = columns[:, 0], columns[:, 1:]
     history = state.history
     if history is not None:
+        previous = None
+        if history.regulator is not None:
+            previous, columns = columns[:, -1], columns[:, :-1]
         displacement = cell.held_on_mirrors(state.mesh, columns[:, :-1])
-        history = History(displacement, columns[:, -1], history.dt)
-    return replace(state, lagged_tension=lagged, history=history)
+        history = History(displacement, columns[:, -1], history.dt, previous)
+    return replace(state, lagged_tension=lagged, history=history, regulator=regulator)
+
+
+def _regulator_conserved(before: State, after: State, cell: CellKind) -> State:
+    """``after`` with its carried regulator (and the history's, on the previous surface)
+    scaled to the totals ``∫c dA`` they had on the old mesh: interpolation does not keep an
+    integral, the conservation law does (docs/model.md §9)."""
+    if before.regulator is None:
+        return after
+
+    def total(mesh, c):
+        return float(np.sum(cell.scalar_matrices(mesh)[1] @ c))
+
+    def scaled(c, old_total, mesh):
+        new_total = total(mesh, c)
+        return c * (old_total / new_total) if new_total > 0 else c
+
+    regulator = scaled(after.regulator, total(before.mesh, before.regulator), after.mesh)
+    history = after.history
+    if history is not None and history.regulator is not None:
+        old_previous = before.mesh.with_nodes(before.mesh.nodes + before.history.displacement)
+        new_previous = after.mesh.with_nodes(after.mesh.nodes + history.displacement)
+        history = replace(history, regulator=scaled(
+            history.regulator, total(old_previous, before.history.regulator), new_previous))
+    return replace(after, regulator=regulator, history=history)

@@ -28,6 +28,7 @@ class History:
     displacement: np.ndarray
     thickness: np.ndarray
     dt: float
+    regulator: np.ndarray | None = None  # c_{n-1} (a ``[regulator]`` run)
 
 
 @dataclass(frozen=True, eq=False)
@@ -35,7 +36,8 @@ class State:
     """Time, geometry, thickness, the next step size, the remeshing diagnostics of how this
     state was reached (reported in its time-series row), and the nodal passive tension of the
     solve that led here (``time.implicit_tension = "total"``; None otherwise and at the
-    start), and the previous step (``time.scheme = "bdf2"``; None at the start)."""
+    start), the previous step (``time.scheme = "bdf2"``; None at the start), and the
+    regulator's nodal concentration (a ``[regulator]`` section; None otherwise)."""
 
     step: int
     time: float
@@ -45,3 +47,4 @@ class State:
     remeshed: RemeshDiagnostics = field(default_factory=RemeshDiagnostics)
     lagged_tension: np.ndarray | None = None
     history: History | None = None
+    regulator: np.ndarray | None = None  # the nodal regulator c (None: no [regulator])

@@ -19,6 +19,7 @@ from activeshell.enums import TimeScheme
 from activeshell.errors import ParameterError
 from activeshell.solver.cells import CellKind
 from activeshell.solver.record import Snapshot
+from activeshell.solver.regulator_update import RegulatorUpdate
 from activeshell.solver.state import History, RemeshDiagnostics, State
 from activeshell.solver.thickness import ThicknessUpdate
 from activeshell.solver.time_control import TimeControl
@@ -29,6 +30,7 @@ class Steps(Protocol):
 
     cell: CellKind
     thickness: ThicknessUpdate
+    regulator: RegulatorUpdate | None
 
     def snapshot(self, state: State, dt: float, at: TwoStepSolve | None = None
                  ) -> Snapshot: ...
@@ -48,6 +50,7 @@ class TwoStepSolve:
     thickness: np.ndarray
     base_nodes: np.ndarray
     weight: float
+    regulator: np.ndarray | None = None  # the extrapolated c (a ``[regulator]`` run)
 
 
 @dataclass(frozen=True, eq=False)
@@ -174,7 +177,17 @@ class DoublingStep(StepController):
         cell = steps.cell
         if cell.encloses_volume(half.mesh) and steps.volume_constrained:
             nodes = cell.dilated_to(half.mesh.with_nodes(nodes), cell.volume(half.mesh))
-        return replace(half, mesh=half.mesh.with_nodes(nodes), thickness=thickness)
+        mesh = half.mesh.with_nodes(nodes)
+        regulator = None
+        if steps.regulator is not None:  # 2 c_half - c_full, with the extrapolated total
+            update = steps.regulator
+            regulator = 2.0 * half.regulator - full.regulator
+            target = (2.0 * update.total(half.mesh, half.regulator)
+                      - update.total(full.mesh, full.regulator))
+            total = update.total(mesh, regulator)
+            if total > 0:
+                regulator = regulator * (target / total)
+        return replace(half, mesh=mesh, thickness=thickness, regulator=regulator)
 
     def doubling_error(self, full: State, half: State) -> float:
         """``max(|x_full - x_half| / L, |T_full - T_half| / T_half) / tolerance``, L the
@@ -215,8 +228,11 @@ class TwoStep(StepController):
         star_T = T + omega * (T - h.thickness)
         if np.any(star_T <= 0):
             raise _positivity_error(state, dt)
+        star_c = (None if state.regulator is None
+                  else state.regulator + omega * (state.regulator - h.regulator))
         at = TwoStepSolve(state.mesh.with_nodes(x - omega * h.displacement), star_T,
-                          x - b * h.displacement, beta)  # a x_n - b x_{n-1}, as a - b = 1
+                          x - b * h.displacement, beta,   # a x_n - b x_{n-1}, as a - b = 1
+                          star_c)
         return steps.snapshot(state, dt, at)
 
     def advance(self, steps: Steps, snap: Snapshot) -> Advance:
@@ -225,19 +241,26 @@ class TwoStep(StepController):
         h = state.history
         if h is None:  # the start: one extrapolated step
             advance = self.start.advance(steps, snap)
-            history = History(state.mesh.nodes - advance.state.mesh.nodes, state.thickness, dt)
+            history = History(state.mesh.nodes - advance.state.mesh.nodes, state.thickness, dt,
+                              state.regulator)
             return replace(advance, state=replace(advance.state, history=history))
         a, b, beta = _bdf2_weights(dt / h.dt)
         x, T = state.mesh.nodes, state.thickness
         nodes = x - b * h.displacement + beta * dt * snap.result.velocity
+        moved = state.mesh.with_nodes(nodes)
         thickness = steps.thickness.two_step(snap, h.thickness, a, b, beta)
         if thickness is None:
             raise _positivity_error(state, dt)
+        regulator = None
+        if steps.regulator is not None:
+            regulator = steps.regulator.two_step(
+                state.mesh, state.regulator, state.mesh.with_nodes(x + h.displacement),
+                h.regulator, moved, dt, a, b, beta)
         following = replace(
-            state, step=state.step + 1, time=state.time + dt, mesh=state.mesh.with_nodes(nodes),
+            state, step=state.step + 1, time=state.time + dt, mesh=moved,
             thickness=thickness, dt=self.next_dt(steps, snap, dt),
             remeshed=RemeshDiagnostics(), lagged_tension=snap.passive_tension,
-            history=History(x - nodes, T, dt))
+            history=History(x - nodes, T, dt, state.regulator), regulator=regulator)
         return Advance(snap, following, update_time=time.perf_counter() - t0)
 
 

@@ -31,10 +31,12 @@ from activeshell.activity import ActivityPattern
 from activeshell.enums import RunStatus, StopReason, VolumeMode
 from activeshell.errors import ParameterError
 from activeshell.geometry.furrow import DEFAULT_FURROW_PLANE
+from activeshell.model.regulator import Regulator
 from activeshell.settings import Settings
 from activeshell.solver.axisymmetric import AxisymmetricSolver
 from activeshell.solver.cells import CellKind
 from activeshell.solver.record import Snapshot, StepRecord, StepRow, measure
+from activeshell.solver.regulator_update import RegulatorUpdate
 from activeshell.solver.state import RemeshDiagnostics, State
 from activeshell.solver.step import ShellSolver
 from activeshell.solver.step_control import TwoStepSolve, step_controller
@@ -88,7 +90,8 @@ class Stepper:
 
     def __init__(self, cell: CellKind, solver: ShellSolver | AxisymmetricSolver,
                  activity: ActivityPattern, volume: VolumeProgram, control: TimeControl,
-                 stop: StopRule | None = None, furrow_plane=DEFAULT_FURROW_PLANE) -> None:
+                 stop: StopRule | None = None, furrow_plane=DEFAULT_FURROW_PLANE,
+                 regulator: Regulator | None = None) -> None:
         control.check_turnover(solver.material)
         if control.two_step and solver.material.thickness_diffusion > 0:
             raise ParameterError("time.scheme = 'bdf2' does not take a thickness diffusion "
@@ -101,6 +104,7 @@ class Stepper:
         self.stop = stop or StopRule()
         self.furrow_plane = furrow_plane
         self.thickness = ThicknessUpdate(control.thickness_scheme, solver.material, cell)
+        self.regulator = None if regulator is None else RegulatorUpdate(regulator, cell)
         self.controller = step_controller(control)
 
     @property
@@ -127,7 +131,7 @@ class Stepper:
                 snap = self.controller.solve(self, state, safe)
                 solves.append(snap)
         t1 = time.perf_counter()
-        row = measure(snap, self.cell, self.furrow_plane, t1 - t0)
+        row = measure(snap, self.cell, self.furrow_plane, t1 - t0, self.regulator)
         recording = time.perf_counter() - t1
         reason = StopReason.T_END if final else self.stop.reason(
             row, self.solver.terms.dissipative_limit)
@@ -139,7 +143,8 @@ class Stepper:
         solves += advance.solves
         if advance.solves:  # step doubling: the accepted solve may be a retry
             t1 = time.perf_counter()
-            row = measure(advance.snapshot, self.cell, self.furrow_plane, t1 - t0)
+            row = measure(advance.snapshot, self.cell, self.furrow_plane, t1 - t0,
+                              self.regulator)
             recording += time.perf_counter() - t1
         row = replace(row, error_estimate=advance.error,
                       rejected_steps=float(advance.rejected))
@@ -159,6 +164,9 @@ class Stepper:
         lagging = self.control.lags_passive_tension
         # the activity of the solve's time: the step's end where a two-step scheme solves there
         activity = self.activity.at(state.time + (dt if at is not None else 0.0))
+        if self.regulator is not None:  # ζ = ζ_pattern + δζ g(c), c where the solve stands
+            c = state.regulator if at is None else at.regulator
+            activity = self.regulator.regulator.activity(activity(cell.points(mesh)), c)
         if dt > 0:
             moved = dt if at is None else at.weight * dt
             target = self.volume.target(state.time, state.time + dt, volume, area)
@@ -181,10 +189,13 @@ class Stepper:
         """Apply the thickness and geometry updates of the snapshot's step."""
         state, dt = snap.state, snap.dt
         nodes = state.mesh.nodes + dt * snap.result.velocity
+        moved = state.mesh.with_nodes(nodes)
+        regulator = (None if self.regulator is None else
+                     self.regulator.first_order(state.mesh, state.regulator, moved, dt))
         return replace(state, step=state.step + 1, time=state.time + dt,
-                       mesh=state.mesh.with_nodes(nodes), thickness=self.thickness(snap, nodes),
+                       mesh=moved, thickness=self.thickness(snap, nodes),
                        dt=self.controller.next_dt(self, snap, dt), remeshed=RemeshDiagnostics(),
-                       lagged_tension=snap.passive_tension, history=None)
+                       lagged_tension=snap.passive_tension, history=None, regulator=regulator)
 
 
 def _timings(solves: list[Snapshot], update: float, record: float) -> dict[str, float]:

@@ -9,7 +9,12 @@ from activeshell.activity import GaussianBand
 from activeshell.activity.patterns import FormulaActivity, axial_asymmetry
 from activeshell.enums import Profile, VolumeMode
 from activeshell.errors import ParameterError
-from activeshell.fem.meridian_elements import diffuse_on_meridian, project_to_nodes
+from activeshell.fem.meridian_elements import (
+    diffuse_on_meridian,
+    meridian_geometry,
+    project_to_nodes,
+    scalar_matrices_on_meridian,
+)
 from activeshell.geometry import meridian as axi
 from activeshell.geometry.meridian import (
     Meridian,
@@ -133,6 +138,9 @@ class AxisymmetricCell(CellKind):
     def diffuse(self, mesh: Meridian, geo, thickness: np.ndarray, amount: float) -> np.ndarray:
         return diffuse_on_meridian(geo, thickness, amount)
 
+    def scalar_matrices(self, mesh: Meridian):
+        return scalar_matrices_on_meridian(meridian_geometry(mesh.nodes))
+
     # -- measures of a row, remeshing ---------------------------------------------------------
     def centroid(self, mesh: Meridian) -> tuple[float, float, float]:
         return axi.axis_centroid(mesh)
@@ -188,6 +196,7 @@ class AxisymmetricCell(CellKind):
                 "thickness": fields["thickness"][index], "activity": activity(nodes),
                 "mean_curvature": fields["mean_curvature"][index],
                 "divergence": fields["divergence"][index]}
+        node.update({k: v[index] for k, v in fields.items() if k not in node or k == "activity"})
         sectors = triangles.shape[0] // (2 * mesh.n_elements)
         cells = {k: np.tile(np.repeat(v, sectors), 2) for k, v in densities.items()}
         planes = (SymmetryPlane(2, 0.0),) if mesh.mirrored else ()

@@ -142,6 +142,11 @@ class CellKind(ABC):
     def diffuse(self, mesh, geo, thickness: np.ndarray, amount: float) -> np.ndarray:
         """One backward-Euler step ``(M + amount K) T = M T*`` of thickness diffusion."""
 
+    @abstractmethod
+    def scalar_matrices(self, mesh) -> tuple[Any, Any]:
+        """The P2 Laplace–Beltrami stiffness ``K`` and mass ``M`` (sparse) of a nodal field on
+        ``mesh`` as it stands (the simulated part of the cell)."""
+
     # -- measures of a row, remeshing ---------------------------------------------------------
     @abstractmethod
     def centroid(self, mesh) -> tuple[float, float, float]:
@@ -186,7 +191,8 @@ class CellKind(ABC):
               activity) -> FieldFrame:
         """The output frame of nodal ``fields`` (velocity as the solver returns it, thickness,
         mean curvature, divergence) and per-element ``densities``; the director and the
-        ``activity`` pattern are evaluated here."""
+        ``activity`` pattern are evaluated here. Other nodal fields (the regulator ``c``) are
+        written as they come, and a nodal ``activity`` among them replaces the pattern's."""
 
     @abstractmethod
     def checkpoint_arrays(self, mesh) -> dict[str, np.ndarray]:

@@ -8,6 +8,7 @@ import numpy as np
 from activeshell.enums import Shape, ThinCheck, VolumeMode
 from activeshell.errors import ParameterError
 from activeshell.fem.diffusion import SurfaceDiffusion
+from activeshell.fem.element_geometry import element_geometry
 from activeshell.fem.projection import P2Projector
 from activeshell.fem.topology_cache import TopologyCache
 from activeshell.geometry import eighth_sphere, ellipsoid, load_mesh, quarter_sphere, sphere
@@ -104,6 +105,10 @@ class TriangulatedCell(CellKind):
                 ) -> np.ndarray:
         return self._cache.get(SurfaceDiffusion, mesh, SurfaceDiffusion)(geo, thickness, amount)
 
+    def scalar_matrices(self, mesh: SurfaceMesh):
+        geo = element_geometry(mesh, 4)
+        return self._cache.get(SurfaceDiffusion, mesh, SurfaceDiffusion).matrices(geo)
+
     # -- measures of a row, remeshing ---------------------------------------------------------
     def centroid(self, mesh: SurfaceMesh) -> tuple[float, float, float]:
         return tuple(float(c) for c in surface_centroid(mesh))
@@ -154,6 +159,7 @@ class TriangulatedCell(CellKind):
         node = {"velocity": fields["velocity"], "director": nodal_normals(mesh),
                 "thickness": fields["thickness"], "activity": activity(mesh.nodes),
                 "mean_curvature": fields["mean_curvature"], "divergence": fields["divergence"]}
+        node.update({k: v for k, v in fields.items() if k not in node or k == "activity"})
         return FieldFrame(mesh.nodes, mesh.triangles, node, dict(densities),
                           mesh.symmetry_planes)
 

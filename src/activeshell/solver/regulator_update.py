@@ -1,0 +1,75 @@
+"""The regulator's update over one step (:mod:`activeshell.model.regulator`, docs/model.md §9).
+
+The nodes move with the material, so the P2 basis functions are carried by the flow and, for
+``y = M c`` (``M`` the consistent mass on the moving surface), the conservation law reads
+``dy/dt = -D K c + (k_on M 1 - k_off M c)``: the transport is exact in the motion of ``M``.
+Summed over the nodes, ``1ᵀ y = ∫ c dA`` and ``1ᵀ K = 0``, so without reactions the total is
+kept to the round-off of one sparse direct solve, at any step size and through either scheme:
+
+* first order: the reactions integrated exactly over the step, the diffusion implicitly,
+  ``(M_{n+1} + Δt D K_{n+1}) c_{n+1} = e^{-k_off Δt} M_n c_n + k_on Δt φ1(-k_off Δt) M_{n+1} 1``
+  (with D = 0 on a still surface: ``c → k_on/k_off`` at the rate ``k_off``, exactly);
+* the two-step BDF2 of ``time.scheme = "bdf2"``,
+  ``(M_{n+1}(1 + βΔt k_off) + βΔt D K_{n+1}) c_{n+1} = a M_n c_n - b M_{n-1} c_{n-1} +
+  βΔt k_on M_{n+1} 1``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse.linalg as spla
+
+from activeshell.model.regulator import Regulator
+
+
+class RegulatorUpdate:
+    """``c_{n+1}`` of a step, on a kind of cell (which gives the mass and stiffness)."""
+
+    def __init__(self, regulator: Regulator, cell) -> None:
+        self.regulator = regulator
+        self.cell = cell
+        self._recent: list[tuple[np.ndarray, tuple]] = []  # (nodes, (K, M)), newest last
+
+    def matrices(self, mesh) -> tuple:
+        """``(K, M)`` on ``mesh``; the last few surfaces are kept (a step's end surface is the
+        next step's start, and its row measures it too)."""
+        for nodes, found in self._recent:
+            if nodes is mesh.nodes:
+                return found
+        found = self.cell.scalar_matrices(mesh)
+        self._recent = [*self._recent[-2:], (mesh.nodes, found)]
+        return found
+
+    def total(self, mesh, c: np.ndarray) -> float:
+        """``∫ c dA`` over the simulated part of the cell."""
+        return float(np.sum(self.matrices(mesh)[1] @ c))
+
+    def first_order(self, mesh, c: np.ndarray, moved, dt: float) -> np.ndarray:
+        """``c_{n+1}`` on the surface ``moved`` (the same nodes as ``mesh``, moved)."""
+        r = self.regulator
+        _, mass = self.matrices(mesh)
+        stiffness_1, mass_1 = self.matrices(moved)
+        z = -r.k_off * dt
+        rhs = np.exp(z) * (mass @ c) + r.k_on * dt * _phi1(z) * mass_1.sum(axis=1).A1
+        return _solve(mass_1 + (dt * r.diffusion) * stiffness_1, rhs)
+
+    def two_step(self, mesh, c: np.ndarray, previous_mesh, previous: np.ndarray, moved,
+                 dt: float, a: float, b: float, beta: float) -> np.ndarray:
+        """``c_{n+1}`` of the variable-step BDF2 (``a``, ``b``, ``β`` its weights)."""
+        r = self.regulator
+        _, mass = self.matrices(mesh)
+        _, mass_prev = self.matrices(previous_mesh)
+        stiffness_1, mass_1 = self.matrices(moved)
+        h = beta * dt
+        rhs = a * (mass @ c) - b * (mass_prev @ previous) + h * r.k_on * mass_1.sum(axis=1).A1
+        return _solve(mass_1 * (1.0 + h * r.k_off) + (h * r.diffusion) * stiffness_1, rhs)
+
+
+def _solve(matrix, rhs: np.ndarray) -> np.ndarray:
+    """A sparse direct solve (so that the total is kept to round-off, not to a tolerance)."""
+    return spla.splu(matrix.tocsc()).solve(rhs)
+
+
+def _phi1(z: float) -> float:
+    """``(e^z - 1)/z``, 1 at z = 0."""
+    return float(np.expm1(z) / z) if abs(z) > 1e-12 else 1.0 + 0.5 * z
