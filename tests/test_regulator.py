@@ -183,3 +183,72 @@ def test_an_initial_regulator_the_cell_cannot_take_is_refused(config, initial, m
 def test_without_a_section_nothing_changes():
     rows = _rows(AXI, CELLS["axisymmetric"][1][:1] + ["time.t_end=0.2"])
     assert "c_total" not in rows[0]
+
+
+# -- the linear stability of the uniform state on a flat sheet (docs/model.md §9.1) ----------
+MU, KD, VP = 1.0, 4.0, 0.08      # the default material; T0 = v_p / k_d = 0.02
+T0 = VP / KD
+WEIGHT = {"rayleighian": 2.0, "virtual_power": 1.0}
+
+
+def _stability_matrix(dzeta: float, formulation: str, basal=1.0, c0=1.0, D=0.01, k_off=1.0,
+                      q=np.pi) -> np.ndarray:
+    """d/dt (δc, δT) = A (δc, δT) for the mode cos(qx) about (c0, T0), §9.1."""
+    w = WEIGHT[formulation]
+    g = 2 * MU * KD + (basal + dzeta * c0) / 2
+    return np.array([[c0 * dzeta / (8 * w * MU) - D * q * q - k_off, c0 * g / (4 * w * MU * T0)],
+                     [T0 * dzeta / (8 * w * MU), g / (4 * w * MU) - KD]])
+
+
+def _measured_rate(dzeta: float, formulation: str) -> tuple[float, float]:
+    """The growth rate of the mode on a flat patch 1 × 0.5 (BDF2, Δt = 0.02, to t = 1), seeded
+    along the theory's unstable eigenvector; and the theory's rate."""
+    from activeshell.fem.element_geometry import element_geometry
+    from activeshell.io.config import parse_config
+
+    values, vectors = np.linalg.eig(_stability_matrix(dzeta, formulation))
+    k = int(np.argmax(values.real))
+    dc, dT = 1e-3, 1e-3 * vectors[1, k].real / vectors[0, k].real
+    cfg = parse_config({
+        "model": {"formulation": formulation},
+        "geometry": {"shape": "flat_patch", "size": [1.0, 0.5], "h": 0.1},
+        "material": {"initial_thickness": f"{T0}*(1 + {dT / T0}*cos(pi*x))"},
+        "activity": {"kind": "uniform", "basal": 1.0}, "volume": {"mode": "none"},
+        "regulator": {"initial": f"1 + {dc}*cos(pi*x)", "diffusion": 0.01, "k_on": 1.0,
+                      "k_off": 1.0, "overactivity": dzeta},
+        "time": {"dt": 0.02, "t_end": 1.0, "scheme": "bdf2",
+                 "geometry_update": "linearly_implicit"},
+        "output": {"progress": False}})
+    times, amplitudes = [], []
+
+    def amplitude(record, row):
+        mesh = record.state.mesh
+        geo = element_geometry(mesh)
+        cq = np.einsum("qa,ea->eq", geo.p2, record.state.regulator[mesh.triangles])
+        mode = np.cos(np.pi * geo.points[..., 0])
+        amplitudes.append((cq * mode * geo.weights).sum() / (mode * mode * geo.weights).sum())
+        times.append(record.state.time)
+
+    Simulation(cfg).run(None, callbacks=(amplitude,), progress=False)
+    return np.polyfit(times, np.log(np.abs(amplitudes)), 1)[0], float(values.real[k])
+
+
+@pytest.mark.parametrize("formulation", sorted(WEIGHT))
+def test_the_uniform_state_loses_stability_at_the_derived_threshold(formulation):
+    # The threshold det A = 0 is δζ = 10.128 (rayleighian) and 3.232 (virtual power) for
+    # c0 = 1, k_off = 1, D = 0.01, q = π, ζ0 = 1: the thickness the flow gathers lowers it from
+    # the 17.58 and 8.79 of a held thickness (A_cc = 0). One unit either side the measured rates
+    # are -0.11462 / 0.11541 (theory -0.11460 / 0.11543) and -0.30151 / 0.28900 (-0.30146 /
+    # 0.28908): within 3e-4. Asserted: the signs, and 2 % (the issue's bound). (The first-order
+    # step misses σ by 7 % at Δt = 0.01 and 3.4 % at 0.005: the thickness coupling A_cT ≈ 60
+    # amplifies its error; BDF2 is the scheme for this)
+    from scipy.optimize import brentq
+
+    threshold = brentq(lambda x: np.linalg.det(_stability_matrix(x, formulation)), 0.1, 30.0)
+    assert threshold == pytest.approx({"rayleighian": 10.128, "virtual_power": 3.232}[
+        formulation], abs=1e-3)
+    below, theory_below = _measured_rate(threshold - 1.0, formulation)
+    above, theory_above = _measured_rate(threshold + 1.0, formulation)
+    assert below < 0 < above
+    assert below == pytest.approx(theory_below, rel=0.02)
+    assert above == pytest.approx(theory_above, rel=0.02)
