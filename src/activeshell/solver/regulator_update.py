@@ -29,6 +29,7 @@ class RegulatorUpdate:
         self.regulator = regulator
         self.cell = cell
         self._recent: list[tuple[np.ndarray, tuple]] = []  # (nodes, (K, M)), newest last
+        self._weighted: tuple[np.ndarray, np.ndarray] | None = None  # (c_n, M_n c_n)
 
     def matrices(self, mesh) -> tuple:
         """``(K, M)`` on ``mesh``; the last few surfaces are kept (a step's end surface is the
@@ -47,22 +48,31 @@ class RegulatorUpdate:
     def first_order(self, mesh, c: np.ndarray, moved, dt: float) -> np.ndarray:
         """``c_{n+1}`` on the surface ``moved`` (the same nodes as ``mesh``, moved)."""
         r = self.regulator
-        _, mass = self.matrices(mesh)
         stiffness_1, mass_1 = self.matrices(moved)
         z = -r.k_off * dt
-        rhs = np.exp(z) * (mass @ c) + r.k_on * dt * _phi1(z) * mass_1.sum(axis=1).A1
+        rhs = np.exp(z) * self._mass_times(mesh, c) + r.k_on * dt * _phi1(z) * mass_1.sum(
+            axis=1).A1
         return _solve(mass_1 + (dt * r.diffusion) * stiffness_1, rhs)
 
     def two_step(self, mesh, c: np.ndarray, previous_mesh, previous: np.ndarray, moved,
                  dt: float, a: float, b: float, beta: float) -> np.ndarray:
         """``c_{n+1}`` of the variable-step BDF2 (``a``, ``b``, ``β`` its weights)."""
         r = self.regulator
-        _, mass = self.matrices(mesh)
-        _, mass_prev = self.matrices(previous_mesh)
         stiffness_1, mass_1 = self.matrices(moved)
         h = beta * dt
-        rhs = a * (mass @ c) - b * (mass_prev @ previous) + h * r.k_on * mass_1.sum(axis=1).A1
+        before = self._mass_times(previous_mesh, previous)  # first: the kept product
+        rhs = a * self._mass_times(mesh, c) - b * before + h * r.k_on * mass_1.sum(axis=1).A1
         return _solve(mass_1 * (1.0 + h * r.k_off) + (h * r.diffusion) * stiffness_1, rhs)
+
+
+    def _mass_times(self, mesh, c: np.ndarray) -> np.ndarray:
+        """``M c`` on ``mesh``. The last product is kept with its ``c``: the two-step scheme
+        needs ``M_{n-1} c_{n-1}`` again one step later, for the same array ``c_{n-1}``."""
+        if self._weighted is not None and self._weighted[0] is c:
+            return self._weighted[1]
+        product = self.matrices(mesh)[1] @ c
+        self._weighted = (c, product)
+        return product
 
 
 def _solve(matrix, rhs: np.ndarray) -> np.ndarray:
