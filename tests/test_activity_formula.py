@@ -73,7 +73,7 @@ def test_runs_record_the_activity_of_each_frames_time(tmp_path):
 
 @pytest.mark.parametrize(("shape", "formula", "message"), [
     ("axisymmetric", "1 + x", "symmetric about the z axis"),
-    ("axisymmetric", "1 + 20*exp(-((z - 0.3*t*y)/0.15)**2)", "t = "),
+    ("axisymmetric", "1 + 20*exp(-((z - 0.3*t*y)/0.15)**2)", "t = 0.2"),
     ("eighth_sphere", "1 + t*x", "not symmetric about the mirror plane x = 0"),
     ("eighth_sphere", "1 + y", "not symmetric about the mirror plane y = 0"),
 ])
@@ -118,3 +118,34 @@ def test_a_switched_on_band_closes_alike_on_the_meridian_and_the_eighth_sphere(t
     r_axi = np.interp(eighth[:, 0], axi[:, 0], axi[:, 1])
     assert eighth[-1, 1] < 0.82
     assert np.abs(eighth[:, 1] - r_axi).max() < 1e-3 * r_axi.min()
+
+
+def test_only_the_times_of_the_run_are_sampled(tmp_path):
+    # the checks sample t in [0, t_end]: a formula that holds until the end is accepted
+    config = _config(tmp_path, "eighth_sphere", "1 + 0.5*sqrt(0.3 - t)")   # t_end = 0.2
+    Simulation(config).initial_state()
+
+
+@pytest.mark.parametrize(("scheme", "lead"), [("euler", 0), ("bdf2", 1)])
+def test_each_scheme_takes_the_activity_at_the_time_its_solve_stands(tmp_path, scheme, lead):
+    # a still sphere at its steady thickness under ζ(t) = 1 + 10 t: its pressure follows ζ of
+    # the solve's time alone. Euler solves at t_n; BDF2 (after its first, extrapolated step) at
+    # t_{n+1}, so its row n has the pressure the uniform state has at t_{n+1}
+    steady = 0.08 / (4.0 - 0.08)
+
+    def pressures(scheme):
+        config = _config(tmp_path, "axisymmetric", "1 + 10*t", (
+            f"material.initial_thickness={steady!r}", f'time.scheme="{scheme}"',
+            "time.adaptive=false", "time.dt=0.05", "time.t_end=0.4", "geometry.h=0.05"))
+        rows = []
+        Simulation(config).run(None, (lambda record, row: rows.append(row),), progress=False)
+        return {round(r["time"], 9): r["pressure"] for r in rows}
+
+    at_start = pressures("extrapolated")  # its rows are its solves at t_n
+    got = pressures(scheme)
+    times = sorted(got)[1:-1]  # after the first step, before the final instantaneous solve
+    for t in times:
+        # the meridian's sphere is still to discretisation error: the pressures agree to
+        # 1e-6 (measured) at the right time, and differ by 10-27 % one step off
+        assert got[t] == pytest.approx(at_start[round(t + lead * 0.05, 9)], rel=1e-4)
+    assert at_start[times[1]] > 1.05 * at_start[times[0]]  # the pressure does follow ζ(t)

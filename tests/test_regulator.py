@@ -171,6 +171,7 @@ def test_bad_regulator_settings_are_refused_at_load_time(sets, message):
 
 @pytest.mark.parametrize(("config", "initial", "message"), [
     (AXI, "z - 0.5", "regulator.initial gives c = -"),
+    (AXI, "1 + 0.5*y + x", "regulator.initial must be symmetric about the z axis"),
     (EIGHTH, "1 + x", "not symmetric about the mirror plane x = 0"),
 ])
 def test_an_initial_regulator_the_cell_cannot_take_is_refused(config, initial, message):
@@ -183,6 +184,17 @@ def test_an_initial_regulator_the_cell_cannot_take_is_refused(config, initial, m
 def test_without_a_section_nothing_changes():
     rows = _rows(AXI, CELLS["axisymmetric"][1][:1] + ["time.t_end=0.2"])
     assert "c_total" not in rows[0]
+
+
+def test_a_regulator_that_does_not_couple_leaves_the_mechanics_alone():
+    # δζ = 0: the same flow, thickness and furrow as without the section, to the last bit
+    sets = [*CELLS["axisymmetric"][1][:1], "time.t_end=0.4"]
+    without = _rows(AXI, sets)
+    carried = _rows(AXI, [*sets, "regulator.diffusion=0.01", "regulator.k_on=1.0",
+                          "regulator.k_off=1.0"])
+    for a, b in zip(without, carried, strict=True):
+        for key in ("furrow_radius", "thickness_max", "pressure", "D_stretch"):
+            assert b[key] == a[key]
 
 
 # -- the linear stability of the uniform state on a flat sheet (docs/model.md §9.1) ----------

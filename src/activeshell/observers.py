@@ -157,7 +157,7 @@ class RunWriter(Observer):
         nodal = {"velocity": res.velocity, "thickness": state.thickness,
                  "mean_curvature": snap.mean_curvature, "divergence": snap.divergence}
         pattern = self.activity.at(state.time)
-        if state.regulator is not None:  # the activity the step used: ζ_pattern + δζ g(c)
+        if state.regulator is not None:  # the activity at the frame's state: ζ_pattern + δζ g(c)
             nodal["c"] = state.regulator
             nodal["activity"] = self.regulator.activity(
                 pattern(self.cell.points(state.mesh)), state.regulator)

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from activeshell.activity import ActivityPattern, GaussianBand
-from activeshell.activity.patterns import sample_times
+from activeshell.activity.patterns import FormulaActivity, sample_times
 from activeshell.enums import RunStatus, StopReason
 from activeshell.errors import ParameterError, RunDirectoryError
 from activeshell.formula import Formula
@@ -131,13 +131,18 @@ class Simulation:
                                  f"initial furrow radius {r0:.4g}: the run would end at once")
         points = self.cell.points(mesh)
         zeta = np.broadcast_to(self.activity(points), thickness.shape)
-        self.cell.check_activity(self.activity, points)
-        check_mirror_symmetry(self.activity, points, self.cell.mirror_planes(mesh))
+        t_end = self.control.t_end
+        self.cell.check_activity(self.activity, points, t_end)
+        check_mirror_symmetry(self.activity, points, self.cell.mirror_planes(mesh), t_end)
         check_bending_length(self.material.bending_rigidity, float(np.mean(zeta * thickness)),
                              float(shape.radii.max()))
         regulator = (None if self.config.regulator is None
                      else self.config.regulator.initial_values(points))
         if regulator is not None:
+            initial = self.config.regulator.initial
+            if isinstance(initial, str):  # a formula: the cell's symmetries, as the activity's
+                self.cell.check_activity(FormulaActivity(formula=initial, center=(0.0, 0.0, 0.0)),
+                                         points, key="regulator.initial")
             self.config.regulator.check_mirrored(points, self.cell.mirror_planes(mesh))
         return State(0, 0.0, mesh, thickness, self.control.dt, regulator=regulator)
 
@@ -170,14 +175,15 @@ class Simulation:
 
 
 def check_mirror_symmetry(activity: ActivityPattern, points: np.ndarray,
-                          planes: tuple[tuple[int, float], ...]) -> None:
+                          planes: tuple[tuple[int, float], ...], t_end: float | None = None
+                          ) -> None:
     """The activity is its own mirror image about every plane that closes the cell (at
     several times if it changes), else :class:`ParameterError`: on a mirrored cell each image
     carries the pattern of the simulated part, so a band that does not fit the planes (an axis
     or centre off them) would silently become another pattern (two bands, patches at the
     poles)."""
     names = "xyz"
-    for t in sample_times(activity):
+    for t in sample_times(activity, t_end):
         pattern = activity.at(t)
         values = pattern(points)
         scale = max(float(np.abs(values).max()), 1e-300)

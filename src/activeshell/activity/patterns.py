@@ -157,7 +157,7 @@ class FormulaActivity(ActivityPattern):
             bad = int(np.flatnonzero(~np.isfinite(zeta))[0])
             raise ParameterError(
                 f"activity.formula {self.formula!r} is not finite at (x, y, z) = "
-                f"{tuple(np.round(rel[bad], 6))}, t = {self._time:g}")
+                f"{tuple(float(v) for v in np.round(rel[bad], 6))}, t = {self._time:g}")
         return zeta
 
 
@@ -168,17 +168,23 @@ FORMULA_VARIABLES = ("x", "y", "z", "t")
 SYMMETRY_CHECK_TIMES = (0.0, 0.37, 1.0, 2.9, 10.0, 31.0)
 
 
-def sample_times(activity: ActivityPattern) -> tuple[float, ...]:
-    """The times to check a property of ``activity`` at: 0 alone if it does not change."""
-    return SYMMETRY_CHECK_TIMES if activity.time_dependent else (0.0,)
+def sample_times(activity: ActivityPattern, t_end: float | None = None
+                 ) -> tuple[float, ...]:
+    """The times to check a property of ``activity`` at, within ``[0, t_end]`` (t_end among
+    them): 0 alone if it does not change."""
+    if not activity.time_dependent:
+        return (0.0,)
+    if t_end is None:
+        return SYMMETRY_CHECK_TIMES
+    return (*(t for t in SYMMETRY_CHECK_TIMES if t < t_end), float(t_end))
 
 
-def axial_asymmetry(activity: ActivityPattern, points: np.ndarray
+def axial_asymmetry(activity: ActivityPattern, points: np.ndarray, t_end: float | None = None
                     ) -> tuple[float, np.ndarray, float]:
     """The largest change of ``activity`` when ``points`` are turned about the z axis,
-    relative to its largest value, with where and when it is."""
+    relative to its largest value, with where and when it is (times up to ``t_end``)."""
     worst, where, when = 0.0, points[0], 0.0
-    for t in sample_times(activity):
+    for t in sample_times(activity, t_end):
         pattern = activity.at(t)
         base = pattern(points)
         scale = max(float(np.abs(base).max()), 1e-300)

@@ -28,8 +28,9 @@ class Regulator(Settings):
     """The regulator's transport, reactions and coupling (the ``[regulator]`` section)."""
 
     initial: float | str = Field(
-        1.0, description="c at t = 0: a number, or a formula in x, y, z (>= 0 on the cell)")
-    noise: float = Field(0.0, ge=0, description="relative amplitude of a uniform random seed "
+        1.0, description="c at t = 0: a number, or a formula in x, y, z (>= 0 on the cell; "
+        "the coordinates themselves, as for material.initial_thickness)")
+    noise: float = Field(0.0, ge=0, le=1, description="relative amplitude of a uniform random seed "
                          "added to the initial c, c (1 + noise·u), u in [-1, 1]")
     seed: int = Field(0, description="seed of that noise")
     diffusion: float = Field(0.0, ge=0, description="D, surface diffusivity of c")
@@ -97,8 +98,10 @@ class Regulator(Settings):
                     "simulate the whole cell")
 
     def coupling_factor(self, c: np.ndarray) -> np.ndarray:
-        """``g(c)``: ``c`` or ``c / (c + c_s)``."""
+        """``g(c)``: ``c`` or ``c / (c + c_s)`` (of ``max(c, 0)``: an extrapolated or
+        interpolated c may dip below 0 by round-off, where the saturating form has a pole)."""
         if self.coupling == "saturating":
+            c = np.maximum(c, 0.0)
             return c / (c + self.saturation)
         return c
 

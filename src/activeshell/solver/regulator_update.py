@@ -29,7 +29,7 @@ class RegulatorUpdate:
         self.regulator = regulator
         self.cell = cell
         self._recent: list[tuple[np.ndarray, tuple]] = []  # (nodes, (K, M)), newest last
-        self._weighted: tuple[np.ndarray, np.ndarray] | None = None  # (c_n, M_n c_n)
+        self._weighted: tuple | None = None  # (c_n, x_n, M_n c_n)
 
     def matrices(self, mesh) -> tuple:
         """``(K, M)`` on ``mesh``; the last few surfaces are kept (a step's end surface is the
@@ -68,10 +68,12 @@ class RegulatorUpdate:
     def _mass_times(self, mesh, c: np.ndarray) -> np.ndarray:
         """``M c`` on ``mesh``. The last product is kept with its ``c``: the two-step scheme
         needs ``M_{n-1} c_{n-1}`` again one step later, for the same array ``c_{n-1}``."""
-        if self._weighted is not None and self._weighted[0] is c:
-            return self._weighted[1]
+        kept = self._weighted
+        if kept is not None and kept[0] is c and (kept[1] is mesh.nodes or np.allclose(
+                kept[1], mesh.nodes, rtol=0.0, atol=1e-12)):
+            return kept[2]
         product = self.matrices(mesh)[1] @ c
-        self._weighted = (c, product)
+        self._weighted = (c, mesh.nodes, product)
         return product
 
 

@@ -190,12 +190,17 @@ class DoublingStep(StepController):
         return replace(half, mesh=mesh, thickness=thickness, regulator=regulator)
 
     def doubling_error(self, full: State, half: State) -> float:
-        """``max(|x_full - x_half| / L, |T_full - T_half| / T_half) / tolerance``, L the
-        largest extent of the cell."""
+        """``max(|x_full - x_half| / L, |T_full - T_half| / T_half, |c_full - c_half| /
+        max|c_half|) / tolerance``, L the largest extent of the cell (the last term in a
+        ``[regulator]`` run)."""
         size = float(np.ptp(half.mesh.nodes, axis=0).max())
         dx = float(np.abs(full.mesh.nodes - half.mesh.nodes).max()) / size
         dT = float(np.abs(full.thickness / half.thickness - 1.0).max())
-        return max(dx, dT) / self.control.tolerance
+        dc = 0.0
+        if half.regulator is not None:
+            scale = max(float(np.abs(half.regulator).max()), 1e-300)
+            dc = float(np.abs(full.regulator - half.regulator).max()) / scale
+        return max(dx, dT, dc) / self.control.tolerance
 
 
 class TwoStep(StepController):

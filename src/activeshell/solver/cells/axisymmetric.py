@@ -94,16 +94,19 @@ class AxisymmetricCell(CellKind):
             raise ParameterError("an axisymmetric cell encloses a volume: choose a volume.mode "
                                  "other than 'none'")
 
-    def check_activity(self, activity, points: np.ndarray) -> None:
+    def check_activity(self, activity, points: np.ndarray, t_end: float | None = None,
+                       key: str | None = None) -> None:
         """The activity is symmetric about the z axis: sampled on the meridian's nodes, each
-        turned about the axis, at several times if it changes (a band is checked from its
-        settings in :meth:`check_setup`)."""
-        gap, where, when = axial_asymmetry(activity, points)
+        turned about the axis, at several times up to ``t_end`` if it changes (a band is
+        checked from its settings in :meth:`check_setup`). ``key`` names it in the message."""
+        gap, where, when = axial_asymmetry(activity, points, t_end)
         if gap > 1e-9:
+            key = key or ("activity.formula" if isinstance(activity, FormulaActivity)
+                          else "activity.kind")
             raise ParameterError(
-                f"activity.{'formula' if isinstance(activity, FormulaActivity) else 'kind'} "
-                "must be symmetric about the z axis for shape = 'axisymmetric': it changes by "
-                f"{gap:.3g} of its largest value under a rotation about z, e.g. at (x, y, z) = "
+                f"{key} must be symmetric about the z axis for shape = 'axisymmetric': it "
+                f"changes by {gap:.3g} of its largest value under a rotation about z, e.g. at "
+                "(x, y, z) = "
                 f"{tuple(float(v) for v in np.round(where, 4))}, t = {when:g}")
 
     def starts_spherical(self, geometry) -> bool:

@@ -96,9 +96,11 @@ class CellKind(ABC):
         """Refuse (:class:`~activeshell.errors.ParameterError`) a ``[geometry]`` this kind of
         cell cannot build."""
 
-    def check_activity(self, activity, points: np.ndarray) -> None:  # noqa: B027
-        """Refuse an activity this kind cannot carry, checked on the initial ``points``
-        (:meth:`check_setup` checks what the settings alone tell); nothing by default."""
+    def check_activity(self, activity, points: np.ndarray,  # noqa: B027
+                       t_end: float | None = None, key: str | None = None) -> None:
+        """Refuse an activity (or a field given as a pattern, named ``key``) this kind cannot
+        carry, checked on the initial ``points`` at times up to ``t_end`` (:meth:`check_setup`
+        checks what the settings alone tell); nothing by default."""
 
     @abstractmethod
     def check_setup(self, geometry, activity, volume_mode: VolumeMode) -> None:
