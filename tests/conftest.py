@@ -39,6 +39,19 @@ def paper_material():
     return PAPER
 
 
+def cos_mode_amplitude(mesh, nodal) -> float:
+    """The L2 amplitude of the mode cos(πx) in a nodal P2 field on a flat patch (the
+    flat-sheet instability tests, docs/model.md §6 and §9.1)."""
+    import numpy as np
+
+    from activeshell.fem.element_geometry import element_geometry
+
+    geo = element_geometry(mesh)
+    values = np.einsum("qa,ea->eq", geo.p2, nodal[mesh.triangles])
+    mode = np.cos(np.pi * geo.points[..., 0])
+    return float((values * mode * geo.weights).sum() / (mode * mode * geo.weights).sum())
+
+
 def interrupted_and_resumed(config: str, sets: list[str], step: int, out):
     """Run ``config`` with ``sets`` into ``out``, interrupt it (Ctrl-C) when step ``step`` is
     recorded, resume it: ``(summary of the resumed run, rows of its timeseries.csv)``."""

@@ -2,10 +2,9 @@
 
 import numpy as np
 import pytest
-from conftest import sphere_mesh
+from conftest import cos_mode_amplitude, sphere_mesh
 from scipy.integrate import solve_ivp
 
-from activeshell.fem.element_geometry import element_geometry
 from activeshell.io.config import load_config, parse_config
 from activeshell.simulation import Simulation
 
@@ -209,11 +208,7 @@ def _growth_rate(zeta: float, diffusion: float = 0.0, formulation: str = "raylei
     times, amps = [], []
 
     def amplitude(rec, row):
-        mesh = rec.state.mesh
-        geo = element_geometry(mesh)
-        Tq = np.einsum("qa,ea->eq", geo.p2, rec.state.thickness[mesh.triangles])
-        c = np.cos(np.pi * geo.points[..., 0])
-        amps.append((Tq * c * geo.weights).sum() / (c * c * geo.weights).sum())
+        amps.append(cos_mode_amplitude(rec.state.mesh, rec.state.thickness))
         times.append(rec.state.time)
 
     Simulation(cfg).run(None, callbacks=(amplitude,), progress=False)

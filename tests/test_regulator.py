@@ -3,7 +3,7 @@ rigid motions, coupling, and a run's checkpoints, output and bad input."""
 
 import numpy as np
 import pytest
-from conftest import interrupted_and_resumed
+from conftest import cos_mode_amplitude, interrupted_and_resumed
 
 import activeshell as ash
 from activeshell.errors import ParameterError
@@ -215,7 +215,6 @@ def _stability_matrix(dzeta: float, formulation: str, basal=1.0, c0=1.0, D=0.01,
 def _measured_rate(dzeta: float, formulation: str) -> tuple[float, float]:
     """The growth rate of the mode on a flat patch 1 × 0.5 (BDF2, Δt = 0.02, to t = 1), seeded
     along the theory's unstable eigenvector; and the theory's rate."""
-    from activeshell.fem.element_geometry import element_geometry
     from activeshell.io.config import parse_config
 
     values, vectors = np.linalg.eig(_stability_matrix(dzeta, formulation))
@@ -234,11 +233,7 @@ def _measured_rate(dzeta: float, formulation: str) -> tuple[float, float]:
     times, amplitudes = [], []
 
     def amplitude(record, row):
-        mesh = record.state.mesh
-        geo = element_geometry(mesh)
-        cq = np.einsum("qa,ea->eq", geo.p2, record.state.regulator[mesh.triangles])
-        mode = np.cos(np.pi * geo.points[..., 0])
-        amplitudes.append((cq * mode * geo.weights).sum() / (mode * mode * geo.weights).sum())
+        amplitudes.append(cos_mode_amplitude(record.state.mesh, record.state.regulator))
         times.append(record.state.time)
 
     Simulation(cfg).run(None, callbacks=(amplitude,), progress=False)

@@ -26,6 +26,16 @@ _BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
 _UNARY = {ast.UAdd: operator.pos, ast.USub: operator.neg}
 
 
+def checked_setting(text: str, variables: Sequence[str]) -> str:
+    """``text`` if it parses as a formula of ``variables``; else the parse error as the
+    ValueError a settings validator raises (so the message names the key)."""
+    try:
+        Formula(text, variables)
+    except ParameterError as exc:
+        raise ValueError(str(exc)) from None
+    return text
+
+
 class Formula:
     """A parsed formula; call it with the variables as keyword arguments (arrays broadcast)."""
 

@@ -138,12 +138,12 @@ class Simulation:
                              float(shape.radii.max()))
         regulator = (None if self.config.regulator is None
                      else self.config.regulator.initial_values(points))
-        if regulator is not None:
-            initial = self.config.regulator.initial
-            if isinstance(initial, str):  # a formula: the cell's symmetries, as the activity's
-                self.cell.check_activity(FormulaActivity(formula=initial, center=(0.0, 0.0, 0.0)),
-                                         points, key="regulator.initial")
-            self.config.regulator.check_mirrored(points, self.cell.mirror_planes(mesh))
+        initial = None if regulator is None else self.config.regulator.initial
+        if isinstance(initial, str):  # a formula: the cell's symmetries, as the activity's
+            pattern = FormulaActivity(formula=initial, center=(0.0, 0.0, 0.0))
+            self.cell.check_activity(pattern, points, key="regulator.initial")
+            check_mirror_symmetry(pattern, points, self.cell.mirror_planes(mesh),
+                                  name=f"regulator.initial {initial!r}")
         return State(0, 0.0, mesh, thickness, self.control.dt, regulator=regulator)
 
     def run(self, out: str | Path | None = None, callbacks: tuple[Callback, ...] = (),
@@ -175,14 +175,15 @@ class Simulation:
 
 
 def check_mirror_symmetry(activity: ActivityPattern, points: np.ndarray,
-                          planes: tuple[tuple[int, float], ...], t_end: float | None = None
-                          ) -> None:
+                          planes: tuple[tuple[int, float], ...], t_end: float | None = None,
+                          name: str | None = None) -> None:
     """The activity is its own mirror image about every plane that closes the cell (at
     several times if it changes), else :class:`ParameterError`: on a mirrored cell each image
     carries the pattern of the simulated part, so a band that does not fit the planes (an axis
     or centre off them) would silently become another pattern (two bands, patches at the
-    poles)."""
+    poles). ``name`` says what the pattern is in the message (default: the activity)."""
     names = "xyz"
+    name = name or f"the activity {activity!r}"
     for t in sample_times(activity, t_end):
         pattern = activity.at(t)
         values = pattern(points)
@@ -194,7 +195,7 @@ def check_mirror_symmetry(activity: ActivityPattern, points: np.ndarray,
             if gap > 1e-9 * scale:
                 when = f" at t = {t:g}" if activity.time_dependent else ""
                 raise ParameterError(
-                    f"the activity {activity!r} is not symmetric about the mirror plane "
+                    f"{name} is not symmetric about the mirror plane "
                     f"{names[axis]} = {offset:g} that closes this cell (it differs by up to "
                     f"{gap:.3g} on its image{when}), so the whole cell would carry another "
                     "pattern; put the pattern's axis and centre on the planes, or simulate the "

@@ -17,7 +17,7 @@ import numpy as np
 from pydantic import Field, PrivateAttr, field_validator
 
 from activeshell.errors import ParameterError
-from activeshell.formula import Formula
+from activeshell.formula import Formula, checked_setting
 from activeshell.settings import Settings
 
 Vector = tuple[float, float, float]
@@ -124,11 +124,7 @@ class FormulaActivity(ActivityPattern):
     @field_validator("formula")
     @classmethod
     def _parses(cls, v: str) -> str:
-        try:
-            Formula(v, FORMULA_VARIABLES)
-        except ParameterError as exc:
-            raise ValueError(str(exc)) from None
-        return v
+        return checked_setting(v, FORMULA_VARIABLES)
 
     def model_post_init(self, context) -> None:
         self._parsed = Formula(self.formula, FORMULA_VARIABLES)

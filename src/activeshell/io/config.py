@@ -39,7 +39,7 @@ from activeshell.enums import (
     VolumeMode,
 )
 from activeshell.errors import ActiveShellError, ParameterError
-from activeshell.formula import Formula
+from activeshell.formula import checked_setting
 from activeshell.model.parameters import Material, Terms, check_thin_shell
 from activeshell.model.regulator import Regulator
 from activeshell.settings import Settings, problem
@@ -123,10 +123,7 @@ class MaterialConfig(_Section):
     @classmethod
     def _thickness(cls, v):
         if isinstance(v, str):
-            try:
-                Formula(v, ("x", "y", "z"))
-            except ParameterError as exc:
-                raise ValueError(str(exc)) from None
+            checked_setting(v, ("x", "y", "z"))
         elif v is not None and not v > 0:
             raise ValueError(f"must be > 0 (got {v})")
         return v

@@ -20,7 +20,7 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from activeshell.errors import ParameterError
-from activeshell.formula import Formula
+from activeshell.formula import Formula, checked_setting
 from activeshell.settings import Settings
 
 
@@ -45,10 +45,7 @@ class Regulator(Settings):
     @classmethod
     def _initial(cls, v):
         if isinstance(v, str):
-            try:
-                Formula(v, ("x", "y", "z"))
-            except ParameterError as exc:
-                raise ValueError(str(exc)) from None
+            checked_setting(v, ("x", "y", "z"))
         elif v < 0:
             raise ValueError(f"must be >= 0 (a concentration), got {v}")
         return v
@@ -77,25 +74,6 @@ class Regulator(Settings):
                 f"{tuple(float(v) for v in np.round(points[bad], 6))}: a concentration is "
                 "finite and >= 0")
         return np.array(values, dtype=float)
-
-    def check_mirrored(self, points: np.ndarray, planes) -> None:
-        """An initial formula is its own mirror image about every plane ``(axis, offset)``
-        that closes the cell (the seed noise is, being carried by the simulated part)."""
-        if not isinstance(self.initial, str):
-            return
-        formula = Formula(self.initial, ("x", "y", "z"))
-        values = np.broadcast_to(formula(x=points[:, 0], y=points[:, 1], z=points[:, 2]),
-                                 points.shape[:1])
-        scale = max(float(np.abs(values).max()), 1e-300)
-        for axis, offset in planes:
-            image = points.copy()
-            image[:, axis] = 2.0 * offset - image[:, axis]
-            mirrored = formula(x=image[:, 0], y=image[:, 1], z=image[:, 2])
-            if float(np.abs(mirrored - values).max()) > 1e-9 * scale:
-                raise ParameterError(
-                    f"regulator.initial {self.initial!r} is not symmetric about the mirror "
-                    f"plane {'xyz'[axis]} = {offset:g} that closes this cell; make it so, or "
-                    "simulate the whole cell")
 
     def coupling_factor(self, c: np.ndarray) -> np.ndarray:
         """``g(c)``: ``c`` or ``c / (c + c_s)`` (of ``max(c, 0)``: an extrapolated or
