@@ -10,10 +10,11 @@ pole is ``n = (-t_z, t_r)``, ``t`` the unit tangent.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
+from scipy.linalg import solveh_banded
 
 
 def p2_values_1d(s: np.ndarray) -> np.ndarray:
@@ -27,10 +28,15 @@ def p2_derivatives_1d(s: np.ndarray) -> np.ndarray:
     return np.stack([4 * s - 3, 4 - 8 * s, 4 * s - 1], axis=1)
 
 
+@lru_cache(maxsize=8)
 def gauss_rule(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Gauss–Legendre points and weights on [0, 1] (exact to degree ``2n - 1``)."""
+    """Gauss–Legendre points and weights on [0, 1] (exact to degree ``2n - 1``; computed once
+    per ``n``, read-only: numpy's rule costs a third of a millisecond, several times a step)."""
     x, w = np.polynomial.legendre.leggauss(n)
-    return 0.5 * (x + 1.0), 0.5 * w
+    points, weights = 0.5 * (x + 1.0), 0.5 * w
+    points.setflags(write=False)
+    weights.setflags(write=False)
+    return points, weights
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,13 +105,43 @@ def meridian_geometry(nodes: np.ndarray, n_points: int = 4) -> MeridianGeometry:
                             dp2_ref[None] / jac[..., None], p1, dp1, elements)
 
 
-def _assemble(geo: MeridianGeometry, local: np.ndarray) -> sp.csc_matrix:
-    """The global P2 matrix of element matrices ``local (ne, 3, 3)``."""
-    el = geo.elements
-    n = int(el.max()) + 1
+def _assemble(geo: MeridianGeometry, local: np.ndarray) -> sp.csr_matrix:
+    """The global P2 matrix of element matrices ``local (ne, 3, 3)`` (summed into the chain's
+    CSR pattern, which is built once per number of elements)."""
+    indptr, indices, slot = _chain_pattern(geo.elements.shape[0])
+    data = np.bincount(slot, local.ravel(), minlength=indices.size)
+    n = indptr.size - 1
+    return sp.csr_matrix((data, indices.copy(), indptr.copy()), shape=(n, n))
+
+
+@lru_cache(maxsize=16)
+def _chain_pattern(n_elements: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The CSR pattern of a chain of ``n_elements`` P2 elements: ``indptr``, ``indices``, and
+    the slot of the pattern each entry of the element matrices (flattened) adds to."""
+    el = p2_chain(n_elements)
+    n = 2 * n_elements + 1
     rows = np.repeat(el, 3, axis=1).ravel()
     cols = np.tile(el, (1, 3)).ravel()
-    return sp.csc_matrix((local.ravel(), (rows, cols)), shape=(n, n))
+    keys, slot = np.unique(rows * n + cols, return_inverse=True)
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(keys // n, minlength=n))])
+    indices = keys % n
+    for a in (indptr, indices, slot):
+        a.setflags(write=False)
+    return indptr, indices, slot
+
+
+def solve_chain_spd(matrix: sp.spmatrix, rhs: np.ndarray) -> np.ndarray:
+    """``matrix⁻¹ rhs`` for a symmetric positive definite matrix of a P2 chain (its nodes
+    couple at most two apart along the arc): a banded Cholesky solve, direct, so an integral
+    the system keeps (``1ᵀM c``) is kept to round-off."""
+    a = matrix.tocoo()
+    lower = a.row >= a.col
+    offset = a.row[lower] - a.col[lower]
+    if offset.size and offset.max() > 2:
+        raise ValueError("not the matrix of a P2 chain: entries more than two nodes apart")
+    band = np.zeros((3, matrix.shape[0]))
+    np.add.at(band, (offset, a.col[lower]), a.data[lower])
+    return solveh_banded(band, rhs, lower=True)
 
 
 def diffuse_on_meridian(geo: MeridianGeometry, values: np.ndarray, dt_diffusivity: float
@@ -115,10 +151,10 @@ def diffuse_on_meridian(geo: MeridianGeometry, values: np.ndarray, dt_diffusivit
     ``∫ T_{,s} φ_{,s} dA``); ``1ᵀK = 0`` keeps ``∫T dA`` exactly, and the natural condition
     is the symmetry condition on the axis and on the mirror."""
     stiffness, mass = scalar_matrices_on_meridian(geo)
-    return spla.splu((mass + dt_diffusivity * stiffness).tocsc()).solve(mass @ values)
+    return solve_chain_spd(mass + dt_diffusivity * stiffness, mass @ values)
 
 
-def scalar_matrices_on_meridian(geo: MeridianGeometry) -> tuple[sp.csc_matrix, sp.csc_matrix]:
+def scalar_matrices_on_meridian(geo: MeridianGeometry) -> tuple[sp.csr_matrix, sp.csr_matrix]:
     """The P2 Laplace–Beltrami stiffness ``∫ c_{,s} φ_{,s} dA`` of a field of s alone and the
     mass ``∫ c φ dA``, with the area measure 2πr ds."""
     m_loc = np.einsum("eq,qa,qb->eab", geo.weights, geo.p2, geo.p2)
@@ -135,4 +171,4 @@ def project_to_nodes(geo: MeridianGeometry, values: np.ndarray) -> np.ndarray:
     rhs_loc = np.einsum("eq,qa,eqk->eak", geo.weights, geo.p2, values)
     rhs = np.stack([np.bincount(el.ravel(), rhs_loc[..., k].ravel(), minlength=n)
                     for k in range(values.shape[-1])], axis=1)
-    return spla.splu(mass).solve(rhs)
+    return solve_chain_spd(mass, rhs)

@@ -17,7 +17,6 @@ kept to the round-off of one sparse direct solve, at any step size and through e
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse.linalg as spla
 
 from activeshell.model.regulator import Regulator
 
@@ -52,7 +51,7 @@ class RegulatorUpdate:
         z = -r.k_off * dt
         rhs = np.exp(z) * self._mass_times(mesh, c) + r.k_on * dt * _phi1(z) * mass_1.sum(
             axis=1).A1
-        return _solve(mass_1 + (dt * r.diffusion) * stiffness_1, rhs)
+        return self.cell.solve_scalar(mass_1 + (dt * r.diffusion) * stiffness_1, rhs)
 
     def two_step(self, mesh, c: np.ndarray, previous_mesh, previous: np.ndarray, moved,
                  dt: float, a: float, b: float, beta: float) -> np.ndarray:
@@ -62,7 +61,8 @@ class RegulatorUpdate:
         h = beta * dt
         before = self._mass_times(previous_mesh, previous)  # first: the kept product
         rhs = a * self._mass_times(mesh, c) - b * before + h * r.k_on * mass_1.sum(axis=1).A1
-        return _solve(mass_1 * (1.0 + h * r.k_off) + (h * r.diffusion) * stiffness_1, rhs)
+        return self.cell.solve_scalar(
+            mass_1 * (1.0 + h * r.k_off) + (h * r.diffusion) * stiffness_1, rhs)
 
 
     def _mass_times(self, mesh, c: np.ndarray) -> np.ndarray:
@@ -75,11 +75,6 @@ class RegulatorUpdate:
         product = self.matrices(mesh)[1] @ c
         self._weighted = (c, mesh.nodes, product)
         return product
-
-
-def _solve(matrix, rhs: np.ndarray) -> np.ndarray:
-    """A sparse direct solve (so that the total is kept to round-off, not to a tolerance)."""
-    return spla.splu(matrix.tocsc()).solve(rhs)
 
 
 def _phi1(z: float) -> float:

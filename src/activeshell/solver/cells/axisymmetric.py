@@ -14,6 +14,7 @@ from activeshell.fem.meridian_elements import (
     meridian_geometry,
     project_to_nodes,
     scalar_matrices_on_meridian,
+    solve_chain_spd,
 )
 from activeshell.geometry import meridian as axi
 from activeshell.geometry.meridian import (
@@ -46,6 +47,7 @@ class AxisymmetricCell(CellKind):
     #: one sparse LU and Gauss points of its own; a curve has no MMG settings or mirror list
     ignored_settings = ("geometry.symmetry", "numerics.solver", "numerics.quadrature_degree",
                         "remeshing.hausd", "remeshing.hgrad")
+    axisymmetric = True
 
     # -- building -----------------------------------------------------------------------------
     def initial_mesh(self, geometry) -> Meridian:
@@ -143,6 +145,9 @@ class AxisymmetricCell(CellKind):
 
     def scalar_matrices(self, mesh: Meridian):
         return scalar_matrices_on_meridian(meridian_geometry(mesh.nodes))
+
+    def solve_scalar(self, matrix, rhs: np.ndarray) -> np.ndarray:
+        return solve_chain_spd(matrix, rhs)  # banded: the chain couples nodes two apart
 
     # -- measures of a row, remeshing ---------------------------------------------------------
     def centroid(self, mesh: Meridian) -> tuple[float, float, float]:

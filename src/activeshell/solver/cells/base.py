@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import scipy.sparse.linalg as spla
 
 from activeshell.enums import VolumeMode
 from activeshell.geometry.symmetry import SymmetryPlane
@@ -78,6 +79,8 @@ class CellKind(ABC):
 
     #: the configuration keys this kind does not use (a file that changes one is refused)
     ignored_settings: tuple[str, ...] = ()
+    #: the cell is a surface of revolution about the z axis (every field is axisymmetric)
+    axisymmetric: bool = False
 
     # -- building -----------------------------------------------------------------------------
     @abstractmethod
@@ -148,6 +151,12 @@ class CellKind(ABC):
     def scalar_matrices(self, mesh) -> tuple[Any, Any]:
         """The P2 Laplace–Beltrami stiffness ``K`` and mass ``M`` (sparse) of a nodal field on
         ``mesh`` as it stands (the simulated part of the cell)."""
+
+    def solve_scalar(self, matrix, rhs: np.ndarray) -> np.ndarray:
+        """``matrix⁻¹ rhs`` for a combination ``αM + βK`` of those matrices (α > 0, β >= 0:
+        symmetric positive definite), by a direct solve, so that the integrals the system
+        keeps are kept to round-off."""
+        return spla.splu(matrix.tocsc()).solve(rhs)
 
     # -- measures of a row, remeshing ---------------------------------------------------------
     @abstractmethod
