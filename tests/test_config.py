@@ -43,6 +43,17 @@ def test_override_parses_toml_values():
     assert cfg.activity.axis == (0.0, 1.0, 0.0)
 
 
+def test_an_override_to_default_removes_the_key_and_a_misspelt_one_is_refused():
+    data = {"stop": {"furrow_stall_rate": 1e-4}, "activity": {"kind": "gaussian_band",
+                                                             "width": 0.2}}
+    apply_override(data, "stop.furrow_stall_rate=default")
+    apply_override(data, "activity.width=default")
+    assert data == {"stop": {}, "activity": {"kind": "gaussian_band"}}
+    assert parse_config(data).stop.furrow_stall_rate is None  # the rule is off
+    with pytest.raises(ConfigError, match="did you mean 'furrow_stall_rate'"):
+        apply_override(data, "stop.furow_stall_rate=default")
+
+
 MISTAKES = [
     ({"time": {"dt": -0.1}}, r"time\.dt: must be > 0 \(got -0.1\)"),
     ({"tiem": {"dt": 0.1}}, r"tiem: unknown section; did you mean 'time'\?"),

@@ -10,6 +10,7 @@ from activeshell.enums import RunStatus, StopReason
 
 AXI_CYTO = "examples/cytokinesis_axisymmetric.toml"
 DIVISION = "examples/cytokinesis_division_axisymmetric.toml"
+RING = "examples/self_organised_ring_axisymmetric.toml"
 
 
 def _rows(config: str, sets: list[str]):
@@ -66,6 +67,30 @@ def test_a_stall_rate_that_is_not_positive_is_refused():
 
     with pytest.raises(ConfigError, match="furrow_stall_rate"):
         ash.Simulation.from_file(DIVISION, ["stop.furrow_stall_rate=0"])
+
+
+def test_a_furrow_at_rest_is_not_stalled_before_the_stall_rule_applies():
+    # a uniform cell with a regulator seeded at noise level: the furrow starts at rest
+    # (|dr/dt| ~ 1e-5), so the stall rule alone ends the run at its first step; from
+    # stop.furrow_stall_after on it applies, and not before
+    sets = ["geometry.h=0.032", "regulator.initial=1.0", "regulator.noise=1e-4",
+            "regulator.noise_degree=6", "stop.furrow_stall_rate=1e-4", "time.t_end=3"]
+    at_once = _rows(RING, sets)
+    assert at_once.stop_reason is StopReason.FURROW_STALLED and at_once.steps == 0
+    later = _rows(RING, [*sets, "stop.furrow_stall_after=1.5"])
+    assert later.stop_reason is StopReason.FURROW_STALLED
+    assert 1.5 <= later.rows[-1]["time"] < 1.5 + 0.05
+    off = _rows(RING, [*sets, "stop.furrow_stall_rate=default"])  # the rule switched off
+    assert off.stop_reason is StopReason.T_END
+
+
+def test_a_step_that_falls_to_dt_min_ends_the_run_with_its_reason():
+    # the CFL bound asks for a step far below dt_min: the run stops at once with the reason,
+    # rather than going on at a step its own limits reject
+    summary = _rows(AXI_CYTO, ["geometry.h=0.04", "time.cfl=1e-9", "time.dt_min=1e-3"])
+    assert summary.stop_reason is StopReason.STEP_AT_MINIMUM
+    assert summary.stop_reason.status is RunStatus.STEP_AT_MINIMUM
+    assert summary.steps == 1
 
 
 @pytest.mark.slow

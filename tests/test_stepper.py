@@ -103,11 +103,14 @@ def test_a_stop_reason_names_its_run_status_and_sweep_outcome():
     assert StopReason.FURROW_CLOSED.status is RunStatus.DIVIDED
     assert StopReason.FURROW_STALLED.status is RunStatus.STALLED
     assert StopReason.THIN_SHELL_LIMIT.status is RunStatus.LEFT_THIN_SHELL_REGIME
+    assert StopReason.STEP_AT_MINIMUM.status is RunStatus.STEP_AT_MINIMUM
     assert [r.outcome for r in StopReason] == [Outcome.OPEN_AT_T_END, Outcome.DIVIDED,
-                                                Outcome.STALLED, Outcome.THIN_SHELL_LIMIT]
+                                                Outcome.STALLED, Outcome.THIN_SHELL_LIMIT,
+                                                Outcome.STEP_AT_MINIMUM]
     assert {s for s in RunStatus if s.finished} == {RunStatus.COMPLETED, RunStatus.DIVIDED,
                                                     RunStatus.STALLED,
-                                                    RunStatus.LEFT_THIN_SHELL_REGIME}
+                                                    RunStatus.LEFT_THIN_SHELL_REGIME,
+                                                    RunStatus.STEP_AT_MINIMUM}
 
 
 def test_config_keys_share_the_runtime_parameters_defaults_and_bounds():

@@ -325,7 +325,8 @@ def _add_run_commands(sub) -> None:
     run = sub.add_parser("run", help="run a simulation from a TOML config")
     run.add_argument("config")
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                     help="override a setting, e.g. --set time.t_end=0.5 (repeatable)")
+                     help="override a setting, e.g. --set time.t_end=0.5 (repeatable); "
+                     "KEY=default restores its default")
     run.add_argument("--out", help="run directory (default runs/<config name>)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("--overwrite", action="store_true",

@@ -161,6 +161,7 @@ class StopReason(StrEnum):
     FURROW_CLOSED = "furrow_radius_below"
     FURROW_STALLED = "furrow_stalled"
     THIN_SHELL_LIMIT = "left_thin_shell_regime"
+    STEP_AT_MINIMUM = "step_at_dt_min"
 
     @property
     def status(self) -> RunStatus:
@@ -168,7 +169,8 @@ class StopReason(StrEnum):
         return {StopReason.T_END: RunStatus.COMPLETED,
                 StopReason.FURROW_CLOSED: RunStatus.DIVIDED,
                 StopReason.FURROW_STALLED: RunStatus.STALLED,
-                StopReason.THIN_SHELL_LIMIT: RunStatus.LEFT_THIN_SHELL_REGIME}[self]
+                StopReason.THIN_SHELL_LIMIT: RunStatus.LEFT_THIN_SHELL_REGIME,
+                StopReason.STEP_AT_MINIMUM: RunStatus.STEP_AT_MINIMUM}[self]
 
     @property
     def outcome(self) -> Outcome:
@@ -176,7 +178,8 @@ class StopReason(StrEnum):
         return {StopReason.T_END: Outcome.OPEN_AT_T_END,
                 StopReason.FURROW_CLOSED: Outcome.DIVIDED,
                 StopReason.FURROW_STALLED: Outcome.STALLED,
-                StopReason.THIN_SHELL_LIMIT: Outcome.THIN_SHELL_LIMIT}[self]
+                StopReason.THIN_SHELL_LIMIT: Outcome.THIN_SHELL_LIMIT,
+                StopReason.STEP_AT_MINIMUM: Outcome.STEP_AT_MINIMUM}[self]
 
     @property
     def description(self) -> str:
@@ -188,7 +191,10 @@ class StopReason(StrEnum):
                 "stop.furrow_stall_rate",
                 StopReason.THIN_SHELL_LIMIT: "stopped: T·κ exceeded "
                 "stop.thickness_curvature_above, the cortex is thicker than the shell theory "
-                "allows"}[self]
+                "allows",
+                StopReason.STEP_AT_MINIMUM: "stopped: the adaptive step fell to time.dt_min, "
+                "where its limits no longer hold (a singularity forming, e.g. a regulator "
+                "collapsing to a point)"}[self]
 
 
 class RunStatus(StrEnum):
@@ -199,6 +205,7 @@ class RunStatus(StrEnum):
     DIVIDED = "divided"                     # the furrow radius fell below stop.furrow_radius_below
     STALLED = "stalled"                     # the furrow stopped: |dr/dt| < stop.furrow_stall_rate
     LEFT_THIN_SHELL_REGIME = "left_thin_shell_regime"
+    STEP_AT_MINIMUM = "step_at_dt_min"      # the adaptive step fell to time.dt_min
     INTERRUPTED = "interrupted"
     FAILED = "failed"
 
@@ -206,7 +213,7 @@ class RunStatus(StrEnum):
     def finished(self) -> bool:
         """A finished run has nothing left to resume."""
         return self in (RunStatus.COMPLETED, RunStatus.DIVIDED, RunStatus.STALLED,
-                        RunStatus.LEFT_THIN_SHELL_REGIME)
+                        RunStatus.LEFT_THIN_SHELL_REGIME, RunStatus.STEP_AT_MINIMUM)
 
 
 class Outcome(StrEnum):
@@ -216,6 +223,7 @@ class Outcome(StrEnum):
     STALLED = "stalled"                    # the furrow stopped constricting, open
     THIN_SHELL_LIMIT = "thin_shell_limit"  # stopped first: the cortex left the thin shell
     OPEN_AT_T_END = "open_at_t_end"        # reached t_end with the furrow open
+    STEP_AT_MINIMUM = "step_at_dt_min"     # stopped first: the adaptive step fell to dt_min
 
 
 class Criterion(StrEnum):
@@ -229,4 +237,4 @@ class Criterion(StrEnum):
         """The outcomes that count as above the threshold."""
         if self is Criterion.DIVIDED:
             return (Outcome.DIVIDED,)
-        return (Outcome.DIVIDED, Outcome.THIN_SHELL_LIMIT)
+        return (Outcome.DIVIDED, Outcome.THIN_SHELL_LIMIT, Outcome.STEP_AT_MINIMUM)

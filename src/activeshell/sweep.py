@@ -383,6 +383,7 @@ def plot_bifurcation(path: Path, rows: list[dict], key: str, data: dict,
 OUTCOME_MARKERS = ((Outcome.OPEN_AT_T_END, "o", "furrow open at t_end"),
                    (Outcome.STALLED, "v", "furrow stalled, open"),
                    (Outcome.THIN_SHELL_LIMIT, "^", "stopped at the thin-shell limit"),
+                   (Outcome.STEP_AT_MINIMUM, "P", "stopped: the step fell to dt_min"),
                    (Outcome.DIVIDED, "s", "division completed"))
 
 

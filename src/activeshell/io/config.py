@@ -14,7 +14,7 @@ import copy
 import difflib
 import tomllib
 from pathlib import Path
-from typing import Annotated, Literal, Union
+from typing import Annotated, Literal, Union, get_args
 
 import tomli_w
 from pydantic import (
@@ -334,10 +334,9 @@ def _suggest(parts: list[str]) -> str:
     if len(parts) == 1:
         names = list(Config.model_fields)
     else:
-        section = Config.model_fields.get(parts[0])
-        if section is None or len(parts) != 2:
+        names = sorted(_section_keys(parts[0]))
+        if not names or len(parts) != 2:
             return ""
-        names = list(section.annotation.model_fields)
     close = difflib.get_close_matches(parts[-1], names, n=1)
     return f"; did you mean {close[0]!r}?" if close else ""
 
@@ -421,11 +420,21 @@ def _resolve_paths(data: dict, base: Path) -> None:
 
 
 def apply_override(data: dict, item: str) -> None:
-    """Set ``section.key=value`` in ``data``; the value is read as TOML (else as a string)."""
+    """Set ``section.key=value`` in ``data``; the value is read as TOML (else as a string).
+    ``section.key=default`` removes the key, so that it takes its default (None for an
+    optional rule, which switches it off)."""
     key, sep, raw = item.partition("=")
     parts = key.strip().split(".")
     if not sep or len(parts) != 2 or not all(parts):
         raise ConfigError(f"override {item!r} must look like section.key=value")
+    if raw.strip() == "default":
+        if parts[1] not in _section_keys(parts[0]):
+            raise ConfigError(f"override {item!r}: {key.strip()} is not a setting"
+                              + _suggest(parts))
+        section = data.get(parts[0])
+        if isinstance(section, dict):
+            section.pop(parts[1], None)
+        return
     try:
         value = tomllib.loads(f"v = {raw.strip()}")["v"]
     except tomllib.TOMLDecodeError:
@@ -437,6 +446,17 @@ def apply_override(data: dict, item: str) -> None:
     if not isinstance(section, dict):
         raise ConfigError(f"override {item!r}: {parts[0]!r} is not a section")
     section[parts[1]] = value
+
+
+def _section_keys(name: str) -> set[str]:
+    """The keys a section of the file can hold (every activity kind's, for ``[activity]``)."""
+    if name == "activity":
+        return set().union(*(cls.model_fields for cls in ACTIVITY_KINDS.values()))
+    field = Config.model_fields.get(name)
+    if field is None:
+        return set()
+    kinds = get_args(field.annotation) or (field.annotation,)
+    return set().union(*(k.model_fields for k in kinds if hasattr(k, "model_fields")))
 
 
 def _all_numbers(items: list[str]) -> bool:

@@ -403,7 +403,10 @@ def bending_relaxation_time(T: np.ndarray, material: Material,
     k_b = material.bending_rigidity
     if k_b <= 0:
         return float("inf")
-    return float(passive_weight * material.viscosity * float(T.min()) ** 3 / (2.0 * k_b))
+    # a thickness not positive at a point (a P2 interpolant dipping below 0 beside a spike)
+    # has no relaxation time left: 0, so the step falls to dt_min and the run ends there
+    return float(passive_weight * material.viscosity * max(float(T.min()), 0.0) ** 3
+                 / (2.0 * k_b))
 
 
 def _check_thin(T: np.ndarray, H: np.ndarray, G: np.ndarray, strict: bool) -> float:

@@ -59,6 +59,10 @@ class StopRule(Settings):
         "a furrow passes a bottleneck where it slows to a rate proportional to the distance "
         "to the threshold, so a larger value counts some dividing runs as stalled "
         "(docs/paper.md §3.1)")
+    furrow_stall_after: float = Field(
+        0.0, ge=0, description="the stall rule applies only from this time on: a furrow that "
+        "starts at rest (a regulator seeded at noise level, which takes a while to form a "
+        "ring) is not stalled before it has begun")
     thickness_curvature_above: float | None = Field(
         None, gt=0, description=f"stop (status '{RunStatus.LEFT_THIN_SHELL_REGIME}') when max "
         "T·κ exceeds "
@@ -71,7 +75,7 @@ class StopRule(Settings):
         reason = None
         if self.furrow_radius_below is not None and row.furrow_radius < self.furrow_radius_below:
             reason = StopReason.FURROW_CLOSED
-        elif (self.furrow_stall_rate is not None
+        elif (self.furrow_stall_rate is not None and row.time >= self.furrow_stall_after
               and abs(row.furrow_rate) < self.furrow_stall_rate):
             reason = StopReason.FURROW_STALLED
         limit = self.thickness_curvature_above or dissipative_limit
@@ -135,6 +139,8 @@ class Stepper:
         recording = time.perf_counter() - t1
         reason = StopReason.T_END if final else self.stop.reason(
             row, self.solver.terms.dissipative_limit)
+        if reason is None and self._step_at_minimum(state, snap, dt):
+            reason = StopReason.STEP_AT_MINIMUM
         if reason is not None:
             record = StepRecord(snap, replace(row, dt=0.0), reason,
                                 _timings(solves, 0.0, recording))
@@ -150,6 +156,14 @@ class Stepper:
                       rejected_steps=float(advance.rejected))
         timings = _timings(solves, advance.update_time, recording)
         return advance.state, StepRecord(advance.snapshot, row, timings=timings)
+
+    def _step_at_minimum(self, state: State, snap: Snapshot, dt: float) -> bool:
+        """The adaptive step is at ``time.dt_min`` — the last step proposed it, and the limits
+        of the solve at this state (after any remeshing) ask for no more: the run would go on
+        at a step its own limits reject."""
+        c = self.control
+        return (c.adaptive and state.step > 0 and c.dt > c.dt_min and state.dt <= c.dt_min
+                and self.controller.next_dt(self, snap, dt) <= c.dt_min)
 
     def snapshot(self, state: State, dt: float, at: TwoStepSolve | None = None) -> Snapshot:
         """Solve at ``state`` for a step of size ``dt`` (``dt = 0``: the instantaneous rate

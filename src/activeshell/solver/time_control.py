@@ -19,11 +19,13 @@ class TimeControl(Settings):
     half-edge (the Lagrangian mesh cannot tangle; a rigid motion is free), ``Δt <= tension_cfl
     · t_tension`` (stability of the explicit surface update under tension, docs/model.md §7.3)
     and ``max|Ṫ/T| Δt <= max_thickness_change``, at most ``dt``, growing by at most 1.5× per
-    step and never below ``dt_min``. With the linearly implicit geometry update the tension
-    limit does not apply. With a ``tolerance`` each step is also checked against two half steps
-    (step doubling); a step whose error estimate exceeds the tolerance is rejected and retried
-    smaller. ``scheme = "extrapolated"`` always takes the step and the two half steps and keeps
-    their Richardson extrapolation, which is second order (docs/model.md §7.5).
+    step and never below ``dt_min``: an adaptive run whose limits ask for no more than
+    ``dt_min`` ends there (stop reason ``step_at_dt_min``). With the linearly implicit
+    geometry update the tension limit does not apply. With a ``tolerance`` each step is also
+    checked against two half steps (step doubling); a step whose error estimate exceeds the
+    tolerance is rejected and retried smaller. ``scheme = "extrapolated"`` always takes the
+    step and the two half steps and keeps their Richardson extrapolation, which is second
+    order (docs/model.md §7.5).
     """
 
     @property
@@ -45,7 +47,8 @@ class TimeControl(Settings):
                                "docs/model.md §7.3)")
     max_thickness_change: float = Field(0.05, gt=0, lt=1.0,
                                         description="max relative thickness change per step")
-    dt_min: float = Field(1e-6, gt=0)
+    dt_min: float = Field(1e-6, gt=0, description="smallest adaptive step: a run whose step "
+                          "limits ask for no more ends there (status 'step_at_dt_min')")
     thickness_scheme: ThicknessScheme = Field(
         ThicknessScheme.SEMI_IMPLICIT,
         description="eq:thickness_discrete, its exact exponential form, or 'conservative': "
