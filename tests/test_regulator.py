@@ -16,6 +16,7 @@ from activeshell.solver.regulator_update import RegulatorUpdate
 
 AXI = "examples/cytokinesis_axisymmetric.toml"
 EIGHTH = "examples/cytokinesis_eighth.toml"
+RING = "examples/self_organised_ring_axisymmetric.toml"
 #: a regulator raised in a band about the equator, diffusing and raising ζ: it drives a flow
 #: (the examples' band made uniform, ζ = 1, so that the regulator alone patterns ζ)
 SEEDED = ["activity.overactivity=1.0",
@@ -259,3 +260,67 @@ def test_the_uniform_state_loses_stability_at_the_derived_threshold(formulation)
     assert below < 0 < above
     assert below == pytest.approx(theory_below, rel=0.02)
     assert above == pytest.approx(theory_above, rel=0.02)
+
+
+# -- the smooth random seed (regulator.noise_degree) ----------------------------------------
+def _fibonacci_sphere(n: int) -> np.ndarray:
+    """``n`` nearly uniform points on the unit sphere (each carries the area 4π/n)."""
+    i = np.arange(n) + 0.5
+    z = 1.0 - 2.0 * i / n
+    phi = np.pi * (1.0 + np.sqrt(5.0)) * i
+    r = np.sqrt(1.0 - z * z)
+    return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+
+
+@pytest.mark.parametrize(("axisymmetric", "planes"), [
+    (False, ()), (True, ()), (True, ((2, 0.0),)), (False, ((0, 0.0), (1, 0.0), (2, 0.0)))])
+def test_the_harmonic_seed_has_mean_zero_rms_one_and_the_cells_symmetries(axisymmetric, planes):
+    # exact by construction: no l = 0 term (mean 0), Σa² = 1 over harmonics of unit mean
+    # square (RMS 1, Parseval); the quadrature of 2e5 nearly uniform points is good to ~1e-7
+    # for a field of degree 10
+    from activeshell.model.regulator import harmonic_noise
+
+    points = _fibonacci_sphere(200_000)
+    u = harmonic_noise(points, 10, 7, axisymmetric, planes)
+    assert abs(u.mean()) < 1e-6
+    assert np.sqrt(np.mean(u**2)) == pytest.approx(1.0, abs=1e-6)
+    for axis, _ in planes:  # even about every mirror plane, to round-off
+        image = points.copy()
+        image[:, axis] *= -1.0
+        assert np.abs(harmonic_noise(image, 10, 7, axisymmetric, planes) - u).max() < 1e-12
+    if axisymmetric:  # unchanged by any rotation about the z axis
+        turn = np.random.default_rng(0).uniform(0.0, 2.0 * np.pi, len(points))
+        x, y = points[:, 0].copy(), points[:, 1].copy()
+        turned = points.copy()
+        turned[:, 0], turned[:, 1] = x * np.cos(turn) - y * np.sin(turn), \
+            x * np.sin(turn) + y * np.cos(turn)
+        assert np.abs(harmonic_noise(turned, 10, 7, axisymmetric, planes) - u).max() < 1e-12
+
+
+def test_a_run_seeded_by_harmonics_converges_in_h():
+    # the seed is a function of the surface, not of its nodes, so the seeded pattern is the
+    # same on every mesh and grows the same: the c profile at t = 2 converges at second order
+    # or better in h (a seed drawn node by node does not: its projection on the growing modes
+    # changes with every mesh). Fixed steps, so that only h differs.
+    from scipy.interpolate import interp1d
+
+    sets = ["geometry.mirror=false", "regulator.initial=1.0", "regulator.noise=0.01",
+            "regulator.noise_degree=8", "regulator.seed=3", "time.adaptive=false",
+            "time.t_end=2.0", "stop.furrow_stall_rate=default"]
+    profiles = {}
+    for h in (0.04, 0.02, 0.01):
+        sim = Simulation(load_config(RING, [*sets, f"geometry.h={h}"]))
+        state = sim.initial_state()
+        while state.time < 2.0 - 1e-9:
+            state, record = sim.stepper.step(state)
+            assert record.stop is None
+        r, z = state.mesh.nodes.T
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(r), np.diff(z)))])
+        profiles[h] = interp1d(s / s[-1], state.regulator - 1.0, kind="cubic")
+    grid = np.linspace(0.0, 1.0, 401)
+    ref = profiles[0.01](grid)
+    assert np.abs(ref).max() > 0.02  # the seed (RMS 0.01) has grown
+    e_coarse = np.abs(profiles[0.04](grid) - ref).max()
+    e_fine = np.abs(profiles[0.02](grid) - ref).max()
+    assert e_fine < 1e-3 * np.abs(ref).max()
+    assert e_coarse / e_fine > 4.0, (e_coarse, e_fine)

@@ -137,7 +137,8 @@ class Simulation:
         check_bending_length(self.material.bending_rigidity, float(np.mean(zeta * thickness)),
                              float(shape.radii.max()))
         regulator = (None if self.config.regulator is None
-                     else self.config.regulator.initial_values(points))
+                     else self.config.regulator.initial_values(
+                         points, self.cell.axisymmetric, self.cell.mirror_planes(mesh)))
         initial = None if regulator is None else self.config.regulator.initial
         if isinstance(initial, str):  # a formula: the cell's symmetries, as the activity's
             pattern = FormulaActivity(formula=initial, center=(0.0, 0.0, 0.0))
