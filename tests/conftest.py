@@ -52,6 +52,23 @@ def cos_mode_amplitude(mesh, nodal) -> float:
     return float((values * mode * geo.weights).sum() / (mode * mode * geo.weights).sum())
 
 
+def cos_mode_growth_rate(cfg, field: str) -> float:
+    """The growth rate of the mode cos(πx) of the state's nodal ``field`` ("thickness",
+    "regulator") over a run of ``cfg`` on a flat patch: the slope of log|amplitude| in time."""
+    import numpy as np
+
+    from activeshell.simulation import Simulation
+
+    times, amplitudes = [], []
+
+    def record(rec, row):
+        amplitudes.append(cos_mode_amplitude(rec.state.mesh, getattr(rec.state, field)))
+        times.append(rec.state.time)
+
+    Simulation(cfg).run(None, callbacks=(record,), progress=False)
+    return float(np.polyfit(times, np.log(np.abs(amplitudes)), 1)[0])
+
+
 def interrupted_and_resumed(config: str, sets: list[str], step: int, out):
     """Run ``config`` with ``sets`` into ``out``, interrupt it (Ctrl-C) when step ``step`` is
     recorded, resume it: ``(summary of the resumed run, rows of its timeseries.csv)``."""

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import cos_mode_amplitude, sphere_mesh
+from conftest import cos_mode_growth_rate, sphere_mesh
 from scipy.integrate import solve_ivp
 
 from activeshell.io.config import load_config, parse_config
@@ -205,14 +205,7 @@ def _growth_rate(zeta: float, diffusion: float = 0.0, formulation: str = "raylei
         "time": {"dt": dt, "t_end": 0.4, "geometry_update": geometry_update,
                  "scheme": scheme},
         "output": {"progress": False}})
-    times, amps = [], []
-
-    def amplitude(rec, row):
-        amps.append(cos_mode_amplitude(rec.state.mesh, rec.state.thickness))
-        times.append(rec.state.time)
-
-    Simulation(cfg).run(None, callbacks=(amplitude,), progress=False)
-    return np.polyfit(times, np.log(np.abs(amps)), 1)[0]
+    return cos_mode_growth_rate(cfg, "thickness")
 
 
 # flat-sheet growth rate σ(ζ, D) with D ∇²T and q = π (docs/model.md §6): the passive tension

@@ -3,7 +3,7 @@ rigid motions, coupling, and a run's checkpoints, output and bad input."""
 
 import numpy as np
 import pytest
-from conftest import cos_mode_amplitude, interrupted_and_resumed
+from conftest import cos_mode_growth_rate, interrupted_and_resumed
 
 import activeshell as ash
 from activeshell.errors import ParameterError
@@ -231,14 +231,7 @@ def _measured_rate(dzeta: float, formulation: str) -> tuple[float, float]:
         "time": {"dt": 0.02, "t_end": 1.0, "scheme": "bdf2",
                  "geometry_update": "linearly_implicit"},
         "output": {"progress": False}})
-    times, amplitudes = [], []
-
-    def amplitude(record, row):
-        amplitudes.append(cos_mode_amplitude(record.state.mesh, record.state.regulator))
-        times.append(record.state.time)
-
-    Simulation(cfg).run(None, callbacks=(amplitude,), progress=False)
-    return np.polyfit(times, np.log(np.abs(amplitudes)), 1)[0], float(values.real[k])
+    return cos_mode_growth_rate(cfg, "regulator"), float(values.real[k])
 
 
 @pytest.mark.parametrize("formulation", sorted(WEIGHT))
