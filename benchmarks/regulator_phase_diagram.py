@@ -26,7 +26,8 @@ import numpy as np
 from scipy.signal import find_peaks
 
 from activeshell.enums import StopReason
-from activeshell.io.results import read_manifest, read_run
+from activeshell.io.results import read_run
+from activeshell.solver.cells.axisymmetric import OUTPUT_SECTORS
 from activeshell.sweep import read_table
 
 DELTA, DIFFUSION = "regulator.overactivity", "regulator.diffusion"
@@ -37,9 +38,8 @@ POLE = 0.02        # a maximum within this fraction of the arc from a pole is a 
 def meridian_profile(frame) -> tuple[np.ndarray, np.ndarray]:
     """The fraction of arc length from the north pole and c along the meridian of an
     axisymmetric run's frame (its surface of revolution is stored meridian node by node)."""
-    x = frame.nodes
-    sectors = int(np.argmax(np.abs(x[:, 2] - x[0, 2]) > 1e-14))  # nodes of one ring
-    meridian, c = x[::sectors], frame.node["c"][::sectors]
+    ring = 2 * OUTPUT_SECTORS  # the surface nodes of one meridian node
+    meridian, c = frame.nodes[::ring], frame.node["c"][::ring]
     s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(meridian[:, 0]),
                                                   np.diff(meridian[:, 2])))])
     return s / s[-1], c
@@ -96,7 +96,7 @@ def classify(path: Path) -> dict:
         kind, label = describe(*first[1:]), family(*first[1:])
     return dict(kind=kind, family=label, formed=None if first is None else first[0],
                 last="-" if last is None else describe(*last), end_time=run.frames[-1].time,
-                reason=str(StopReason(read_manifest(path)["stop_reason"])))
+                reason=str(StopReason(run.manifest["stop_reason"])))
 
 
 MARKERS = {"uniform": ("o", "0.6"), "slow": ("o", "none"), "caps only": ("^", "C1"),

@@ -10,6 +10,7 @@ from __future__ import annotations
 import ast
 import operator
 from collections.abc import Callable, Sequence
+from functools import cached_property
 
 import numpy as np
 
@@ -34,6 +35,17 @@ def checked_setting(text: str, variables: Sequence[str]) -> str:
     except ParameterError as exc:
         raise ValueError(str(exc)) from None
     return text
+
+
+def at_points(setting: float | str, points: np.ndarray) -> np.ndarray:
+    """A number, or a formula of ``x, y, z``, at ``points (n, 3)``: a new float array ``(n,)``
+    (a settings value such as an initial thickness or concentration; its caller checks it)."""
+    n = points.shape[0]
+    if isinstance(setting, str):
+        x, y, z = points.T
+        values = Formula(setting, ("x", "y", "z"))(x=x, y=y, z=z)
+        return np.array(np.broadcast_to(np.asarray(values, dtype=float), (n,)))
+    return np.full(n, float(setting))
 
 
 class Formula:
@@ -96,9 +108,9 @@ class Formula:
             return _UNARY[type(node.op)](self._eval(node.operand, env))
         return FUNCTIONS[node.func.id](*(self._eval(a, env) for a in node.args))
 
-    @property
+    @cached_property
     def names(self) -> frozenset[str]:
-        """The variables the formula uses (a subset of ``variables``)."""
+        """The variables the formula uses (a subset of ``variables``; found once)."""
         return frozenset(node.id for node in ast.walk(self._tree)
                          if isinstance(node, ast.Name) and node.id in self.variables)
 

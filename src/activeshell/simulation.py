@@ -22,7 +22,7 @@ from activeshell.activity import ActivityPattern, GaussianBand
 from activeshell.activity.patterns import FormulaActivity, sample_times
 from activeshell.enums import RunStatus, StopReason
 from activeshell.errors import ParameterError, RunDirectoryError
-from activeshell.formula import Formula
+from activeshell.formula import at_points
 from activeshell.geometry.furrow import DEFAULT_FURROW_PLANE
 from activeshell.io.atomic import atomic_write_text
 from activeshell.io.config import Config, load_config, load_run_config
@@ -109,7 +109,8 @@ class Simulation:
         volume.check_over(0.0, self.control.t_end)
         self.stepper = Stepper(self.cell, self.solver, config.activity, volume, self.control,
                                config.stop, plane, config.regulator)
-        self.remesher = Remesher(config.remeshing, config.geometry.h, self.cell, plane)
+        self.remesher = Remesher(config.remeshing, config.geometry.h, self.cell, plane,
+                                 self.stepper.regulator)
 
     @property
     def activity(self) -> ActivityPattern:
@@ -227,12 +228,7 @@ def initial_thickness(config: Config, material: Material, cell: CellKind, mesh) 
             T0 = material.polymerization / material.depolymerization
         else:
             raise ParameterError("material.initial_thickness is required when k_d = 0")
-    if isinstance(T0, str):
-        x = cell.points(mesh)
-        values = Formula(T0, ("x", "y", "z"))(x=x[:, 0], y=x[:, 1], z=x[:, 2])
-        thickness = np.broadcast_to(values, (mesh.n_nodes,)).astype(float)
-    else:
-        thickness = np.full(mesh.n_nodes, float(T0))
+    thickness = at_points(T0, cell.points(mesh))
     if not np.all(np.isfinite(thickness)) or thickness.min() <= 0:
         raise ParameterError("material.initial_thickness must be positive everywhere")
     if spherical:

@@ -16,6 +16,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.linalg import solveh_banded
 
+from activeshell.fem.assembly import MatrixPattern
+
 
 def p2_values_1d(s: np.ndarray) -> np.ndarray:
     """The P2 shape functions on ξ ∈ [0, 1] (vertex, mid-node, vertex) at ``s (n,)``,
@@ -106,28 +108,15 @@ def meridian_geometry(nodes: np.ndarray, n_points: int = 4) -> MeridianGeometry:
 
 
 def _assemble(geo: MeridianGeometry, local: np.ndarray) -> sp.csr_matrix:
-    """The global P2 matrix of element matrices ``local (ne, 3, 3)`` (summed into the chain's
-    CSR pattern, which is built once per number of elements)."""
-    indptr, indices, slot = _chain_pattern(geo.elements.shape[0])
-    data = np.bincount(slot, local.ravel(), minlength=indices.size)
-    n = indptr.size - 1
-    return sp.csr_matrix((data, indices.copy(), indptr.copy()), shape=(n, n))
+    """The global P2 matrix of element matrices ``local (ne, 3, 3)``, summed into the chain's
+    CSR pattern (built once per number of elements)."""
+    return _chain_pattern(geo.elements.shape[0]).assemble(local)
 
 
 @lru_cache(maxsize=16)
-def _chain_pattern(n_elements: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The CSR pattern of a chain of ``n_elements`` P2 elements: ``indptr``, ``indices``, and
-    the slot of the pattern each entry of the element matrices (flattened) adds to."""
-    el = p2_chain(n_elements)
-    n = 2 * n_elements + 1
-    rows = np.repeat(el, 3, axis=1).ravel()
-    cols = np.tile(el, (1, 3)).ravel()
-    keys, slot = np.unique(rows * n + cols, return_inverse=True)
-    indptr = np.concatenate([[0], np.cumsum(np.bincount(keys // n, minlength=n))])
-    indices = keys % n
-    for a in (indptr, indices, slot):
-        a.setflags(write=False)
-    return indptr, indices, slot
+def _chain_pattern(n_elements: int) -> MatrixPattern:
+    """The CSR pattern of a chain of ``n_elements`` P2 elements."""
+    return MatrixPattern(p2_chain(n_elements), 2 * n_elements + 1)
 
 
 def solve_chain_spd(matrix: sp.spmatrix, rhs: np.ndarray) -> np.ndarray:

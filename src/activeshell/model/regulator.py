@@ -22,7 +22,7 @@ from pydantic import Field, field_validator
 from scipy.special import lpmv
 
 from activeshell.errors import ParameterError
-from activeshell.formula import Formula, checked_setting
+from activeshell.formula import at_points, checked_setting
 from activeshell.settings import Settings
 
 
@@ -60,23 +60,13 @@ class Regulator(Settings):
             raise ValueError(f"must be >= 0 (a concentration), got {v}")
         return v
 
-    @property
-    def equilibrium(self) -> float | None:
-        """``k_on / k_off``, the uniform steady state (None without unbinding)."""
-        return self.k_on / self.k_off if self.k_off > 0 else None
-
     def initial_values(self, points: np.ndarray, axisymmetric: bool = False,
                        planes: tuple[tuple[int, float], ...] = ()) -> np.ndarray:
         """The nodal c at t = 0 on ``points (n, 3)``, checked finite and non-negative; a
         smooth seed (``noise_degree``) keeps the symmetries of the cell: the axis z
         (``axisymmetric``) and the mirror ``planes`` ``(axis, offset)``."""
         n = points.shape[0]
-        if isinstance(self.initial, str):
-            x, y, z = points.T
-            values = np.broadcast_to(np.asarray(
-                Formula(self.initial, ("x", "y", "z"))(x=x, y=y, z=z), dtype=float), (n,))
-        else:
-            values = np.full(n, float(self.initial))
+        values = at_points(self.initial, points)
         if self.noise > 0 and self.noise_degree > 0:
             values = values * (1.0 + self.noise * harmonic_noise(
                 points, self.noise_degree, self.seed, axisymmetric, planes))
@@ -90,7 +80,7 @@ class Regulator(Settings):
                 f"gives c = {values[bad]:g} at (x, y, z) = "
                 f"{tuple(float(v) for v in np.round(points[bad], 6))}: a concentration is "
                 "finite and >= 0")
-        return np.array(values, dtype=float)
+        return values
 
     def coupling_factor(self, c: np.ndarray) -> np.ndarray:
         """``g(c)``: ``c`` or ``c / (c + c_s)`` (of ``max(c, 0)``: an extrapolated or

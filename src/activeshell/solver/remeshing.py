@@ -12,6 +12,7 @@ from activeshell.geometry.remesh import furrow_sizes
 from activeshell.settings import Settings
 from activeshell.solver.cells import CellKind, RemeshRequest
 from activeshell.solver.record import StepRecord
+from activeshell.solver.regulator_update import RegulatorUpdate
 from activeshell.solver.state import History, State
 
 
@@ -39,16 +40,20 @@ class RemeshPolicy(Settings):
 
 class Remesher:
     """Applies a :class:`RemeshPolicy` to the state after each step, through the ``cell``'s own
-    remeshing; ``size`` is the target size when the policy gives none (the initial mesh's)."""
+    remeshing; ``size`` is the target size when the policy gives none (the initial mesh's).
+    ``regulator`` is the stepper's update of a ``[regulator]`` run, whose totals the carried
+    concentration keeps (None: a run without one)."""
 
     name = "remesh"
 
     def __init__(self, policy: RemeshPolicy, size: float, cell: CellKind,
-                 furrow_plane=DEFAULT_FURROW_PLANE) -> None:
+                 furrow_plane=DEFAULT_FURROW_PLANE, regulator: RegulatorUpdate | None = None
+                 ) -> None:
         self.policy = policy
         self.size = policy.hsiz or size
         self.cell = cell
         self.furrow_plane = furrow_plane
+        self.regulator = regulator
 
     def _furrow_cap(self, points: np.ndarray) -> np.ndarray:
         """The furrow size cap at ``points (n, 3)`` (used when ``furrow_size`` is set)."""
@@ -75,7 +80,9 @@ class Remesher:
                                request, columns)
         carried = _with_carried(replace(state, mesh=out.mesh, thickness=out.thickness,
                                         remeshed=out.diagnostics()), out.carried, self.cell)
-        return _regulator_conserved(state, carried, self.cell)
+        if self.regulator is None:
+            return carried
+        return _regulator_conserved(state, carried, self.regulator.total)
 
 
 def _carried_columns(state: State) -> np.ndarray | None:
@@ -113,15 +120,10 @@ def _with_carried(state: State, columns: np.ndarray | None, cell: CellKind) -> S
     return replace(state, lagged_tension=lagged, history=history, regulator=regulator)
 
 
-def _regulator_conserved(before: State, after: State, cell: CellKind) -> State:
+def _regulator_conserved(before: State, after: State, total) -> State:
     """``after`` with its carried regulator (and the history's, on the previous surface)
-    scaled to the totals ``∫c dA`` they had on the old mesh: interpolation does not keep an
-    integral, the conservation law does (docs/model.md §9)."""
-    if before.regulator is None:
-        return after
-
-    def total(mesh, c):
-        return float(np.sum(cell.scalar_matrices(mesh)[1] @ c))
+    scaled to the totals ``total(mesh, c) = ∫c dA`` they had on the old mesh: interpolation
+    does not keep an integral, the conservation law does (docs/model.md §9)."""
 
     def scaled(c, old_total, mesh):
         new_total = total(mesh, c)

@@ -124,6 +124,12 @@ class Stepper:
         state is returned unchanged. The record's timings sum every solve and update the step
         took."""
         t0 = time.perf_counter()
+        if (self.regulator is None) != (state.regulator is None):
+            raise ParameterError(
+                "the configuration has a [regulator] section but the state has no regulator "
+                "concentration" if state.regulator is None else "the state carries a "
+                "regulator concentration but the configuration has no [regulator] section: "
+                "resume a run with the configuration it was written with")
         dt = self.control.step_size(state.time, state.dt)
         final = self.control.is_final(dt)
         snap = self.controller.solve(self, state, 0.0 if final else dt)
@@ -178,12 +184,6 @@ class Stepper:
         lagging = self.control.lags_passive_tension
         # the activity of the solve's time: the step's end where a two-step scheme solves there
         activity = self.activity.at(state.time + (dt if at is not None else 0.0))
-        if (self.regulator is None) != (state.regulator is None):
-            raise ParameterError(
-                "the configuration has a [regulator] section but the state has no regulator "
-                "concentration" if state.regulator is None else "the state carries a "
-                "regulator concentration but the configuration has no [regulator] section: "
-                "resume a run with the configuration it was written with")
         if self.regulator is not None:  # ζ = ζ_pattern + δζ g(c), c where the solve stands
             c = state.regulator if at is None else at.regulator
             activity = self.regulator.regulator.activity(activity(cell.points(mesh)), c)

@@ -201,10 +201,12 @@ class AxisymmetricCell(CellKind):
         u = fields["velocity"][index]
         d = _nodal_director(mesh)[index]
         node = {"velocity": _turned(u, phi), "director": _turned(d, phi),
-                "thickness": fields["thickness"][index], "activity": activity(nodes),
+                "thickness": fields["thickness"][index],
+                "activity": (fields["activity"][index] if "activity" in fields
+                             else activity(nodes)),
                 "mean_curvature": fields["mean_curvature"][index],
                 "divergence": fields["divergence"][index]}
-        node.update({k: v[index] for k, v in fields.items() if k not in node or k == "activity"})
+        node.update({k: v[index] for k, v in fields.items() if k not in node})
         sectors = triangles.shape[0] // (2 * mesh.n_elements)
         cells = {k: np.tile(np.repeat(v, sectors), 2) for k, v in densities.items()}
         planes = (SymmetryPlane(2, 0.0),) if mesh.mirrored else ()

@@ -157,9 +157,10 @@ class TriangulatedCell(CellKind):
     def frame(self, mesh: SurfaceMesh, fields: dict[str, np.ndarray],
               densities: dict[str, np.ndarray], activity) -> FieldFrame:
         node = {"velocity": fields["velocity"], "director": nodal_normals(mesh),
-                "thickness": fields["thickness"], "activity": activity(mesh.nodes),
+                "thickness": fields["thickness"],
+                "activity": fields["activity"] if "activity" in fields else activity(mesh.nodes),
                 "mean_curvature": fields["mean_curvature"], "divergence": fields["divergence"]}
-        node.update({k: v for k, v in fields.items() if k not in node or k == "activity"})
+        node.update({k: v for k, v in fields.items() if k not in node})
         return FieldFrame(mesh.nodes, mesh.triangles, node, dict(densities),
                           mesh.symmetry_planes)
 
