@@ -98,6 +98,21 @@ class Profile(StrEnum):
     FILE = "file"            # the (r, z) points of geometry.path
 
 
+class ConfinementShape(StrEnum):
+    """The rigid surface of ``confinement.shape``."""
+
+    SPHERE = "sphere"
+    ELLIPSOID = "ellipsoid"
+    PLATES = "plates"
+
+
+class ContactSide(StrEnum):
+    """Which side of its confinement the cell stays on (``confinement.side``)."""
+
+    INSIDE = "inside"    # a shell (eggshell, micro-well)
+    OUTSIDE = "outside"  # an obstacle (a bead)
+
+
 class LinearSolverName(StrEnum):
     """The sparse direct solver of a 3D step (``numerics.solver``)."""
 

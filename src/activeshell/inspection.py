@@ -43,6 +43,12 @@ def describe_config(config: Config) -> list[str]:
     furrow = cell.furrow(mesh, state.thickness, *sim.stepper.furrow_plane)
     lines.append(f"initial thickness: {state.thickness.min():.4g} to "
                  f"{state.thickness.max():.4g}; furrow radius {furrow.furrow_radius:.4g}")
+    if sim.stepper.obstacle is not None:
+        conf = sim.config.confinement  # its centre resolved
+        gap = sim.stepper.obstacle.gap(cell.points(mesh), 0.0).gap
+        lines.append(f"confinement: {conf.shape} about {list(conf.center)}, nearest gap "
+                     f"{gap.min():.4g} at t = 0; stiffness {conf.stiffness:g}: a contact "
+                     f"pressure p penetrates p/{conf.stiffness:g}")
     lines += _estimate(sim, state, config.time.t_end)
     return lines
 

@@ -24,6 +24,7 @@ from activeshell.enums import RunStatus, StopReason
 from activeshell.errors import ParameterError, RunDirectoryError
 from activeshell.formula import at_points
 from activeshell.geometry.furrow import DEFAULT_FURROW_PLANE
+from activeshell.geometry.obstacles import Obstacle
 from activeshell.io.atomic import atomic_write_text
 from activeshell.io.config import Config, load_config, load_run_config
 from activeshell.io.results import read_manifest
@@ -65,6 +66,9 @@ def centred(config: Config, centroid: tuple[float, float, float]) -> Config:
     act = config.activity
     if _awaits_centre(act):
         update["activity"] = act.model_copy(update={"center": tuple(centroid)})
+    conf = config.confinement
+    if conf is not None and conf.center is None:
+        update["confinement"] = conf.model_copy(update={"center": tuple(centroid)})
     axis, center = furrow_plane(config, centroid)
     out = config.output
     if out.furrow_axis is None or out.furrow_center is None:
@@ -74,9 +78,11 @@ def centred(config: Config, centroid: tuple[float, float, float]) -> Config:
 
 
 def needs_centre(config: Config) -> bool:
-    """Whether the band or the furrow measures still wait for the initial cell's centroid."""
-    act, out = config.activity, config.output
-    return _awaits_centre(act) or out.furrow_axis is None or out.furrow_center is None
+    """Whether the band, the furrow measures or the confinement still wait for the initial
+    cell's centroid."""
+    act, out, conf = config.activity, config.output, config.confinement
+    return (_awaits_centre(act) or out.furrow_axis is None or out.furrow_center is None
+            or (conf is not None and conf.center is None))
 
 
 def _awaits_centre(activity: ActivityPattern) -> bool:
@@ -108,7 +114,7 @@ class Simulation:
         volume = make_volume_program(config.volume.mode, config.volume.formula)
         volume.check_over(0.0, self.control.t_end)
         self.stepper = Stepper(self.cell, self.solver, config.activity, volume, self.control,
-                               config.stop, plane, config.regulator)
+                               config.stop, plane, config.regulator, config.confinement)
         self.remesher = Remesher(config.remeshing, config.geometry.h, self.cell, plane,
                                  self.stepper.regulator)
 
@@ -146,6 +152,11 @@ class Simulation:
             self.cell.check_activity(pattern, points, key="regulator.initial")
             check_mirror_symmetry(pattern, points, self.cell.mirror_planes(mesh),
                                   name=f"regulator.initial {initial!r}")
+        if self.stepper.obstacle is not None:
+            check_inside(self.stepper.obstacle, points, self.cell.axisymmetric,
+                         self.cell.mirror_planes(mesh))
+            check_centred(self.config.confinement.center, self.cell.centroid(mesh),
+                          float(np.ptp(points, axis=0).max()))
         return State(0, 0.0, mesh, thickness, self.control.dt, regulator=regulator)
 
     def run(self, out: str | Path | None = None, callbacks: tuple[Callback, ...] = (),
@@ -174,6 +185,52 @@ class Simulation:
         last, record = run_loop(self.stepper, state, (self.remesher,), tuple(observers))
         return RunSummary(run_dir.path if run_dir else None, last.step, last.time,
                           time.perf_counter() - start, rows.rows, record.stop)
+
+
+def check_inside(obstacle: Obstacle, points: np.ndarray, axisymmetric: bool,
+                 planes: tuple[tuple[int, float], ...]) -> None:
+    """The cell starts on the admissible side of its confinement, which has the cell's
+    symmetries (about the z axis on an axisymmetric cell, about each mirror plane), else a
+    one-line :class:`ParameterError` with the largest overlap or asymmetry."""
+    gap = obstacle.gap(points, 0.0).gap
+    if gap.min() < 0:
+        worst = int(np.argmin(gap))
+        raise ParameterError(
+            f"the cell starts outside its confinement: it overlaps it by {-gap[worst]:.4g} "
+            f"at {np.array2string(points[worst], precision=4)} (move or resize the "
+            "[confinement])")
+    images = []
+    if axisymmetric:
+        r = np.hypot(points[:, 0], points[:, 1])
+        images += [np.stack([r * np.cos(a), r * np.sin(a), points[:, 2]], axis=1)
+                   for a in (1.0, 2.5, 4.0)]
+    for axis, offset in planes:
+        image = points.copy()
+        image[:, axis] = 2.0 * offset - image[:, axis]
+        images.append(image)
+    scale = max(float(np.abs(gap).max()), 1e-300)
+    for image in images:
+        mismatch = float(np.abs(obstacle.gap(image, 0.0).gap - gap).max())
+        if mismatch > 1e-9 * scale:
+            raise ParameterError(
+                "the [confinement] does not have the cell's symmetry (its gap differs by "
+                f"{mismatch:.3g} between mirror images of the cell): on an axisymmetric cell "
+                "put its centre on the z axis (plates normal to z, an ellipsoid with equal x "
+                "and y semi-axes); on a mirrored cell put its centre on the mirror planes")
+
+
+def check_centred(center, centroid, size: float) -> None:
+    """The confinement is centred on the cell's initial centroid: a contact off the centre
+    would push the cell as a whole, and the solve holds its rigid translation fixed (the
+    translations along the axes no mirror plane fixes), so it would be held by a force that is
+    not there."""
+    offset = float(np.linalg.norm(np.subtract(center, centroid)))
+    if offset > 1e-9 * size:
+        raise ParameterError(
+            f"confinement.center {list(center)} is {offset:.4g} from the cell's initial "
+            f"centroid {np.array2string(np.asarray(centroid), precision=6)}: an off-centre "
+            "confinement would push the whole cell, whose rigid motion the solve holds; "
+            "centre it on the cell (the default)")
 
 
 def check_mirror_symmetry(activity: ActivityPattern, points: np.ndarray,

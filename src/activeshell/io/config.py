@@ -40,6 +40,7 @@ from activeshell.enums import (
 )
 from activeshell.errors import ActiveShellError, ParameterError
 from activeshell.formula import checked_setting
+from activeshell.geometry.obstacles import Confinement
 from activeshell.model.parameters import Material, Terms, check_thin_shell
 from activeshell.model.regulator import Regulator
 from activeshell.settings import Settings, problem
@@ -81,7 +82,8 @@ class GeometryConfig(_Section):
     path: str | None = Field(None, description="mesh file for shape = 'file'")
     symmetry: list[Axis] = Field(
         default_factory=list, description="mirror planes through 0 ('x', 'y', 'z') for "
-        "shape = 'file'")
+        "shape = 'file' (those of the mesh), or for shape = 'ellipsoid' to simulate its "
+        "quarter (['x', 'y']) or eighth (['x', 'y', 'z'])")
     profile: Profile = Field(
         Profile.SPHERE, description="start shape of shape = 'axisymmetric': a sphere of radius, a "
         "spheroid of semi_axes (a, a, c), or the (r, z) points in geometry.path")
@@ -199,6 +201,9 @@ class Config(_Section):
     regulator: Regulator | None = Field(
         None, description="a regulator concentration carried by the flow, raising ζ "
         "(docs/model.md §9); without the section, none")
+    confinement: Confinement | None = Field(
+        None, description="a rigid surface the cell stays inside or outside, touched without "
+        "friction (docs/confinement.md); without the section, none")
 
     @model_validator(mode="after")
     def _cross_checks(self):
@@ -222,6 +227,9 @@ class Config(_Section):
                     "coupling choice); remove it, or set model.formulation = 'virtual_power'"
                 ) from None
             raise ValueError(str(exc)) from None
+        if self.confinement is not None and not self.time.implicit_geometry:
+            raise ValueError("[confinement] needs time.geometry_update = 'linearly_implicit' "
+                             "(the contact is implicit in the step)")
         try:
             cell_kind(g.shape).check_setup(g, self.activity, self.volume.mode)
         except ParameterError as exc:

@@ -43,6 +43,7 @@ from activeshell.model.axisymmetric_kinematics import (
 )
 from activeshell.model.constitutive import invariants
 from activeshell.model.parameters import Material, Terms
+from activeshell.solver.contact import ContactStep, free_rigid_modes
 from activeshell.solver.saddle import (
     Activity,
     Discretisation,
@@ -78,7 +79,8 @@ class AxisymmetricSolver:
               volume_rate: float | None = 0.0,
               volume_target: tuple[float, float] | None = None,
               implicit_dt: float = 0.0, lagged_tension: Nodal | None = None,
-              base_nodes: np.ndarray | None = None) -> StepResult:
+              base_nodes: np.ndarray | None = None, contact: ContactStep | None = None
+              ) -> StepResult:
         """Solve ``(U, θ, P)`` on ``meridian`` for nodal ``thickness`` and ``activity`` (a
         number, nodal values, or a pattern evaluated at ``(r, 0, z)``). ``volume_rate`` is the
         whole cell's dV/dt (None: no constraint, P = 0); ``volume_target = (V, dt)`` instead
@@ -87,7 +89,7 @@ class AxisymmetricSolver:
         nodal ``lagged_tension`` added to the active one where it is given; ``base_nodes``:
         the step ends at ``base_nodes + implicit_dt U`` (``time.scheme = "bdf2"``)."""
         return solve_saddle(self, meridian, thickness, activity, volume_rate, volume_target,
-                            implicit_dt, lagged_tension, base_nodes)
+                            implicit_dt, lagged_tension, base_nodes, contact)
 
     def discretise(self, meridian: Meridian, thickness: Nodal, activity: Activity
                    ) -> _MeridianDiscretisation:
@@ -113,8 +115,14 @@ class AxisymmetricSolver:
                   ) -> tuple[sp.csc_matrix, np.ndarray]:
         """The regularity and mirror dofs held at zero: identity rows and columns in K.
         Returns the constrained matrix and the mask of free dofs (``repin`` is not needed:
-        the fixed dofs do not depend on the surface)."""
-        return d.layout.constrained(system.K)
+        the fixed dofs do not depend on the surface). A whole cell's translation along the
+        axis is pinned unless a contact holds it."""
+        layout = d.layout
+        d.translation_free = layout.translation_pinned and free_rigid_modes(
+            layout.translation_mode()[:, None], layout.l2g[:, :6], system.contact).shape[1] > 0
+        d.held = (np.union1d(layout.fixed, [layout.translation_pin]) if d.translation_free
+                  else layout.fixed)
+        return layout.constrained(system.K, pin_translation=d.translation_free)
 
     def solve_linear(self, d: _MeridianDiscretisation, system: System,
                      constrained: tuple[sp.csc_matrix, np.ndarray], rhs: np.ndarray,
@@ -133,8 +141,9 @@ class AxisymmetricSolver:
         return x[:, 0], x[:, 1]
 
     def without_rigid_motion(self, d: _MeridianDiscretisation, x: np.ndarray) -> np.ndarray:
-        """A whole cell without its translation along the axis (a mirrored one has none)."""
-        return d.layout.without_translation(x, d.geo)
+        """A whole cell without its translation along the axis (a mirrored one, or one a
+        contact holds, has none)."""
+        return d.layout.without_translation(x, d.geo) if d.translation_free else x
 
     @staticmethod
     def apply(A: np.ndarray, x_loc: np.ndarray) -> np.ndarray:
@@ -176,7 +185,8 @@ class _Layout:
             fixed += [2 * last + 1, tied]          # u_z on the mirror; the tied dof
             self.tie = _tied_map(self.n_dofs, tied, {2 * (last - 2): 0.25, 2 * last: 0.75})
         else:
-            fixed += [2 * last, 2 * last + 1]      # u_r at the south pole; pin the translation
+            fixed += [2 * last]                    # u_r at the south pole
+            self.translation_pin = 2 * last + 1    # u_z there, while the translation is free
         self.fixed = np.array(sorted(fixed))
         self.translation_pinned = not meridian.mirrored
 
@@ -185,11 +195,20 @@ class _Layout:
         cols = np.tile(self.l2g, (1, self.l2g.shape[1])).ravel()
         return sp.csr_matrix((K_e.ravel(), (rows, cols)), shape=(self.n_dofs, self.n_dofs))
 
-    def constrained(self, K: sp.csr_matrix) -> tuple[sp.csc_matrix, np.ndarray]:
+    def translation_mode(self) -> np.ndarray:
+        """The rigid translation along the axis as a dof vector."""
+        mode = np.zeros(self.n_dofs)
+        mode[1:self.n_u:2] = 1.0
+        return mode
+
+    def constrained(self, K: sp.csr_matrix, pin_translation: bool = False
+                    ) -> tuple[sp.csc_matrix, np.ndarray]:
         """``tieᵀ K tie`` with identity rows and columns (scaled by the mean diagonal) at the
-        fixed dofs, and the mask of the free dofs."""
+        fixed dofs (and the translation's pin), and the mask of the free dofs."""
         free = np.ones(self.n_dofs, dtype=bool)
         free[self.fixed] = False
+        if pin_translation:
+            free[self.translation_pin] = False
         scale = float(np.abs(K.diagonal()).mean())
         keep = self.tie @ sp.diags(free.astype(float))
         A = (keep.T @ K @ keep + sp.diags(scale * (~free).astype(float))).tocsc()
@@ -221,6 +240,9 @@ class _MeridianDiscretisation(Discretisation):
 
     layout: _Layout
     normals: np.ndarray
+    #: a whole cell's translation along the axis is free (pinned, then removed): set by
+    #: ``constrain``, False once a contact holds it
+    translation_free: bool = False
 
     def reduced_residual(self, residual: np.ndarray) -> np.ndarray:
         """The residual on the reduced dofs: ``tieᵀ r`` (the tied dof's reaction shared

@@ -90,17 +90,26 @@ class StepRow:
     rejected_steps: float = 0.0   # attempts rejected before this step was accepted
     #: the regulator's columns (REGULATOR_COLUMNS) in a ``[regulator]`` run, else none
     regulator: dict[str, float] = field(default_factory=dict)
+    #: the contact's columns (CONTACT_COLUMNS) in a ``[confinement]`` run, else none
+    contact: dict[str, float] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, float]:
         out = asdict(self)
         out.update(out.pop("regulator"))
+        out.update(out.pop("contact"))
         return out
 
 
 #: the time-series columns, in order (a ``[regulator]`` run adds REGULATOR_COLUMNS)
-COLUMNS = tuple(f.name for f in fields(StepRow) if f.name != "regulator")
+COLUMNS = tuple(f.name for f in fields(StepRow) if f.name not in ("regulator", "contact"))
 #: ``∫c dA`` over the whole cell, its mean over the area, and its nodal extremes
 REGULATOR_COLUMNS = ("c_total", "c_mean", "c_min", "c_max")
+#: the contact's power ``∫ t_c·U dA`` (simulated surface, as the other powers), the normal
+#: force ``∫ p dA`` on the confinement and the force on each plate (half of it: a cell in
+#: Stokes flow carries no net force), the area in contact (whole cell), the largest contact
+#: pressure and penetration, and the linear solves the active set took
+CONTACT_COLUMNS = ("P_contact", "contact_force", "plate_force", "contact_area",
+                   "contact_pressure_max", "penetration_max", "contact_solves")
 
 
 @dataclass(eq=False)
@@ -145,7 +154,8 @@ def measure(snap: Snapshot, cell: CellKind, furrow_plane, wall_time: float,
         columns = dict(zip(REGULATOR_COLUMNS, (total, total / snap.area, float(c.min()),
                                                float(c.max())), strict=True))
     return StepRow(
-        regulator=columns, time=state.time, step=state.step, dt=snap.dt, volume=snap.volume,
+        regulator=columns, contact=contact_columns(res, mesh.multiplicity),
+        time=state.time, step=state.step, dt=snap.dt, volume=snap.volume,
         area=snap.area,
         pressure=res.pressure, volume_rate=res.volume_rate,
         pressure_rate=res.pressure if res.pressure_rate is None else res.pressure_rate,
@@ -170,6 +180,18 @@ def measure(snap: Snapshot, cell: CellKind, furrow_plane, wall_time: float,
                                              powers["P_contractility"]),
         min_quality=shape.min_quality, n_dofs=float(cell.n_dofs(mesh)),
         **asdict(state.remeshed))
+
+
+def contact_columns(res: StepResult, multiplicity: float) -> dict[str, float]:
+    """The CONTACT_COLUMNS of a solve (none without a confinement)."""
+    c = res.contact
+    if c is None:
+        return {}
+    force = c.force * multiplicity
+    values = (c.power, force, 0.5 * force, c.area * multiplicity,
+              float(c.pressure.max()) if c.pressure.size else 0.0, c.penetration,
+              float(c.solves))
+    return dict(zip(CONTACT_COLUMNS, values, strict=True))
 
 
 def furrow_rate(cell: CellKind, mesh, thickness: np.ndarray, velocity: np.ndarray,

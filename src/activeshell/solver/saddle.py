@@ -38,6 +38,12 @@ from activeshell.model.diagnostics import dissipation_and_power
 from activeshell.model.operator import PointModel, element_loads, element_matrices, point_model
 from activeshell.model.parameters import Material, Terms
 from activeshell.model.tension_stiffness import isotropic_tension, passive_isotropic_tension
+from activeshell.solver.contact import (
+    MAX_ACTIVE_SET_SOLVES,
+    ContactOutcome,
+    ContactPoints,
+    ContactStep,
+)
 from activeshell.solver.volume import pressure_for_target
 
 Geometry = ElementGeometry | MeridianGeometry
@@ -87,6 +93,7 @@ class StepResult:
     thickness_curvature_max: float = 0.0
     #: the isotropic passive tension τ_p = tr N_p / 2 at the quadrature points, (ne, nq)
     passive_tension: np.ndarray | None = None
+    contact: ContactOutcome | None = None  # what a confinement's contact did in this solve
 
 
 @dataclass(eq=False)
@@ -134,6 +141,8 @@ class System:
     f: np.ndarray
     g: np.ndarray
     K: Any  # a scipy sparse matrix
+    #: the contact's element arrays ``(elements, K_c)`` on the velocity dofs, if any
+    contact: tuple[np.ndarray, np.ndarray] | None = None
 
 
 class Kind(Protocol):
@@ -181,9 +190,12 @@ def solve_saddle(kind: Kind, surface: Any, thickness: Nodal, activity: Activity,
                  volume_rate: float | None = 0.0,
                  volume_target: tuple[float, float] | None = None,
                  implicit_dt: float = 0.0, lagged_tension: Nodal | None = None,
-                 base_nodes: np.ndarray | None = None) -> StepResult:
+                 base_nodes: np.ndarray | None = None, contact: ContactStep | None = None
+                 ) -> StepResult:
     """The one pipeline: discretise -> assemble -> constrain -> solve -> diagnose (see
-    ``ShellSolver.solve`` for the arguments)."""
+    ``ShellSolver.solve`` for the arguments). With ``contact`` the solve is repeated with the
+    contact's penalty on the active set until that set no longer changes
+    (:mod:`activeshell.solver.contact`)."""
     timings: dict[str, float] = {}
     with timed_phase(timings, "geometry"):
         check_volume_rate(volume_rate)
@@ -191,6 +203,50 @@ def solve_saddle(kind: Kind, surface: Any, thickness: Nodal, activity: Activity,
         thinness = _check_thin(d.T, d.H, d.G, kind.thin_check is ThinCheck.ERROR)
     with timed_phase(timings, "assemble"):
         system = assemble(d, kind, implicit_dt, lagged_tension, base_nodes)
+    points = active = None
+    if contact is not None:
+        with timed_phase(timings, "contact"):
+            nodes = d.surface.nodes if base_nodes is None else base_nodes
+            points = ContactPoints(contact, d.geo, nodes, implicit_dt)
+            active = points.first_guess
+            penalised = _ContactedSystem(system, d, kind)
+    solves = 0
+    while True:
+        solves += 1
+        if points is not None:
+            with timed_phase(timings, "contact"):
+                system = penalised.with_contact(*points.element_arrays(active))
+        x, pressure, pressure_rate = _solve_once(d, kind, system, implicit_dt, volume_rate,
+                                                 volume_target, base_nodes, timings)
+        if points is None:
+            break
+        u_loc = x[d.l2g[:, :_velocity_dofs(d.geo)]]
+        settled = points.predicted(u_loc) < 0
+        if np.array_equal(settled, active):
+            break
+        if solves == MAX_ACTIVE_SET_SOLVES:
+            raise SolverError(f"the contact's active set did not settle in {solves} solves; "
+                              "reduce time.dt")
+        active = settled
+    with timed_phase(timings, "diagnostics"):
+        result = diagnose(d, kind, system, x, pressure, pressure_rate)
+        if points is not None:
+            result.contact = points.outcome(u_loc, active, solves)
+            result.totals["P_contact"] = result.contact.power
+            # an element field: a nodal projection of a pressure that jumps at the contact
+            # line would overshoot it
+            result.densities["contact_pressure"] = d.geo.element_means(result.contact.pressure)
+    result.timings = timings
+    result.thickness_curvature_max = thinness
+    return result
+
+
+def _solve_once(d: Discretisation, kind: Kind, system: System, implicit_dt: float,
+                volume_rate: float | None, volume_target: tuple[float, float] | None,
+                base_nodes: np.ndarray | None, timings: dict[str, float]
+                ) -> tuple[np.ndarray, float, float | None]:
+    """Constrain, factor and solve the assembled system; ``(x, P, P_rate)`` without the rigid
+    motion the solve leaves free."""
     with timed_phase(timings, "constraints"):
         constrained = kind.constrain(d, system, implicit_dt > 0)
     rhs = np.stack([-system.f, system.g], axis=1)
@@ -199,12 +255,29 @@ def solve_saddle(kind: Kind, surface: Any, thickness: Nodal, activity: Activity,
         raise SolverError("the linear solve returned non-finite values")
     x, pressure, pressure_rate = with_pressure(d, system.g, x_f, x_g, volume_rate,
                                                volume_target, base_nodes)
-    x = kind.without_rigid_motion(d, x)
-    with timed_phase(timings, "diagnostics"):
-        result = diagnose(d, kind, system, x, pressure, pressure_rate)
-    result.timings = timings
-    result.thickness_curvature_max = thinness
-    return result
+    return kind.without_rigid_motion(d, x), pressure, pressure_rate
+
+
+class _ContactedSystem:
+    """The system with the contact's element arrays added to the rows of the elements that
+    carry an active point (the other rows, and the free system, are left bit for bit)."""
+
+    def __init__(self, system: System, d: Discretisation, kind: Kind) -> None:
+        self.system = system
+        self.d = d
+        self.kind = kind
+        self.n_u = _velocity_dofs(d.geo)
+
+    def with_contact(self, elements: np.ndarray, K_c: np.ndarray, F_c: np.ndarray) -> System:
+        s, d, n_u = self.system, self.d, self.n_u
+        if elements.size == 0:
+            return s
+        K_e = s.K_e.copy()
+        K_e[elements, :n_u, :n_u] += K_c
+        f_e = np.zeros(d.l2g.shape) if s.f_e is None else s.f_e.copy()
+        f_e[elements, :n_u] -= F_c
+        return System(s.pm, K_e, f_e, s.g_e, assemble_vector(d.l2g, f_e, d.n_dofs), s.g,
+                      self.kind.assemble_matrix(d, K_e), (elements, K_c))
 
 
 def assemble(d: Discretisation, kind: Kind, implicit_dt: float = 0.0,

@@ -34,6 +34,7 @@ from activeshell.solver.constraints import (
     rigid_projector,
     symmetry_dofs,
 )
+from activeshell.solver.contact import ContactStep, free_rigid_modes
 from activeshell.solver.linear import LinearSolver, make_solver
 from activeshell.solver.saddle import (
     Activity,
@@ -77,8 +78,8 @@ class _Topology:
         the pinned block of the rigid modes stays well conditioned; with ``repin`` they are
         chosen from ``modes`` afresh, so that they are a function of the current surface only
         (needed when the operator does not annihilate rotations, docs/model.md §7.4)."""
-        stale = self.pins is None or (modes.shape[1] and
-                                      np.linalg.cond(modes[self.pins]) > 1e6)
+        stale = (self.pins is None or len(self.pins) != modes.shape[1]
+                 or (modes.shape[1] and np.linalg.cond(modes[self.pins]) > 1e6))
         if stale or repin:
             pins = pin_dofs(modes, self.fixed_sym)
             if self.pins is None or not np.array_equal(pins, self.pins):
@@ -136,7 +137,8 @@ class ShellSolver:
               volume_rate: float | None = 0.0,
               volume_target: tuple[float, float] | None = None,
               implicit_dt: float = 0.0, lagged_tension: Nodal | None = None,
-              base_nodes: np.ndarray | None = None) -> StepResult:
+              base_nodes: np.ndarray | None = None, contact: ContactStep | None = None
+              ) -> StepResult:
         """Solve ``(U, ω, P)`` on ``mesh`` for nodal ``thickness`` and ``activity``.
 
         ``volume_rate`` is the imposed dV/dt of the whole cell (0: conserved volume; None: no
@@ -155,7 +157,7 @@ class ShellSolver:
         taken. The diagnostics stay those of the laws on the current surface.
         """
         return solve_saddle(self, mesh, thickness, activity, volume_rate, volume_target,
-                            implicit_dt, lagged_tension, base_nodes)
+                            implicit_dt, lagged_tension, base_nodes, contact)
 
     #: the element Hessian of ∫ τ dA on the 18 velocity dofs of a triangle
     tension_stiffness = staticmethod(tension_stiffness)
@@ -183,11 +185,12 @@ class ShellSolver:
 
     def constrain(self, d: _Surface, system: System, repin: bool = False
                   ) -> tuple[np.ndarray, np.ndarray]:
-        """Mirror planes, then pins for the remaining rigid modes: identity rows in K.
-        Returns the admissible rigid modes and the fixed dofs."""
+        """Mirror planes, then pins for the remaining rigid modes (those a contact does not
+        hold): identity rows in K. Returns the admissible rigid modes and the fixed dofs."""
         topo, K = d.topo, system.K
         modes = admissible_rigid_modes(rigid_modes(d.surface, topo.layout, d.d_edges, d.frames),
                                        topo.fixed_sym)
+        modes = free_rigid_modes(modes, d.l2g[:, :3 * d.geo.p2.shape[1]], system.contact)
         fixed, fixed_entries = topo.constrained(modes, repin)
         diag_scale = float(np.abs(K.data[topo.pattern.diagonal]).mean())
         K.data[fixed_entries] = 0.0

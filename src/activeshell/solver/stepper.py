@@ -31,10 +31,12 @@ from activeshell.activity import ActivityPattern
 from activeshell.enums import RunStatus, StopReason, VolumeMode
 from activeshell.errors import ParameterError
 from activeshell.geometry.furrow import DEFAULT_FURROW_PLANE
+from activeshell.geometry.obstacles import Confinement
 from activeshell.model.regulator import Regulator
 from activeshell.settings import Settings
 from activeshell.solver.axisymmetric import AxisymmetricSolver
 from activeshell.solver.cells import CellKind
+from activeshell.solver.contact import ContactStep
 from activeshell.solver.record import Snapshot, StepRecord, StepRow, measure
 from activeshell.solver.regulator_update import RegulatorUpdate
 from activeshell.solver.state import RemeshDiagnostics, State
@@ -95,7 +97,8 @@ class Stepper:
     def __init__(self, cell: CellKind, solver: ShellSolver | AxisymmetricSolver,
                  activity: ActivityPattern, volume: VolumeProgram, control: TimeControl,
                  stop: StopRule | None = None, furrow_plane=DEFAULT_FURROW_PLANE,
-                 regulator: Regulator | None = None) -> None:
+                 regulator: Regulator | None = None, confinement: Confinement | None = None
+                 ) -> None:
         control.check_turnover(solver.material)
         if control.two_step and solver.material.thickness_diffusion > 0:
             raise ParameterError("time.scheme = 'bdf2' does not take a thickness diffusion "
@@ -109,6 +112,11 @@ class Stepper:
         self.furrow_plane = furrow_plane
         self.thickness = ThicknessUpdate(control.thickness_scheme, solver.material, cell)
         self.regulator = None if regulator is None else RegulatorUpdate(regulator, cell)
+        if confinement is not None and not control.implicit_geometry:
+            raise ParameterError("a [confinement] needs time.geometry_update = "
+                                 "'linearly_implicit': its contact is implicit in the step")
+        self.confinement = confinement
+        self.obstacle = None if confinement is None else confinement.obstacle()
         self.controller = step_controller(control)
 
     @property
@@ -194,9 +202,11 @@ class Stepper:
                                     volume_target=None if target is None else (target, moved),
                                     implicit_dt=moved if self.control.implicit_geometry else 0.0,
                                     lagged_tension=state.lagged_tension if lagging else None,
-                                    base_nodes=None if at is None else at.base_nodes)
+                                    base_nodes=None if at is None else at.base_nodes,
+                                    contact=self.contact(state.time + dt))
         else:
-            res = self.solver.solve(mesh, thickness, activity, volume_rate=rate)
+            res = self.solver.solve(mesh, thickness, activity, volume_rate=rate,
+                                    contact=self.contact(state.time))
         div_q = res.strain_rates[..., 0] + res.strain_rates[..., 1]
         columns = [div_q, res.mean_curvature, res.max_curvature]
         if lagging:
@@ -204,6 +214,12 @@ class Stepper:
         nodal = cell.project(mesh, res.geometry, np.stack(columns, axis=-1))
         return Snapshot(state, res, dt, volume, area, nodal[:, 0], nodal[:, 1], nodal[:, 2],
                         nodal[:, 3] if lagging else None)
+
+    def contact(self, time: float) -> ContactStep | None:
+        """The confinement's contact for a step that ends at ``time`` (None without one)."""
+        if self.obstacle is None:
+            return None
+        return ContactStep(self.obstacle, self.confinement.stiffness, time)
 
     def update(self, snap: Snapshot) -> State:
         """Apply the thickness and geometry updates of the snapshot's step."""

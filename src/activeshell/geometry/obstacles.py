@@ -1,0 +1,210 @@
+"""Rigid confining surfaces: their signed gap to points of the cell, and the settings of the
+``[confinement]`` section (docs/confinement.md).
+
+An obstacle answers one question: for points ``x (n, 3)`` at time ``t``, the signed gap ``g``
+(> 0 where the cell may be, < 0 where it has penetrated) and the unit normal ``ν = ∇g`` that
+points into the admissible side. The frictionless contact of :mod:`activeshell.solver.contact`
+pushes along ``ν`` only, so the obstacle's own normal, not the shell's, sets the direction of
+the traction (docs/confinement.md §3). The gap is the distance to the closest point of the
+surface (on the ellipsoid too: the algebraic ``F/|∇F|`` tilts ν by O(gap/a), which would be a
+spurious friction).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+from pydantic import Field, field_validator, model_validator
+
+from activeshell.enums import ConfinementShape, ContactSide
+from activeshell.formula import Formula, checked_setting
+from activeshell.settings import Settings
+
+Vector = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Gap:
+    """Signed gaps ``g (n,)``, normals ``ν (n, 3)`` into the admissible side, and which part
+    of the obstacle each point faces (``part (n,)``: 0 for a shell, 0 / 1 for the plate on the
+    ``+axis`` / ``-axis`` side)."""
+
+    gap: np.ndarray
+    normal: np.ndarray
+    part: np.ndarray
+
+
+class Obstacle(ABC):
+    """A rigid surface the cell stays on one side of."""
+
+    center: np.ndarray
+
+    @abstractmethod
+    def gap(self, points: np.ndarray, t: float) -> Gap:
+        """The gap of ``points (n, 3)`` at time ``t``."""
+
+    @property
+    def n_parts(self) -> int:
+        return 1
+
+
+@dataclass(frozen=True, eq=False)
+class SphereObstacle(Obstacle):
+    """A sphere of ``radius`` about ``center``; the cell inside it (a cavity) or outside (a
+    bead)."""
+
+    center: np.ndarray
+    radius: float
+    inside: bool = True
+
+    def gap(self, points: np.ndarray, t: float) -> Gap:
+        rel = points - self.center
+        dist = np.linalg.norm(rel, axis=-1)
+        outward = rel / np.maximum(dist, 1e-300)[:, None]
+        sign = 1.0 if self.inside else -1.0
+        return Gap(sign * (self.radius - dist), -sign * outward,
+                   np.zeros(len(points), dtype=int))
+
+
+@dataclass(frozen=True, eq=False)
+class EllipsoidObstacle(Obstacle):
+    """An ellipsoid of ``semi_axes`` along x, y, z about ``center``; the gap is the distance
+    to its closest point, found by Newton's method on the Lagrange multiplier ``s`` of
+    ``Σ (a_i x_i / (a_i² + s))² = 1`` (closest point ``y_i = a_i² x_i / (a_i² + s)``)."""
+
+    center: np.ndarray
+    semi_axes: np.ndarray
+    inside: bool = True
+
+    def gap(self, points: np.ndarray, t: float) -> Gap:
+        rel = points - self.center
+        a2 = self.semi_axes ** 2
+        level = (rel ** 2 / a2).sum(axis=-1) - 1.0
+        s = np.zeros(len(points))
+        floor = -a2.min() * (1.0 - 1e-12)
+        for _ in range(60):
+            q = self.semi_axes * rel / (a2 + s[:, None])
+            f = (q ** 2).sum(axis=-1) - 1.0
+            df = -2.0 * (q ** 2 / (a2 + s[:, None])).sum(axis=-1)
+            step = np.where(df < 0, f / np.where(df < 0, df, -1.0), 0.0)
+            s = np.maximum(s - step, floor)
+            if np.all(np.abs(step) <= 1e-15 * (a2.max() + np.abs(s))):
+                break
+        closest = a2 * rel / (a2 + s[:, None])
+        dist = np.linalg.norm(rel - closest, axis=-1)
+        outward = closest / a2
+        outward /= np.maximum(np.linalg.norm(outward, axis=-1), 1e-300)[:, None]
+        inside_point = level < 0
+        signed = np.where(inside_point, dist, -dist)
+        sign = 1.0 if self.inside else -1.0
+        return Gap(sign * signed, -sign * outward, np.zeros(len(points), dtype=int))
+
+
+@dataclass(frozen=True, eq=False)
+class PlatesObstacle(Obstacle):
+    """Two parallel plates normal to ``axis`` at ``±gap(t)/2`` about ``center``; the cell
+    between them. Each point faces the nearer plate (part 0 on the ``+axis`` side)."""
+
+    center: np.ndarray
+    axis: np.ndarray
+    separation: float | Formula
+
+    def half_gap(self, t: float) -> float:
+        sep = self.separation
+        return 0.5 * float(sep(t=t) if isinstance(sep, Formula) else sep)
+
+    def gap(self, points: np.ndarray, t: float) -> Gap:
+        h = self.half_gap(t)
+        s = (points - self.center) @ self.axis
+        top, bottom = h - s, h + s
+        part = (bottom < top).astype(int)
+        gap = np.where(part == 0, top, bottom)
+        normal = np.where(part[:, None] == 0, -self.axis, self.axis)
+        return Gap(gap, normal, part)
+
+    @property
+    def n_parts(self) -> int:
+        return 2
+
+
+class Confinement(Settings):
+    """A rigid surface the cell stays inside (or outside), touched without friction (the
+    ``[confinement]`` section, docs/confinement.md). The contact is a penalty on the gap at
+    the end of each step, implicit in the step: a point that has penetrated by δ is pushed
+    back along the obstacle's normal with the pressure ``stiffness·δ``, so the penetration
+    is the contact pressure over ``stiffness``."""
+
+    error_prefix = "confinement."
+
+    shape: ConfinementShape = Field(description="the confining surface: a sphere, an "
+                                    "ellipsoid or two parallel plates")
+    radius: float | None = Field(None, gt=0, description="the sphere's radius")
+    semi_axes: Vector | None = Field(None, description="the ellipsoid's semi-axes along x, "
+                                     "y, z")
+    gap: float | str | None = Field(
+        None, description="the plates' separation: a number, or a formula of t (a "
+        "compression)")
+    axis: Vector = Field((0.0, 0.0, 1.0), description="the plates' normal")
+    center: Vector | None = Field(None, description="the surface's centre (default: the "
+                                  "cell's initial centroid)")
+    side: ContactSide = Field(ContactSide.INSIDE, description="the cell stays inside the "
+                              "sphere or ellipsoid (a shell) or outside it (an obstacle); "
+                              "between plates it is always inside")
+    stiffness: float = Field(
+        1000.0, gt=0, description="the penalty k (pressure per length): the contact "
+        "pressure is k times the penetration, so the penetration is p/k (docs/confinement.md "
+        "§2.3: choose k >= p_max/ℓ for a penetration ℓ, p_max about the cell's pressure)")
+
+    @field_validator("gap")
+    @classmethod
+    def _gap(cls, v):
+        if isinstance(v, str):
+            checked_setting(v, ("t",))
+        elif v is not None and v <= 0:
+            raise ValueError(f"must be > 0 (got {v})")
+        return v
+
+    @field_validator("semi_axes")
+    @classmethod
+    def _semi_axes(cls, v):
+        if v is not None and min(v) <= 0:
+            raise ValueError(f"must all be > 0 (got {list(v)})")
+        return v
+
+    @field_validator("axis")
+    @classmethod
+    def _axis(cls, v):
+        if float(np.linalg.norm(v)) == 0.0:
+            raise ValueError("must not be the zero vector")
+        return v
+
+    @model_validator(mode="after")
+    def _needs(self):
+        needed = {ConfinementShape.SPHERE: "radius", ConfinementShape.ELLIPSOID: "semi_axes",
+                  ConfinementShape.PLATES: "gap"}[self.shape]
+        if getattr(self, needed) is None:
+            raise ValueError(f"shape = '{self.shape}' needs confinement.{needed}")
+        for other in {"radius", "semi_axes", "gap"} - {needed}:
+            if getattr(self, other) is not None:
+                raise ValueError(f"confinement.{other} does not apply to shape = "
+                                 f"'{self.shape}'")
+        if self.shape is ConfinementShape.PLATES and self.side is ContactSide.OUTSIDE:
+            raise ValueError("plates hold the cell between them: side = 'outside' does not "
+                             "apply")
+        return self
+
+    def obstacle(self) -> Obstacle:
+        """The obstacle these settings describe (``center`` must be resolved)."""
+        if self.center is None:
+            raise ValueError("the confinement's centre is not resolved")
+        center = np.asarray(self.center, dtype=float)
+        inside = self.side is ContactSide.INSIDE
+        if self.shape is ConfinementShape.SPHERE:
+            return SphereObstacle(center, float(self.radius), inside)
+        if self.shape is ConfinementShape.ELLIPSOID:
+            return EllipsoidObstacle(center, np.asarray(self.semi_axes, dtype=float), inside)
+        axis = np.asarray(self.axis, dtype=float)
+        gap = Formula(self.gap, ("t",)) if isinstance(self.gap, str) else float(self.gap)
+        return PlatesObstacle(center, axis / np.linalg.norm(axis), gap)

@@ -1,0 +1,146 @@
+"""Frictionless contact with a rigid confiner: a penalty on the gap at the step's end, implicit
+in the step (docs/confinement.md §2).
+
+At every quadrature point ``q`` of the simulated surface the gap the step ends with is
+predicted from the velocity it solves for::
+
+    g_{n+1,q} = g(x̂_q, t_{n+1}) + Δt' ν_q·U_q
+
+(``x̂`` the step's anchor, ``x_n`` or the two-step base; ``Δt'`` how far the step moves along
+``U``). The traction ``t_c = k ⟨-g_{n+1}⟩₊ ν`` along the obstacle's normal ``ν`` is affine in
+``U`` on the active set ``A = {q : g_{n+1,q} < 0}``, so it adds a symmetric positive
+semi-definite block to the element matrices and a load to the right-hand side: the step stays
+one linear solve with the same pattern, Cholesky where it was. ``A`` is found by re-solving
+until it no longer changes (a primal-dual active set, started from the points that already
+penetrate where the solve stands). The penalty is an energy of the configuration, so it
+enters once in either formulation, like the pressure. Nothing is carried between steps: a
+resumed or remeshed run is unaffected.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from activeshell.geometry.obstacles import Obstacle
+
+#: re-solves allowed for the active set to settle before the step is refused
+MAX_ACTIVE_SET_SOLVES = 12
+
+
+@dataclass(frozen=True, eq=False)
+class ContactStep:
+    """The contact of one solve: the obstacle, its penalty stiffness ``k`` and the time the
+    step ends at (the obstacle's position then)."""
+
+    obstacle: Obstacle
+    stiffness: float
+    time: float
+
+
+@dataclass(eq=False)
+class ContactOutcome:
+    """What the contact did in one solve (integrals over the simulated surface).
+
+    ``pressure (ne, nq)`` is ``k ⟨-g_{n+1}⟩₊`` at the points, ``force`` its integral ``∫ p dA``
+    and ``part_forces`` that integral on each part of the obstacle (the two plates), ``area``
+    the area in contact, ``penetration`` the largest ``-g_{n+1}`` (0 if none), ``power``
+    ``P_contact = ∫ t_c·U dA``, ``solves`` the linear solves the active set took."""
+
+    pressure: np.ndarray
+    force: float
+    part_forces: np.ndarray
+    area: float
+    penetration: float
+    power: float
+    solves: int
+
+
+class ContactPoints:
+    """The gap and its linearisation at the quadrature points of one solve's geometry.
+
+    ``geo`` is the solve's point geometry (its weights are the integration weights); the gap
+    is taken at the anchor ``nodes`` interpolated to the points (on a meridian ``(r, z)`` is
+    the point ``(r, 0, z)`` of the obstacle, which must be symmetric about the z axis)."""
+
+    def __init__(self, contact: ContactStep, geo, nodes: np.ndarray, moved: float) -> None:
+        self.stiffness = contact.stiffness
+        self.moved = moved
+        self.weights = geo.weights
+        dim = geo.normals.shape[-1]
+        ne, nq = geo.weights.shape
+        self.shape = (ne, nq)
+        anchor = geo.interpolate(nodes)                       # (ne, nq, dim)
+        gap = contact.obstacle.gap(_in_space(anchor.reshape(-1, dim)), contact.time)
+        self.gap = gap.gap.reshape(ne, nq)
+        normal = _in_plane(gap.normal, dim).reshape(ne, nq, dim)
+        self.part = gap.part.reshape(ne, nq)
+        self.n_parts = contact.obstacle.n_parts
+        # φ_a ν_c: the normal component of the velocity at the point, per element dof
+        self.v = np.einsum("qa,eqc->eqac", geo.p2, normal).reshape(ne, nq, -1)
+        # where the active-set iteration starts: the points that penetrate where the solve
+        # stands, with the obstacle where the step ends (under BDF2 the solve stands on the
+        # surface extrapolated to the step's end, so this is close to the settled set)
+        where = contact.obstacle.gap(_in_space(geo.points.reshape(-1, dim)), contact.time)
+        self.first_guess = where.gap.reshape(ne, nq) < 0
+
+    def predicted(self, u_loc: np.ndarray) -> np.ndarray:
+        """``g_{n+1}`` at the points for the element velocity dofs ``u_loc (ne, n_u)``."""
+        return self.gap + self.moved * np.einsum("eqi,ei->eq", self.v, u_loc)
+
+    def element_arrays(self, active: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(elements, K_c, F_c)`` on the elements with an active point: ``K_c = Δt' k Σ w
+        v vᵀ`` and the load ``F_c = -k Σ w g v`` (the push of the anchor's penetration)."""
+        elements = np.flatnonzero(active.any(axis=1))
+        wk = self.stiffness * self.weights[elements] * active[elements]
+        v = self.v[elements]
+        K_c = self.moved * np.einsum("eq,eqi,eqj->eij", wk, v, v)
+        F_c = -np.einsum("eq,eq,eqi->ei", wk, self.gap[elements], v)
+        return elements, K_c, F_c
+
+    def outcome(self, u_loc: np.ndarray, active: np.ndarray, solves: int) -> ContactOutcome:
+        """The traction of the settled active set and its integrals."""
+        predicted = self.predicted(u_loc)
+        pressure = self.stiffness * np.where(active, -predicted, 0.0)
+        normal_speed = np.einsum("eqi,ei->eq", self.v, u_loc)
+        w = self.weights
+        parts = np.array([float((w * pressure)[self.part == k].sum())
+                          for k in range(self.n_parts)])
+        return ContactOutcome(
+            pressure=pressure, force=float((w * pressure).sum()), part_forces=parts,
+            area=float(w[active].sum()),
+            penetration=float(max(-predicted[active].min(), 0.0)) if active.any() else 0.0,
+            power=float((w * pressure * normal_speed).sum()), solves=solves)
+
+
+def free_rigid_modes(modes: np.ndarray, l2g_u: np.ndarray,
+                     contact: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
+    """The combinations of the rigid ``modes (n_dofs, m)`` the contact does not hold.
+
+    With the element arrays ``contact = (elements, K_c)`` the contact's stiffness of the modes
+    is ``M = Σ_e R_eᵀ K_c,e R_e``; a mode it stiffens (a translation against plates or a
+    shell) is no longer free, so it must be neither pinned nor projected out of the solution
+    (docs/confinement.md §2.2). What stays free is the null space of ``M`` (the rotations
+    about a sphere's centre, about a spheroid's axis, the slides along plates)."""
+    if contact is None or modes.shape[1] == 0:
+        return modes
+    elements, K_c = contact
+    R = modes[l2g_u[elements]]                                   # (ne_c, n_u, m)
+    M = np.einsum("eim,eij,ejn->mn", R, K_c, R)
+    values, vectors = np.linalg.eigh(0.5 * (M + M.T))
+    keep = values <= 1e-9 * max(float(values.max()), 0.0)
+    return modes @ vectors[:, keep]
+
+
+def _in_space(points: np.ndarray) -> np.ndarray:
+    """Points ``(n, 3)``: a meridian's ``(r, z)`` as ``(r, 0, z)``."""
+    if points.shape[1] == 3:
+        return points
+    return np.stack([points[:, 0], np.zeros(len(points)), points[:, 1]], axis=1)
+
+
+def _in_plane(vectors: np.ndarray, dim: int) -> np.ndarray:
+    """Vectors ``(n, 3)`` back in the solve's components: ``(v_r, v_z)`` on a meridian."""
+    return vectors if dim == 3 else vectors[:, [0, 2]]
