@@ -76,12 +76,25 @@ def sphere(radius: float = 1.0, h: float = 0.1, center=(0.0, 0.0, 0.0)) -> Surfa
     return from_p2(nodes, tri, closed=True)
 
 
-def ellipsoid(semi_axes=(1.2, 1.0, 0.8), h: float = 0.1) -> SurfaceMesh:
-    """Closed ellipsoid with the given semi-axes along x, y, z, meshed at size ``h``."""
+#: the mirror planes an ellipsoid can be cut by (``geometry.symmetry``), and its latitudes
+_ELLIPSOID_PARTS = {(0, 1): (-math.pi / 2, math.pi / 2), (0, 1, 2): (0.0, math.pi / 2)}
+
+
+def ellipsoid(semi_axes=(1.2, 1.0, 0.8), h: float = 0.1, planes: tuple[int, ...] = ()
+              ) -> SurfaceMesh:
+    """Closed ellipsoid with the given semi-axes along x, y, z, meshed at size ``h``; with
+    ``planes`` (0, 1) its quarter x, y >= 0, with (0, 1, 2) its octant, closed by those
+    mirror planes."""
     a, b, c = (float(v) for v in semi_axes)
     if min(a, b, c) <= 0:
         raise ParameterError(f"ellipsoid semi-axes must be positive, got {semi_axes}")
     _check_size(h, 2 * min(a, b, c))
+    if planes:
+        if tuple(planes) not in _ELLIPSOID_PARTS:
+            raise ParameterError("an ellipsoid can be cut by the planes x, y (a quarter) or "
+                                 f"x, y, z (an eighth), got {planes}")
+        return _sphere_part(1.0, h, _ELLIPSOID_PARTS[tuple(planes)], tuple(planes),
+                            scale=(a, b, c))
     with _gmsh_session() as gmsh:
         vol = gmsh.model.occ.addSphere(0, 0, 0, 1.0)
         gmsh.model.occ.dilate([(3, vol)], 0, 0, 0, a, b, c)
@@ -105,23 +118,28 @@ def quarter_sphere(radius: float = 1.0, h: float = 0.1) -> SurfaceMesh:
 
 
 def _sphere_part(radius: float, h: float, latitudes: tuple[float, float],
-                 axes: tuple[int, ...]) -> SurfaceMesh:
+                 axes: tuple[int, ...], scale: tuple[float, float, float] | None = None
+                 ) -> SurfaceMesh:
     """The part x, y >= 0 of a sphere between two ``latitudes``, closed by the coordinate
-    planes of ``axes``."""
-    _check_size(h, radius)
+    planes of ``axes`` (stretched by ``scale`` along x, y, z: a part of an ellipsoid)."""
+    if scale is None:
+        _check_size(h, radius)
     if radius <= 0:
         raise ParameterError(f"radius must be positive, got {radius}")
+    size = radius * (1.0 if scale is None else max(scale))
     with _gmsh_session() as gmsh:
         vol = gmsh.model.occ.addSphere(0, 0, 0, radius, -1, *latitudes, math.pi / 2)
+        if scale is not None:
+            gmsh.model.occ.dilate([(3, vol)], 0, 0, 0, *scale)
         gmsh.model.occ.synchronize()
         curved = []
         for _, s in gmsh.model.getBoundary([(3, vol)], oriented=False):
             com = np.array(gmsh.model.occ.getCenterOfMass(2, s))
-            if np.all(np.abs(com[list(axes)]) > 1e-6 * radius):   # not a plane face
+            if np.all(np.abs(com[list(axes)]) > 1e-6 * size):     # not a plane face
                 curved.append(s)
         nodes, tri = _mesh_surfaces(gmsh, curved, h)
     on_plane = np.zeros_like(nodes, dtype=bool)
-    on_plane[:, list(axes)] = np.abs(nodes[:, list(axes)]) < 1e-10 * radius
+    on_plane[:, list(axes)] = np.abs(nodes[:, list(axes)]) < 1e-10 * size
     nodes = np.where(on_plane, 0.0, nodes)                        # exactly on the planes
     planes = tuple(SymmetryPlane(axis) for axis in axes)
     return from_p2(nodes, tri, symmetry_planes=planes, closed=True)

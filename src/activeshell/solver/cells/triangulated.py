@@ -38,7 +38,8 @@ from activeshell.solver.step import ShellSolver
 _GENERATED = {Shape.SPHERE: lambda g: sphere(g.radius, g.h),
               Shape.EIGHTH_SPHERE: lambda g: eighth_sphere(g.radius, g.h),
               Shape.QUARTER_SPHERE: lambda g: quarter_sphere(g.radius, g.h),
-              Shape.ELLIPSOID: lambda g: ellipsoid(g.semi_axes, g.h),
+              Shape.ELLIPSOID: lambda g: ellipsoid(g.semi_axes, g.h,
+                                                   tuple(sorted(a.index for a in g.symmetry))),
               Shape.FLAT_PATCH: lambda g: flat_patch(g.size, g.h)}
 
 
@@ -63,6 +64,17 @@ class TriangulatedCell(CellKind):
 
     def reads_file(self, geometry) -> bool:
         return geometry.shape is Shape.FILE
+
+    def check_geometry(self, geometry) -> None:
+        """Mirror planes (``geometry.symmetry``) only where they cut the shape: a mesh file's,
+        or an ellipsoid's quarter (x, y) or eighth (x, y, z)."""
+        planes = sorted(a.index for a in geometry.symmetry)
+        if planes and geometry.shape not in (Shape.FILE, Shape.ELLIPSOID):
+            raise ParameterError(f"geometry.symmetry is not used with shape = "
+                                 f"'{geometry.shape}' (the shape has its own planes); remove it")
+        if geometry.shape is Shape.ELLIPSOID and planes and planes not in ([0, 1], [0, 1, 2]):
+            raise ParameterError("an ellipsoid can be cut by geometry.symmetry = ['x', 'y'] "
+                                 "(a quarter) or ['x', 'y', 'z'] (an eighth)")
 
     def check_setup(self, geometry, activity, volume_mode: VolumeMode) -> None:
         if geometry.shape is Shape.FLAT_PATCH and volume_mode is not VolumeMode.NONE:
