@@ -23,46 +23,16 @@ Run:  python plates_on_sphere.py            (prints the table for R = 1, gamma =
 
 import numpy as np
 from scipy.integrate import quad, solve_ivp
-from scipy.optimize import brentq, fsolve
+from scipy.optimize import fsolve
 
-
-def _profile_integrals(a, c):
-    """Half-height h, half-volume, half-area (incl. one contact disk) for contact radius a and
-    c = P/(2 gamma), from the first integral."""
-    def S(p):
-        return np.sqrt(np.sin(p) ** 2 + 4 * c * c * a * a)
-
-    def r(p):
-        return (np.sin(p) + S(p)) / (2 * c)
-
-    def dz(p):          # |dz/dphi|
-        return np.sin(p) / (2 * c) * (1 + np.sin(p) / S(p))
-
-    def ds(p):          # ds/dphi = (dr/dphi)/cos(phi)
-        return (1 + np.sin(p) / S(p)) / (2 * c)
-
-    opts = dict(limit=200, epsabs=1e-14, epsrel=1e-13)
-    h = quad(dz, 0, np.pi / 2, **opts)[0]
-    v = quad(lambda p: np.pi * r(p) ** 2 * dz(p), 0, np.pi / 2, **opts)[0]
-    A = np.pi * a * a + quad(lambda p: 2 * np.pi * r(p) * ds(p), 0, np.pi / 2, **opts)[0]
-    return h, v, A
+from activeshell.analysis.liquid_drop import liquid_drop
 
 
 def solve_closed(h, R=1.0, gamma=1.0):
-    """(a, c, P, F, A_total) for half-gap h, volume 4/3 pi R^3, tension gamma."""
-    V = 4.0 / 3.0 * np.pi * R ** 3
-
-    def c_for(a):       # the c that gives half-height h at contact radius a
-        return brentq(lambda c: _profile_integrals(a, c)[0] - h, 1e-3 / R, 1e3 / R, xtol=1e-15)
-
-    def vol_err(a):
-        return 2 * _profile_integrals(a, c_for(a))[1] - V
-
-    a = brentq(vol_err, 1e-6 * R, 0.999 * R * np.sqrt(1 - (h / R) ** 2) + 0.5 * R, xtol=1e-14)
-    c = c_for(a)
-    _, _, A_half = _profile_integrals(a, c)
-    P = 2 * gamma * c
-    return a, c, P, P * np.pi * a * a, 2 * A_half
+    """(a, c, P, F, A_total) for half-gap h, volume 4/3 pi R^3, tension gamma: the package's
+    closed form (activeshell.analysis.liquid_drop)."""
+    d = liquid_drop(h, R, gamma)
+    return d.a, d.c, d.pressure, d.force, d.area
 
 
 def _shoot(a, c):
