@@ -5,6 +5,7 @@
     python benchmarks/step.py --formulation virtual_power-paper
     python benchmarks/step.py --quick --lu   # rayleighian: PARDISO Cholesky against general LU
     python benchmarks/step.py --regulator    # time steps with and without a [regulator]
+    python benchmarks/step.py --confinement  # time steps with and without a [confinement]
 
 Each case is run in a fresh process so peak memory is that case's own. The first step includes
 the one-off work per mesh topology (CSR pattern, symbolic analysis); the second step on the same
@@ -72,9 +73,6 @@ def regulator_cost(shape: str, h: float, with_regulator: bool, steps: int = 24) 
     """Mean wall time of steps 4.. of the cytokinesis example on ``shape`` at ``h``; the
     regulator (diffusing, binding, with δζ = 0 so that the flow is the same) adds its update
     and its time-series columns."""
-    from activeshell.io.config import load_config
-    from activeshell.simulation import Simulation
-
     axi = shape == "axisymmetric"
     sets = [f"geometry.h={h}", "time.adaptive=false", f"time.t_end={0.04 * steps}",
             "remeshing.every=0", "remeshing.min_quality=0"]
@@ -85,10 +83,54 @@ def regulator_cost(shape: str, h: float, with_regulator: bool, steps: int = 24) 
                  'regulator.initial="1 + 0.1*z**2"']
     example = ("examples/cytokinesis_axisymmetric.toml" if axi
                else "examples/cytokinesis_eighth.toml")
-    walls = []
-    Simulation(load_config(example, sets)).run(
-        None, (lambda record, row: walls.append(row["wall_time"]),), progress=False)
-    return {"per_step": sum(walls[4:-1]) / len(walls[4:-1]), "steps": len(walls) - 5}
+    return _per_step(example, sets)
+
+
+#: the plate-compression examples, timed in contact with and without the [confinement]
+CONFINEMENT_CASES = [("plate_compression_eighth", 0.05), ("plate_compression_axisymmetric", 0.01)]
+
+
+def confinement_cost(example: str, h: float, with_confinement: bool, steps: int = 30) -> dict:
+    """Mean wall time of steps 4.. of a plate-compression example (the plates reach the cell
+    at step 2, so every timed step is in contact), and the same steps of the same
+    configuration without its ``[confinement]`` (the free cell at rest)."""
+    sets = [f"geometry.h={h}", f"time.t_end={0.1 * steps}", "output.fields_every=0"]
+    return _per_step(f"examples/{example}.toml", sets, keep_confinement=with_confinement)
+
+
+def _per_step(example: str, sets: list[str], keep_confinement: bool = True) -> dict:
+    """Mean wall time of the steps 4.. of ``example`` with ``sets`` (and the mean number of
+    contact solves a step took, 1 without a confinement)."""
+    from activeshell.io.config import load_config
+    from activeshell.simulation import Simulation
+
+    config = load_config(example, sets)
+    if not keep_confinement:
+        config = config.model_copy(update={"confinement": None})
+    rows = []
+    Simulation(config).run(
+        None, (lambda record, row: rows.append(row),), progress=False)
+    timed = rows[4:-1]
+    return {"per_step": sum(r["wall_time"] for r in timed) / len(timed), "steps": len(timed),
+            "solves": sum(r.get("contact_solves", 1.0) for r in timed) / len(timed)}
+
+
+def _with_and_without(flag: str, cases, label: str) -> None:
+    """Print the per-step time of each case without and with the feature, in fresh
+    processes."""
+    print(f"{'case':>36s} {'steps':>5s} {'without':>8s} {'with':>8s}  (s per step)  ratio"
+          f"  solves/step")
+    for case, h in cases:
+        times = {}
+        for on in ("0", "1"):
+            cmd = [sys.executable, __file__, flag, case, str(h), on]
+            proc = subprocess.run(cmd, capture_output=True, text=True, check=True)
+            times[on] = json.loads(proc.stdout.strip().splitlines()[-1])
+        print(f"{case + ' h=' + str(h):>36s} {times['1']['steps']:5d} "
+              f"{times['0']['per_step']:8.3f} {times['1']['per_step']:8.3f}"
+              f"{times['1']['per_step'] / times['0']['per_step']:20.3f}"
+              f"{times['1']['solves']:13.2f}")
+    print(f"({label})")
 
 
 def main() -> None:
@@ -100,6 +142,9 @@ def main() -> None:
     parser.add_argument("--regulator", action="store_true",
                         help="time stepper steps with and without a [regulator] section")
     parser.add_argument("--regulator-case", nargs=3, help=argparse.SUPPRESS)
+    parser.add_argument("--confinement", action="store_true",
+                        help="time stepper steps with and without a [confinement] section")
+    parser.add_argument("--confinement-case", nargs=3, help=argparse.SUPPRESS)
     parser.add_argument("--case", nargs=2, metavar=("SHAPE", "H"), help=argparse.SUPPRESS)
     parser.add_argument("--force-lu", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -107,17 +152,16 @@ def main() -> None:
         shape, h, on = args.regulator_case
         print(json.dumps(regulator_cost(shape, float(h), on == "1")))
         return
+    if args.confinement_case:
+        example, h, on = args.confinement_case
+        print(json.dumps(confinement_cost(example, float(h), on == "1")))
+        return
     if args.regulator:
-        print(f"{'case':>24s} {'steps':>5s} {'without':>8s} {'with':>8s}  (s per step)  ratio")
-        for shape, h in REGULATOR_CASES:
-            times = {}
-            for on in ("0", "1"):
-                cmd = [sys.executable, __file__, "--regulator-case", shape, str(h), on]
-                proc = subprocess.run(cmd, capture_output=True, text=True, check=True)
-                times[on] = json.loads(proc.stdout.strip().splitlines()[-1])
-            print(f"{shape + ' h=' + str(h):>24s} {times['1']['steps']:5d} "
-                  f"{times['0']['per_step']:8.3f} {times['1']['per_step']:8.3f}"
-                  f"{times['1']['per_step'] / times['0']['per_step']:20.3f}")
+        _with_and_without("--regulator-case", REGULATOR_CASES, "with: a [regulator] section")
+        return
+    if args.confinement:
+        _with_and_without("--confinement-case", CONFINEMENT_CASES,
+                          "with: the plates in contact; without: no [confinement]")
         return
     if args.case:
         print(json.dumps(run_case(args.case[0], float(args.case[1]), args.formulation,
