@@ -4,6 +4,7 @@ from enum import Enum
 from pathlib import Path
 
 from activeshell.activity import ACTIVITY_KINDS
+from activeshell.geometry.obstacles import Confinement
 from activeshell.io.config import Config
 from activeshell.model.regulator import Regulator
 
@@ -29,6 +30,19 @@ d/dt (c dA) = (D Δ_s c + k_on - k_off c) dA on the moving surface, that raises 
 ζ = ζ_pattern + δζ g(c), ζ_pattern from `[activity]` (docs/model.md §9). Its total ∫c dA is
 kept to round-off without reactions, through flow, remeshing, every time scheme and resume.
 The run writes a `c` field and `c_total`, `c_mean`, `c_min`, `c_max` columns."""
+
+CONFINEMENT = """## [confinement]
+
+Optional; without it nothing changes. A rigid surface the cell stays inside (a sphere or an
+ellipsoid as a shell, two parallel plates) or outside (a sphere or an ellipsoid as an
+obstacle), touched without friction (docs/confinement.md). The contact is a penalty on the gap
+predicted for the end of each step, implicit in the step (it needs `time.geometry_update =
+"linearly_implicit"`): a point that has gone δ past the surface is pushed back along the
+surface's normal with the pressure `stiffness`·δ. The confinement must have the cell's
+symmetries (its centre on the z axis of an axisymmetric cell, on the planes of a mirrored
+one), and a cell that starts outside it is refused with its largest overlap. The run writes a
+`contact_pressure` field (element means) and the columns `P_contact`, `contact_force`,
+`plate_force`, `contact_area`, `contact_pressure_max`, `penetration_max`, `contact_solves`."""
 
 HEADER = """# Configuration reference
 
@@ -80,6 +94,9 @@ def main() -> None:
             continue
         if section == "regulator":
             lines += _table(REGULATOR, Regulator)
+            continue
+        if section == "confinement":
+            lines += _table(CONFINEMENT, Confinement)
             continue
         lines += _table(f"## [{section}]", field.annotation)
     Path("docs/configuration.md").write_text("\n".join(lines))
