@@ -33,8 +33,8 @@ The run writes a `c` field and `c_total`, `c_mean`, `c_min`, `c_max` columns."""
 
 CONFINEMENT = """## [confinement]
 
-Optional; without it nothing changes. A rigid surface the cell stays inside (a sphere or an
-ellipsoid as a shell, two parallel plates) or outside (a sphere or an ellipsoid as an
+Optional; without it nothing changes. A rigid surface the cell stays inside (a sphere, an
+ellipsoid or a closed surface from a mesh file as a shell, two parallel plates) or outside (an
 obstacle), touched without friction (docs/confinement.md). The contact is a penalty on the gap
 predicted for the end of each step, implicit in the step (it needs `time.geometry_update =
 "linearly_implicit"`): a point that has gone δ past the surface is pushed back along the

@@ -13,6 +13,7 @@ from activeshell.activity import GaussianBand
 from activeshell.analysis.liquid_drop import liquid_drop
 from activeshell.errors import ParameterError
 from activeshell.geometry.meridian import ellipse_meridian
+from activeshell.geometry.meshfile import load_mesh
 from activeshell.geometry.obstacles import (
     Confinement,
     EllipsoidObstacle,
@@ -73,6 +74,82 @@ def test_the_plates_gap_follows_their_separation_in_time():
     assert gap.gap == pytest.approx([0.2, 0.0, 0.9], abs=1e-15)
     assert gap.part.tolist() == [0, 1, 0]
     assert gap.normal[:, 2].tolist() == [-1.0, 1.0, -1.0]
+
+
+def _sphere_file(path: Path, radius: float, h: float, p2: bool = True) -> Path:
+    """A sphere's surface written as a mesh file (6-node triangles, or its flat corners)."""
+    import meshio
+
+    from activeshell.fem.elements import P2_TO_VTK
+    mesh = ash.sphere(radius, h)
+    cells = ([("triangle6", mesh.triangles[:, P2_TO_VTK])] if p2
+             else [("triangle", mesh.triangles[:, :3])])
+    meshio.write(path, meshio.Mesh(mesh.nodes if p2 else mesh.nodes[:mesh.n_vertices], cells))
+    return path
+
+
+def test_a_mesh_file_confinement_has_the_gap_of_the_surface_it_meshes(tmp_path):
+    # a sphere of radius 1.2 read from a P2 mesh file against the exact sphere, at points
+    # within 0.1 of it: the gap and the normal are those of the P2 surface, O(h⁴) and O(h³)
+    # off the sphere; measured 7.3e-7 / 5.7e-5 at h = 0.1 and 5.5e-8 / 6.4e-6 at h = 0.05
+    # (asserted 2e-6 / 1e-4 at h = 0.1); flat triangles of the same vertices: 1.5e-3 / 0.047
+    from activeshell.geometry.obstacles import MeshObstacle
+    rng = np.random.default_rng(0)
+    u = rng.normal(size=(2000, 3))
+    points = u / np.linalg.norm(u, axis=1)[:, None] * rng.uniform(1.1, 1.3, 2000)[:, None]
+    exact = SphereObstacle(ORIGIN, 1.2).gap(points, 0.0)
+    read = Confinement(shape="file", path=str(_sphere_file(tmp_path / "s.vtu", 1.2, 0.1)),
+                       center=(0.0, 0.0, 0.0)).obstacle()
+    assert isinstance(read, MeshObstacle)
+    gap = read.gap(points, 0.0)
+    assert np.abs(gap.gap - exact.gap).max() < 2e-6
+    assert np.abs(gap.normal - exact.normal).max() < 1e-4
+    far = SphereObstacle(ORIGIN, 1.2).gap(0.5 * points, 0.0)   # deep inside: sign and size
+    assert np.all(read.gap(0.5 * points, 0.0).gap >= far.gap - 1e-12)
+
+
+def test_a_mesh_file_cavity_adds_k_times_the_overlap_to_the_pressure_of_a_whole_cell(tmp_path):
+    # the cavity test on the whole sphere (h = 0.2), the cavity of radius 0.99 read from a P2
+    # file (h = 0.05): the pressure of the exact cavity to 3.3e-6 (asserted 1e-5: the file
+    # surface's distance from the sphere, 5e-8, over δ = 0.01, and its normals), and P_free +
+    # kδ to the coarse cell's O(h⁴) surface error (7.7e-4 at h = 0.2, as the eighth sphere's
+    # 4.9e-5 at h = 0.1 predicts; asserted 1e-3). The whole cell's rotations stay free
+    # (pinned and projected out), its translations are held by the contact.
+    from activeshell.geometry.obstacles import MeshObstacle
+    cell = ash.sphere(1.0, 0.2)
+    solver = ShellSolver(PAPER)
+    volume = cell_kind("sphere").volume(cell)
+    common = dict(volume_rate=0.0, volume_target=(volume, 0.04), implicit_dt=0.04)
+    obstacle = MeshObstacle(ORIGIN, load_mesh(_sphere_file(tmp_path / "c.vtu", 0.99, 0.05)))
+    free = solver.solve(cell, 0.02, 1.0, **common)
+    res = solver.solve(cell, 0.02, 1.0, contact=ContactStep(obstacle, 100.0, 0.04), **common)
+    exact = solver.solve(cell, 0.02, 1.0, **common,
+                         contact=ContactStep(SphereObstacle(ORIGIN, 0.99), 100.0, 0.04))
+    assert (res.pressure - free.pressure) / (100.0 * 0.01) == pytest.approx(1.0, abs=1e-3)
+    assert res.pressure == pytest.approx(exact.pressure, rel=1e-5)
+
+
+def test_a_mesh_file_confinement_needs_a_whole_cell_and_a_valid_mesh(tmp_path):
+    import meshio
+
+    from activeshell.errors import MeshError
+    good = _sphere_file(tmp_path / "shell.vtu", 1.3, 0.2)
+    sets = ['confinement.shape="file"', "confinement.radius=default",
+            f'confinement.path="{good}"']
+    with pytest.raises(ParameterError, match="needs a whole 3D cell"):
+        Simulation(load_config(SWELLING, sets)).initial_state()
+    whole = Simulation(load_config(SWELLING, [*sets, 'geometry.shape="sphere"',
+                                              "geometry.mirror=default", "geometry.h=0.3",
+                                              "geometry.profile=default"]))
+    assert whole.initial_state().step == 0
+    mesh = ash.sphere(1.3, 0.3)
+    open_surface = tmp_path / "open.vtu"
+    meshio.write(open_surface, meshio.Mesh(mesh.nodes[:mesh.n_vertices],
+                                           [("triangle", mesh.triangles[1:, :3])]))
+    with pytest.raises(MeshError, match="open|boundary"):
+        Simulation(load_config(SWELLING, [*sets[:2], f'confinement.path="{open_surface}"',
+                                          'geometry.shape="sphere"', "geometry.mirror=default",
+                                          "geometry.profile=default"]))
 
 
 # --- exact results of one solve ---------------------------------------------------------------
@@ -415,3 +492,14 @@ def test_eggshell_cytokinesis_on_the_quarter_ellipsoid_follows_the_axisymmetric_
         touching = t > 0.2
         gap = np.abs(v[touching] / np.interp(t[touching], t_axi, v_axi) - 1.0)
         assert gap.max() < 1e-2, key
+
+
+def test_a_relative_confinement_path_is_relative_to_the_configuration_file(tmp_path):
+    _sphere_file(tmp_path / "shell.vtu", 1.3, 0.3)
+    text = (EXAMPLES / "plate_compression_eighth.toml").read_text()
+    text = (text[:text.index("[confinement]")]
+            + '[confinement]\nshape = "file"\npath = "shell.vtu"\n')
+    text = text.replace('shape = "eighth_sphere"', 'shape = "sphere"')
+    (tmp_path / "run.toml").write_text(text)
+    config = load_config(tmp_path / "run.toml")
+    assert config.confinement.path == str((tmp_path / "shell.vtu").resolve())

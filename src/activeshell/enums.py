@@ -104,6 +104,7 @@ class ConfinementShape(StrEnum):
     SPHERE = "sphere"
     ELLIPSOID = "ellipsoid"
     PLATES = "plates"
+    FILE = "file"         # a closed surface read from confinement.path
 
 
 class ContactSide(StrEnum):

@@ -192,6 +192,11 @@ def check_inside(obstacle: Obstacle, points: np.ndarray, axisymmetric: bool,
     """The cell starts on the admissible side of its confinement, which has the cell's
     symmetries (about the z axis on an axisymmetric cell, about each mirror plane), else a
     one-line :class:`ParameterError` with the largest overlap or asymmetry."""
+    if not obstacle.exact_symmetry and (axisymmetric or planes):
+        raise ParameterError(
+            "confinement.shape = 'file' needs a whole 3D cell: a mesh is symmetric only to "
+            "its resolution, so each mirror image of a reduced cell (or each meridian plane of "
+            "an axisymmetric one) would meet a different surface")
     gap = obstacle.gap(points, 0.0).gap
     if gap.min() < 0:
         worst = int(np.argmin(gap))

@@ -13,13 +13,20 @@ spurious friction).
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from pydantic import Field, field_validator, model_validator
+from scipy.spatial import cKDTree
 
 from activeshell.enums import ConfinementShape, ContactSide
+from activeshell.fem.elements import p2_gradients
 from activeshell.formula import Formula, checked_setting
+from activeshell.geometry.closest_point import evaluate_p2, locate
+from activeshell.geometry.mesh import SurfaceMesh
+from activeshell.geometry.meshfile import load_mesh
+from activeshell.geometry.normals import nodal_normals
 from activeshell.settings import Settings
 
 Vector = tuple[float, float, float]
@@ -40,6 +47,9 @@ class Obstacle(ABC):
     """A rigid surface the cell stays on one side of."""
 
     center: np.ndarray
+    #: the surface has exactly the symmetries its shape has (a mesh has them only to its
+    #: resolution, so it cannot confine a cell reduced by mirror planes or to a meridian)
+    exact_symmetry: bool = True
 
     @abstractmethod
     def gap(self, points: np.ndarray, t: float) -> Gap:
@@ -129,6 +139,53 @@ class PlatesObstacle(Obstacle):
         return 2
 
 
+@dataclass(frozen=True, eq=False)
+class MeshObstacle(Obstacle):
+    """A closed triangulated surface (read like a cell mesh, its coordinates about ``center``).
+
+    Points within a few elements of the surface get their closest point on the curved P2
+    surface (:func:`~activeshell.geometry.closest_point.locate`) and the normal there; the
+    others, which cannot touch it, the distance to the nearest node with that node's normal
+    (an upper bound of the distance with the right sign, since only the sign and the size
+    matter there)."""
+
+    center: np.ndarray
+    mesh: SurfaceMesh
+    inside: bool = True
+    exact_symmetry = False
+    _tree: cKDTree = field(init=False, repr=False)
+    _normals: np.ndarray = field(init=False, repr=False)
+    _near: float = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_tree", cKDTree(self.mesh.nodes))
+        object.__setattr__(self, "_normals", nodal_normals(self.mesh))
+        corners = self.mesh.nodes[self.mesh.triangles[:, :3]]
+        size = float(np.linalg.norm(corners - corners.mean(axis=1, keepdims=True),
+                                    axis=-1).max())
+        object.__setattr__(self, "_near", 3.0 * size)
+
+    def gap(self, points: np.ndarray, t: float) -> Gap:
+        rel = points - self.center
+        dist, node = self._tree.query(rel)
+        outward = self._normals[node]
+        signed = np.where(((rel - self.mesh.nodes[node]) * outward).sum(-1) < 0, -dist, dist)
+        near = np.flatnonzero(dist < self._near)
+        if near.size:
+            loc = locate(self.mesh, rel[near])
+            closest = evaluate_p2(self.mesh, loc, self.mesh.nodes)
+            xe = self.mesh.nodes[self.mesh.triangles[loc.element]]           # (m, 6, 3)
+            J = np.einsum("mab,mai->mib", p2_gradients(loc.barycentric), xe)
+            n = np.cross(J[:, :, 0], J[:, :, 1])
+            n /= np.linalg.norm(n, axis=-1, keepdims=True)
+            outward = outward.copy()
+            outward[near] = n
+            side = np.sign(((rel[near] - closest) * n).sum(-1))
+            signed[near] = np.where(side < 0, -loc.distance, loc.distance)
+        sign = -1.0 if self.inside else 1.0    # inside: the gap is the depth below the surface
+        return Gap(sign * signed, sign * outward, np.zeros(len(points), dtype=int))
+
+
 class Confinement(Settings):
     """A rigid surface the cell stays inside (or outside), touched without friction (the
     ``[confinement]`` section, docs/confinement.md). The contact is a penalty on the gap at
@@ -139,13 +196,18 @@ class Confinement(Settings):
     error_prefix = "confinement."
 
     shape: ConfinementShape = Field(description="the confining surface: a sphere, an "
-                                    "ellipsoid or two parallel plates")
+                                    "ellipsoid, two parallel plates, or a closed surface read "
+                                    "from a mesh file (whole 3D cells only)")
     radius: float | None = Field(None, gt=0, description="the sphere's radius")
     semi_axes: Vector | None = Field(None, description="the ellipsoid's semi-axes along x, "
                                      "y, z")
     gap: float | str | None = Field(
         None, description="the plates' separation: a number, or a formula of t (a "
         "compression)")
+    path: str | None = Field(None, description="shape = 'file': the surface's mesh file, "
+                             "read and checked like a cell mesh (closed, manifold, oriented); "
+                             "its coordinates are taken about center; a relative path is "
+                             "relative to the configuration file")
     axis: Vector = Field((0.0, 0.0, 1.0), description="the plates' normal")
     center: Vector | None = Field(None, description="the surface's centre (default: the "
                                   "cell's initial centroid)")
@@ -183,10 +245,10 @@ class Confinement(Settings):
     @model_validator(mode="after")
     def _needs(self):
         needed = {ConfinementShape.SPHERE: "radius", ConfinementShape.ELLIPSOID: "semi_axes",
-                  ConfinementShape.PLATES: "gap"}[self.shape]
+                  ConfinementShape.PLATES: "gap", ConfinementShape.FILE: "path"}[self.shape]
         if getattr(self, needed) is None:
             raise ValueError(f"shape = '{self.shape}' needs confinement.{needed}")
-        for other in {"radius", "semi_axes", "gap"} - {needed}:
+        for other in sorted({"radius", "semi_axes", "gap", "path"} - {needed}):
             if getattr(self, other) is not None:
                 raise ValueError(f"confinement.{other} does not apply to shape = "
                                  f"'{self.shape}'")
@@ -205,6 +267,8 @@ class Confinement(Settings):
             return SphereObstacle(center, float(self.radius), inside)
         if self.shape is ConfinementShape.ELLIPSOID:
             return EllipsoidObstacle(center, np.asarray(self.semi_axes, dtype=float), inside)
+        if self.shape is ConfinementShape.FILE:
+            return MeshObstacle(center, load_mesh(Path(self.path)), inside)
         axis = np.asarray(self.axis, dtype=float)
         gap = Formula(self.gap, ("t",)) if isinstance(self.gap, str) else float(self.gap)
         return PlatesObstacle(center, axis / np.linalg.norm(axis), gap)

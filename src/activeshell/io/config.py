@@ -419,12 +419,13 @@ def _upgrade_activity(data: dict) -> None:
 
 
 def _resolve_paths(data: dict, base: Path) -> None:
-    """Make a relative ``geometry.path`` absolute against ``base``."""
-    geometry = data.get("geometry")
-    if isinstance(geometry, dict) and isinstance(geometry.get("path"), str):
-        path = Path(geometry["path"]).expanduser()
-        if not path.is_absolute():
-            geometry["path"] = str((base / path).resolve())
+    """Make a relative ``geometry.path`` or ``confinement.path`` absolute against ``base``."""
+    for name in ("geometry", "confinement"):
+        section = data.get(name)
+        if isinstance(section, dict) and isinstance(section.get("path"), str):
+            path = Path(section["path"]).expanduser()
+            if not path.is_absolute():
+                section["path"] = str((base / path).resolve())
 
 
 def apply_override(data: dict, item: str) -> None:
