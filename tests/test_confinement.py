@@ -66,6 +66,23 @@ def test_the_ellipsoid_gap_is_the_distance_to_its_closest_point():
     assert np.array_equal(outside.gap, -gap.gap)
 
 
+@pytest.mark.parametrize("point", [(0.3, 0.0, 0.0), (0.1, 0.0, 0.05), (0.0, 0.0, 0.01),
+                                   (0.0, 0.0, 0.0), (0.5, 0.2, 0.9)])
+def test_the_ellipsoid_gap_deep_inside_is_the_distance_to_the_surface(point):
+    # far from the surface (where the start of the Newton iteration matters), on the long
+    # axis of a prolate spheroid (the degenerate case: the closest points form a circle) and
+    # at the centre: against the nearest of 1.3e6 surface samples (their spacing bounds the
+    # error by 1e-5)
+    axes = np.array([0.86, 0.86, 1.4333])
+    theta, phi = np.meshgrid(np.linspace(0, np.pi, 801), np.linspace(0, 2 * np.pi, 1601))
+    surface = np.stack([axes[0] * np.sin(theta) * np.cos(phi),
+                        axes[1] * np.sin(theta) * np.sin(phi), axes[2] * np.cos(theta)], -1)
+    exact = np.linalg.norm(surface.reshape(-1, 3) - np.array(point), axis=1).min()
+    gap = EllipsoidObstacle(ORIGIN, axes).gap(np.array([point]), 0.0)
+    assert gap.gap[0] == pytest.approx(exact, abs=1e-5)
+    assert np.linalg.norm(gap.normal[0]) == pytest.approx(1.0, abs=1e-12)
+
+
 def test_the_plates_gap_follows_their_separation_in_time():
     plates = Confinement(shape="plates", gap="2 - 0.1*t", center=(0.0, 0.0, 0.5)).obstacle()
     assert isinstance(plates, PlatesObstacle)
@@ -86,6 +103,34 @@ def _sphere_file(path: Path, radius: float, h: float, p2: bool = True) -> Path:
              else [("triangle", mesh.triangles[:, :3])])
     meshio.write(path, meshio.Mesh(mesh.nodes if p2 else mesh.nodes[:mesh.n_vertices], cells))
     return path
+
+
+def test_a_whole_cell_in_a_cavity_keeps_its_free_rotations_free_under_a_two_step_solve():
+    # A whole sphere in a cavity of radius 0.999 (all in contact), solved as BDF2 solves: on
+    # the current surface, for a step that ends at a base surface plus Δt U, the base moved
+    # tangentially (non-rigidly) by 1e-3. The rotations about the cavity's centre are left
+    # free by the contact exactly (ν ∥ x̂ - c at the anchor x̂ where ν is taken), so they must
+    # stay pinned and projected out: the solution has no rigid rotation (its L2 rotation part
+    # measured <= 3e-14 of max|U|, asserted 1e-6; with the rigid stiffness taken on the
+    # solve's own surface it was 0.40 against a flow of 0.007). Translations are held.
+    from activeshell.solver.constraints import rigid_modes, rigid_projector
+    mesh = ash.sphere(1.0, 0.3)
+    solver = ShellSolver(PAPER)
+    d = solver.discretise(mesh, 0.02, 1.0)
+    rotations = np.linalg.qr(rigid_modes(d.surface, d.topo.layout, d.d_edges, d.frames)
+                             [:, 3:])[0]
+    without_rotation = rigid_projector(d.geo, mesh, d.topo.layout, rotations)
+    rng = np.random.default_rng(3)
+    for offset in (1e-4, 1e-3):
+        noise = rng.normal(size=mesh.nodes.shape)
+        noise -= (noise * mesh.nodes).sum(1, keepdims=True) * mesh.nodes
+        res = solver.solve(mesh, 0.02, 1.0, volume_rate=0.0, implicit_dt=0.01,
+                           base_nodes=mesh.nodes + offset * noise,
+                           contact=ContactStep(SphereObstacle(ORIGIN, 0.999), 1000.0, 0.01))
+        x = np.zeros(d.n_dofs)
+        x[:res.velocity.size] = res.velocity.ravel()
+        rigid = np.abs(x - without_rotation(x)).max()
+        assert rigid < 1e-6 * np.abs(x).max()
 
 
 def test_a_mesh_file_confinement_has_the_gap_of_the_surface_it_meshes(tmp_path):
@@ -226,7 +271,7 @@ def test_the_power_balance_closes_with_the_contact_implicit_in_the_step(kind, fo
     # (the Δt k ν νᵀ block). At T = 0.02 and ζ = 0 the isotropic tension of the linearly
     # implicit update vanishes (v_p = k_d T), so the balance is w ΣD = P V̇ + P_contact, to
     # round-off (measured <= 1e-13, asserted 1e-9), and the contact holds the surface at the
-    # wall: the largest predicted penetration is the contact pressure over k (asserted 1e-9).
+    # wall (below).
     cell, solver_class, volume = _cell(kind)
     solver = solver_class(PAPER, ash.Terms(formulation=formulation))
     contact = ContactStep(SphereObstacle(ORIGIN, 1.0005), 1000.0, 0.04)
@@ -235,8 +280,12 @@ def test_the_power_balance_closes_with_the_contact_implicit_in_the_step(kind, fo
     dissipation, inputs = _balance(res, formulation)
     assert dissipation == pytest.approx(inputs, rel=1e-9)
     assert res.totals["P_contact"] < 0     # the wall takes power out of the swelling
-    assert res.contact.penetration == pytest.approx(res.contact.pressure.max() / 1000.0,
-                                                    rel=1e-9)
+    # The volume rate is imposed, so the wall cannot stop the swelling: the step still ends
+    # Δt V̇/A - 5e-4 = 4.5e-4 past the wall, which is what the contact's pressure over k
+    # holds (measured to 5e-7 on the meridian and 3e-4 on the eighth sphere, whose P2
+    # surface is not exactly the sphere; asserted 1e-3)
+    overshoot = 0.04 * 0.3 / (res.geometry.weights.sum() * cell.multiplicity) - 5e-4
+    assert res.contact.penetration == pytest.approx(overshoot, rel=1e-3)
 
 
 # --- runs -------------------------------------------------------------------------------------
@@ -288,7 +337,7 @@ def test_the_plate_force_of_a_slow_compression_is_the_liquid_drop_force():
         gamma = 10.0 * np.array([r["thickness_mean"] for r in rows]) / 2.0
         forces[speed] = (h[::-1], (force / gamma)[::-1])
         # no node ever deeper in the plates than the penalty length p_max/k of the solve that
-        # moved it there (+ 5 %: the nodes lie between the quadrature points where the
+        # moved it there (+ 10 %: the nodes lie between the quadrature points where the
         # penalty acts; measured up to +4.1 %, asserted 10 %)
         depth = np.array(depths)
         assert np.all(depth[1:, 0] <= 1.1 * depth[:-1, 1] + 1e-12)
@@ -394,9 +443,9 @@ def test_a_3d_run_in_contact_resumes_exactly_through_a_remesh(tmp_path):
 @pytest.mark.parametrize(("sets", "message"), [
     (["confinement.radius=0.9"], "starts outside its confinement: it overlaps it by 0.1"),
     (["confinement.center=[0.0, 0.0, 0.05]"], "does not have the cell's symmetry"),
-    (["confinement.side=\"outside\""], "starts outside its confinement"),
+    (["confinement.side=\"outside\""], "starts inside its obstacle"),
     (['geometry.mirror=false', "confinement.center=[0.0, 0.0, 0.05]"],
-     "is 0.05 from the cell's initial centroid"),
+     "is off the cell's initial centroid .* differ by up to 0.05"),
 ])
 def test_a_cell_overlapping_its_confinement_is_refused_in_one_line(sets, message):
     sim = Simulation(load_config(SWELLING, sets))
@@ -415,6 +464,9 @@ def test_a_cell_overlapping_its_confinement_is_refused_in_one_line(sets, message
       "confinement.semi_axes=[1.0, 0.0, 1.0]"], "must all be > 0"),
     (["confinement.stiffness=0"], "confinement.stiffness: must be > 0"),
     (["confinement.stifness=10"], "stiffness"),
+    (['confinement.shape="plates"', "confinement.radius=default", 'confinement.gap="2 - t"'],
+     "is 0 at t = 2: the plates. separation must stay positive"),
+    (["confinement.axis=[1.0, 0.0, 0.0]"], "confinement.axis"),
     (['time.geometry_update="explicit"', 'time.implicit_tension="active"',
       'time.scheme="euler"'], "needs time.geometry_update = 'linearly_implicit'"),
 ])

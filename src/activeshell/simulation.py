@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -155,8 +155,7 @@ class Simulation:
         if self.stepper.obstacle is not None:
             check_inside(self.stepper.obstacle, points, self.cell.axisymmetric,
                          self.cell.mirror_planes(mesh))
-            check_centred(self.config.confinement.center, self.cell.centroid(mesh),
-                          float(np.ptp(points, axis=0).max()))
+            check_centred(self.stepper.obstacle, self.cell.centroid(mesh), points)
         return State(0, 0.0, mesh, thickness, self.control.dt, regulator=regulator)
 
     def run(self, out: str | Path | None = None, callbacks: tuple[Callback, ...] = (),
@@ -200,9 +199,10 @@ def check_inside(obstacle: Obstacle, points: np.ndarray, axisymmetric: bool,
     gap = obstacle.gap(points, 0.0).gap
     if gap.min() < 0:
         worst = int(np.argmin(gap))
+        where = "outside its confinement" if obstacle.inside else "inside its obstacle"
         raise ParameterError(
-            f"the cell starts outside its confinement: it overlaps it by {-gap[worst]:.4g} "
-            f"at {np.array2string(points[worst], precision=4)} (move or resize the "
+            f"the cell starts {where}: it overlaps it by {-gap[worst]:.4g} at "
+            f"{np.array2string(points[worst], precision=4)} (move or resize the "
             "[confinement])")
     images = []
     if axisymmetric:
@@ -224,18 +224,21 @@ def check_inside(obstacle: Obstacle, points: np.ndarray, axisymmetric: bool,
                 "and y semi-axes); on a mirrored cell put its centre on the mirror planes")
 
 
-def check_centred(center, centroid, size: float) -> None:
-    """The confinement is centred on the cell's initial centroid: a contact off the centre
-    would push the cell as a whole, and the solve holds its rigid translation fixed (the
-    translations along the axes no mirror plane fixes), so it would be held by a force that is
-    not there."""
-    offset = float(np.linalg.norm(np.subtract(center, centroid)))
-    if offset > 1e-9 * size:
+def check_centred(obstacle: Obstacle, centroid, points: np.ndarray) -> None:
+    """The confinement is centred on the cell's initial centroid (up to 1e-4 of the cell's
+    size, or any shift it does not feel, such as plates slid in their plane): a contact off
+    the centre would push the cell as a whole, and the solve holds the rigid translation that
+    nothing else holds, so the cell would be held by a force that is not there."""
+    size = float(np.ptp(points, axis=0).max())
+    centred = replace(obstacle, center=np.asarray(centroid, dtype=float))
+    shift = float(np.abs(obstacle.gap(points, 0.0).gap - centred.gap(points, 0.0).gap).max())
+    if shift > 1e-4 * size:
         raise ParameterError(
-            f"confinement.center {list(center)} is {offset:.4g} from the cell's initial "
-            f"centroid {np.array2string(np.asarray(centroid), precision=6)}: an off-centre "
-            "confinement would push the whole cell, whose rigid motion the solve holds; "
-            "centre it on the cell (the default)")
+            f"confinement.center {np.array2string(obstacle.center, precision=6)} is off the "
+            f"cell's initial centroid {np.array2string(np.asarray(centroid), precision=6)} "
+            f"(its gaps differ by up to {shift:.4g}): an off-centre confinement would push the "
+            "whole cell, whose rigid motion the solve holds; centre it on the cell (the "
+            "default)")
 
 
 def check_mirror_symmetry(activity: ActivityPattern, points: np.ndarray,

@@ -50,6 +50,8 @@ class Obstacle(ABC):
     #: the surface has exactly the symmetries its shape has (a mesh has them only to its
     #: resolution, so it cannot confine a cell reduced by mirror planes or to a meridian)
     exact_symmetry: bool = True
+    #: the cell stays inside (a shell; plates too) rather than outside (an obstacle)
+    inside: bool = True
 
     @abstractmethod
     def gap(self, points: np.ndarray, t: float) -> Gap:
@@ -90,24 +92,46 @@ class EllipsoidObstacle(Obstacle):
 
     def gap(self, points: np.ndarray, t: float) -> Gap:
         rel = points - self.center
-        a2 = self.semi_axes ** 2
+        a, a2 = self.semi_axes, self.semi_axes ** 2
         level = (rel ** 2 / a2).sum(axis=-1) - 1.0
-        s = np.zeros(len(points))
+        # f(s) = Σ (a_i x_i / (a_i² + s))² - 1 is convex and decreasing for s > -a_min²; from
+        # s0 = max_i (a_i |x_i| - a_i²), where f >= 0, Newton climbs monotonically to the root
+        # (Eberly's start). A point with x_i = 0 on the smallest axis can have its root below
+        # -a_min²: clamped there, the point is deep inside and its gap only needs its size.
         floor = -a2.min() * (1.0 - 1e-12)
-        for _ in range(60):
-            q = self.semi_axes * rel / (a2 + s[:, None])
+        s = np.maximum((a * np.abs(rel) - a2).max(axis=-1), floor)
+        for _ in range(100):
+            q = a * rel / (a2 + s[:, None])
             f = (q ** 2).sum(axis=-1) - 1.0
             df = -2.0 * (q ** 2 / (a2 + s[:, None])).sum(axis=-1)
             step = np.where(df < 0, f / np.where(df < 0, df, -1.0), 0.0)
             s = np.maximum(s - step, floor)
-            if np.all(np.abs(step) <= 1e-15 * (a2.max() + np.abs(s))):
+            if np.all(np.abs(step) <= 1e-14 * (a2.max() + np.abs(s))):
                 break
         closest = a2 * rel / (a2 + s[:, None])
+        # where the root lies below -a_min² (x on the smallest axes' plane, deep inside), the
+        # closest point is off that plane: the other components from s = -a_min², the rest
+        # of the unit level along the smallest axes (Eberly's degenerate case)
+        smallest = np.isclose(a, a.min(), rtol=1e-12)
+        stuck = (s <= floor * (1.0 - 1e-9)) & (f < 0)
+        if stuck.any():
+            y = np.where(smallest, 0.0, a2 * rel[stuck] / np.where(smallest, 1.0, a2 - a2.min()))
+            rest = np.maximum(1.0 - (y[:, ~smallest] ** 2 / a2[~smallest]).sum(axis=-1), 0.0)
+            along = np.where(smallest, rel[stuck], 0.0)
+            length = np.linalg.norm(along, axis=-1)
+            first = np.eye(3)[int(np.flatnonzero(smallest)[0])]
+            along = np.where(length[:, None] > 0, along / np.maximum(length, 1e-300)[:, None],
+                             first)
+            closest[stuck] = y + a.min() * np.sqrt(rest)[:, None] * along
         dist = np.linalg.norm(rel - closest, axis=-1)
         outward = closest / a2
-        outward /= np.maximum(np.linalg.norm(outward, axis=-1), 1e-300)[:, None]
-        inside_point = level < 0
-        signed = np.where(inside_point, dist, -dist)
+        norm = np.linalg.norm(outward, axis=-1)
+        # the centre has no closest point of its own: any axis end of the shortest axis
+        centre = norm < 1e-300
+        outward[centre] = np.eye(3)[int(np.argmin(a))]
+        outward /= np.maximum(norm, 1e-300)[:, None] * ~centre[:, None] + centre[:, None]
+        dist[centre] = a.min()
+        signed = np.where(level < 0, dist, -dist)
         sign = 1.0 if self.inside else -1.0
         return Gap(sign * signed, -sign * outward, np.zeros(len(points), dtype=int))
 
@@ -212,8 +236,8 @@ class Confinement(Settings):
     center: Vector | None = Field(None, description="the surface's centre (default: the "
                                   "cell's initial centroid)")
     side: ContactSide = Field(ContactSide.INSIDE, description="the cell stays inside the "
-                              "sphere or ellipsoid (a shell) or outside it (an obstacle); "
-                              "between plates it is always inside")
+                              "surface (a shell) or outside it (an obstacle, concentric with "
+                              "the cell); between plates it is always inside")
     stiffness: float = Field(
         1000.0, gt=0, description="the penalty k (pressure per length): the contact "
         "pressure is k times the penetration, so the penetration is p/k (docs/confinement.md "
@@ -255,7 +279,24 @@ class Confinement(Settings):
         if self.shape is ConfinementShape.PLATES and self.side is ContactSide.OUTSIDE:
             raise ValueError("plates hold the cell between them: side = 'outside' does not "
                              "apply")
+        if self.shape is not ConfinementShape.PLATES and self.axis != (0.0, 0.0, 1.0):
+            raise ValueError(f"confinement.axis (the plates' normal) does not apply to shape "
+                             f"= '{self.shape}'")
         return self
+
+    def check_over(self, t_end: float) -> None:
+        """A gap formula stays positive over the run (sampled at 201 times in [0, t_end])."""
+        if not isinstance(self.gap, str):
+            return
+        times = np.linspace(0.0, t_end, 201)
+        values = np.broadcast_to(np.asarray(Formula(self.gap, ("t",))(t=times), dtype=float),
+                                 times.shape)
+        bad = ~(np.isfinite(values) & (values > 0))
+        if bad.any():
+            t = float(times[np.argmax(bad)])
+            raise ValueError(f"confinement.gap = {self.gap!r} is {float(values[bad][0]):.4g} at "
+                             f"t = {t:.4g}: the plates' separation must stay positive up to "
+                             "time.t_end")
 
     def obstacle(self) -> Obstacle:
         """The obstacle these settings describe (``center`` must be resolved)."""

@@ -227,9 +227,11 @@ class Config(_Section):
                     "coupling choice); remove it, or set model.formulation = 'virtual_power'"
                 ) from None
             raise ValueError(str(exc)) from None
-        if self.confinement is not None and not self.time.implicit_geometry:
-            raise ValueError("[confinement] needs time.geometry_update = 'linearly_implicit' "
-                             "(the contact is implicit in the step)")
+        if self.confinement is not None:
+            if not self.time.implicit_geometry:
+                raise ValueError("[confinement] needs time.geometry_update = "
+                                 "'linearly_implicit' (the contact is implicit in the step)")
+            self.confinement.check_over(self.time.t_end)
         try:
             cell_kind(g.shape).check_setup(g, self.activity, self.volume.mode)
         except ParameterError as exc:

@@ -118,8 +118,9 @@ class AxisymmetricSolver:
         the fixed dofs do not depend on the surface). A whole cell's translation along the
         axis is pinned unless a contact holds it."""
         layout = d.layout
+        along_axis = np.eye(6)[:, [2]]   # the translation along z, in the rigid motions
         d.translation_free = layout.translation_pinned and free_rigid_modes(
-            layout.translation_mode()[:, None], layout.l2g[:, :6], system.contact).shape[1] > 0
+            along_axis, along_axis, system.contact).shape[1] > 0
         d.held = (np.union1d(layout.fixed, [layout.translation_pin]) if d.translation_free
                   else layout.fixed)
         return layout.constrained(system.K, pin_translation=d.translation_free)
@@ -194,12 +195,6 @@ class _Layout:
         rows = np.repeat(self.l2g, self.l2g.shape[1], axis=1).ravel()
         cols = np.tile(self.l2g, (1, self.l2g.shape[1])).ravel()
         return sp.csr_matrix((K_e.ravel(), (rows, cols)), shape=(self.n_dofs, self.n_dofs))
-
-    def translation_mode(self) -> np.ndarray:
-        """The rigid translation along the axis as a dof vector."""
-        mode = np.zeros(self.n_dofs)
-        mode[1:self.n_u:2] = 1.0
-        return mode
 
     def constrained(self, K: sp.csr_matrix, pin_translation: bool = False
                     ) -> tuple[sp.csc_matrix, np.ndarray]:

@@ -22,6 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import null_space
 
 from activeshell.geometry.obstacles import Obstacle
 
@@ -43,14 +44,14 @@ class ContactStep:
 class ContactOutcome:
     """What the contact did in one solve (integrals over the simulated surface).
 
-    ``pressure (ne, nq)`` is ``k ⟨-g_{n+1}⟩₊`` at the points, ``force`` its integral ``∫ p dA``
-    and ``part_forces`` that integral on each part of the obstacle (the two plates), ``area``
+    ``pressure (ne, nq)`` is ``k ⟨-g_{n+1}⟩₊`` at the points, ``force`` its integral ``∫ p dA``,
+    ``plates`` whether the obstacle is a pair of plates, ``area``
     the area in contact, ``penetration`` the largest ``-g_{n+1}`` (0 if none), ``power``
     ``P_contact = ∫ t_c·U dA``, ``solves`` the linear solves the active set took."""
 
     pressure: np.ndarray
     force: float
-    part_forces: np.ndarray
+    plates: bool
     area: float
     penetration: float
     power: float
@@ -72,11 +73,13 @@ class ContactPoints:
         ne, nq = geo.weights.shape
         self.shape = (ne, nq)
         anchor = geo.interpolate(nodes)                       # (ne, nq, dim)
-        gap = contact.obstacle.gap(_in_space(anchor.reshape(-1, dim)), contact.time)
+        anchor = _in_space(anchor.reshape(-1, dim))
+        gap = contact.obstacle.gap(anchor, contact.time)
         self.gap = gap.gap.reshape(ne, nq)
         normal = _in_plane(gap.normal, dim).reshape(ne, nq, dim)
-        self.part = gap.part.reshape(ne, nq)
-        self.n_parts = contact.obstacle.n_parts
+        self.plates = contact.obstacle.n_parts == 2
+        # ν·(t + w × x̂) of the rigid motions (t, w) at the anchor, where ν is taken: (n, 6)
+        self._rigid = np.concatenate([gap.normal, np.cross(anchor, gap.normal)], axis=1)
         # φ_a ν_c: the normal component of the velocity at the point, per element dof
         self.v = np.einsum("qa,eqc->eqac", geo.p2, normal).reshape(ne, nq, -1)
         # where the active-set iteration starts: the points that penetrate where the solve
@@ -100,38 +103,47 @@ class ContactPoints:
         F_c = -np.einsum("eq,eq,eqi->ei", wk, self.gap[elements], v)
         return elements, K_c, F_c
 
+    def rigid_stiffness(self, active: np.ndarray) -> np.ndarray:
+        """``M = Δt' k Σ_A w m mᵀ`` with ``m = (ν, x̂ × ν)``: the contact's stiffness of the
+        rigid motions ``(translation, rotation about the origin)``, ``(6, 6)``. Taken at the
+        anchor, where ν is, so that a motion the obstacle leaves free (a rotation about a
+        sphere's centre, ν ∥ x̂ - c) has exactly no stiffness whatever surface the solve
+        stands on."""
+        m = self._rigid[active.ravel()]
+        w = (self.moved * self.stiffness * self.weights)[active]
+        return np.einsum("n,ni,nj->ij", w, m, m)
+
     def outcome(self, u_loc: np.ndarray, active: np.ndarray, solves: int) -> ContactOutcome:
         """The traction of the settled active set and its integrals."""
         predicted = self.predicted(u_loc)
         pressure = self.stiffness * np.where(active, -predicted, 0.0)
         normal_speed = np.einsum("eqi,ei->eq", self.v, u_loc)
         w = self.weights
-        parts = np.array([float((w * pressure)[self.part == k].sum())
-                          for k in range(self.n_parts)])
         return ContactOutcome(
-            pressure=pressure, force=float((w * pressure).sum()), part_forces=parts,
+            pressure=pressure, force=float((w * pressure).sum()), plates=self.plates,
             area=float(w[active].sum()),
             penetration=float(max(-predicted[active].min(), 0.0)) if active.any() else 0.0,
             power=float((w * pressure * normal_speed).sum()), solves=solves)
 
 
-def free_rigid_modes(modes: np.ndarray, l2g_u: np.ndarray,
-                     contact: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
-    """The combinations of the rigid ``modes (n_dofs, m)`` the contact does not hold.
+def free_rigid_modes(modes: np.ndarray, coefficients: np.ndarray,
+                     stiffness: np.ndarray | None) -> np.ndarray:
+    """The combinations of the rigid ``modes (n_dofs, m)`` that a contact leaves free.
 
-    With the element arrays ``contact = (elements, K_c)`` the contact's stiffness of the modes
-    is ``M = Σ_e R_eᵀ K_c,e R_e``; a mode it stiffens (a translation against plates or a
-    shell) is no longer free, so it must be neither pinned nor projected out of the solution
-    (docs/confinement.md §2.2). What stays free is the null space of ``M`` (the rotations
-    about a sphere's centre, about a spheroid's axis, the slides along plates)."""
-    if contact is None or modes.shape[1] == 0:
+    ``coefficients (6, m)`` give each mode in the standard rigid motions (translations, then
+    rotations about the origin) and ``stiffness`` is the contact's ``(6, 6)``
+    :meth:`ContactPoints.rigid_stiffness`. A mode it stiffens (a translation against plates or
+    inside a shell) is no longer free, so it must be neither pinned nor projected out of the
+    solution (docs/confinement.md §2.2); what stays free is the part of the modes in its null
+    space (the rotations about a sphere's centre or a spheroid's axis, the slides along
+    plates). Null: eigenvalues below 1e-9 of the trace, the round-off of exact zeros."""
+    if stiffness is None or modes.shape[1] == 0:
         return modes
-    elements, K_c = contact
-    R = modes[l2g_u[elements]]                                   # (ne_c, n_u, m)
-    M = np.einsum("eim,eij,ejn->mn", R, K_c, R)
-    values, vectors = np.linalg.eigh(0.5 * (M + M.T))
-    keep = values <= 1e-9 * max(float(values.max()), 0.0)
-    return modes @ vectors[:, keep]
+    values, vectors = np.linalg.eigh(0.5 * (stiffness + stiffness.T))
+    held = vectors[:, values > 1e-9 * max(float(np.trace(stiffness)), 1e-300)]
+    # the mode combinations y whose motion C y has no component in the held directions
+    keep = null_space(held.T @ coefficients) if held.size else np.eye(modes.shape[1])
+    return modes @ keep
 
 
 def _in_space(points: np.ndarray) -> np.ndarray:

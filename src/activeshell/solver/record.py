@@ -106,7 +106,8 @@ COLUMNS = tuple(f.name for f in fields(StepRow) if f.name not in ("regulator", "
 REGULATOR_COLUMNS = ("c_total", "c_mean", "c_min", "c_max")
 #: the contact's power ``∫ t_c·U dA`` (simulated surface, as the other powers), the normal
 #: force ``∫ p dA`` on the confinement and the force on each plate (half of it: a cell in
-#: Stokes flow carries no net force), the area in contact (whole cell), the largest contact
+#: Stokes flow carries no net force; NaN for a shell), the area in contact (whole cell), the
+#: largest contact
 #: pressure and penetration, and the linear solves the active set took
 CONTACT_COLUMNS = ("P_contact", "contact_force", "plate_force", "contact_area",
                    "contact_pressure_max", "penetration_max", "contact_solves")
@@ -188,7 +189,7 @@ def contact_columns(res: StepResult, multiplicity: float) -> dict[str, float]:
     if c is None:
         return {}
     force = c.force * multiplicity
-    values = (c.power, force, 0.5 * force, c.area * multiplicity,
+    values = (c.power, force, 0.5 * force if c.plates else float("nan"), c.area * multiplicity,
               float(c.pressure.max()) if c.pressure.size else 0.0, c.penetration,
               float(c.solves))
     return dict(zip(CONTACT_COLUMNS, values, strict=True))

@@ -22,7 +22,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Protocol
 
 import numpy as np
@@ -141,8 +141,8 @@ class System:
     f: np.ndarray
     g: np.ndarray
     K: Any  # a scipy sparse matrix
-    #: the contact's element arrays ``(elements, K_c)`` on the velocity dofs, if any
-    contact: tuple[np.ndarray, np.ndarray] | None = None
+    #: the contact's (6, 6) stiffness of the rigid motions (ContactPoints.rigid_stiffness)
+    contact: np.ndarray | None = None
 
 
 class Kind(Protocol):
@@ -209,24 +209,28 @@ def solve_saddle(kind: Kind, surface: Any, thickness: Nodal, activity: Activity,
             nodes = d.surface.nodes if base_nodes is None else base_nodes
             points = ContactPoints(contact, d.geo, nodes, implicit_dt)
             active = points.first_guess
-            penalised = _ContactedSystem(system, d, kind)
+            penalised = _ContactedSystem(system, d, kind, points)
     solves = 0
     while True:
         solves += 1
         if points is not None:
             with timed_phase(timings, "contact"):
-                system = penalised.with_contact(*points.element_arrays(active))
+                system = penalised.with_contact(active)
         x, pressure, pressure_rate = _solve_once(d, kind, system, implicit_dt, volume_rate,
                                                  volume_target, base_nodes, timings)
         if points is None:
             break
         u_loc = x[d.l2g[:, :_velocity_dofs(d.geo)]]
-        settled = points.predicted(u_loc) < 0
-        if np.array_equal(settled, active):
+        predicted = points.predicted(u_loc)
+        settled = predicted < 0
+        if settled_within(predicted, active, settled):
             break
         if solves == MAX_ACTIVE_SET_SOLVES:
-            raise SolverError(f"the contact's active set did not settle in {solves} solves; "
-                              "reduce time.dt")
+            raise SolverError(
+                f"the contact's active set did not settle in {solves} solves: reduce time.dt; "
+                "if the cell is whole and touches its confinement on one side only, nothing "
+                "balances that push but the cell's own free translation, which the solve "
+                "holds (an asymmetric shape in a shell; not supported, docs/confinement.md)")
         active = settled
     with timed_phase(timings, "diagnostics"):
         result = diagnose(d, kind, system, x, pressure, pressure_rate)
@@ -239,6 +243,24 @@ def solve_saddle(kind: Kind, surface: Any, thickness: Nodal, activity: Activity,
     result.timings = timings
     result.thickness_curvature_max = thinness
     return result
+
+
+#: the active set is settled when the points it would still change lie within this fraction
+#: of the solve's deepest penetration of the contact (ℓ = p_max/k) from the obstacle
+SETTLED_FRACTION = 0.1
+
+
+def settled_within(predicted: np.ndarray, active: np.ndarray, settled: np.ndarray) -> bool:
+    """The active set ``active`` is consistent with the gaps it gave (``settled = predicted <
+    0``) but for points within ``SETTLED_FRACTION`` ℓ of the obstacle: a point whose gap is
+    that close to zero flips between two sets that differ by it alone (a two-cycle seen on a
+    whole sphere in a cavity, |g| ≈ 0.03 ℓ), and either choice changes its traction by at
+    most 0.1 p_max at that point."""
+    changed = settled != active
+    if not changed.any():
+        return True
+    depth = float(-predicted[active].min()) if active.any() else 0.0
+    return bool(np.abs(predicted[changed]).max() <= SETTLED_FRACTION * max(depth, 0.0))
 
 
 def _solve_once(d: Discretisation, kind: Kind, system: System, implicit_dt: float,
@@ -262,22 +284,30 @@ class _ContactedSystem:
     """The system with the contact's element arrays added to the rows of the elements that
     carry an active point (the other rows, and the free system, are left bit for bit)."""
 
-    def __init__(self, system: System, d: Discretisation, kind: Kind) -> None:
+    def __init__(self, system: System, d: Discretisation, kind: Kind,
+                 points: ContactPoints) -> None:
         self.system = system
         self.d = d
         self.kind = kind
+        self.points = points
         self.n_u = _velocity_dofs(d.geo)
+        self.handed_out = False
 
-    def with_contact(self, elements: np.ndarray, K_c: np.ndarray, F_c: np.ndarray) -> System:
+    def with_contact(self, active: np.ndarray) -> System:
         s, d, n_u = self.system, self.d, self.n_u
+        elements, K_c, F_c = self.points.element_arrays(active)
         if elements.size == 0:
-            return s
+            if not self.handed_out:   # the free system itself (bit for bit without contact)
+                self.handed_out = True
+                return s
+            # a fresh matrix: constraining the free system's in place already pinned it
+            return replace(s, K=self.kind.assemble_matrix(d, s.K_e))
         K_e = s.K_e.copy()
         K_e[elements, :n_u, :n_u] += K_c
         f_e = np.zeros(d.l2g.shape) if s.f_e is None else s.f_e.copy()
         f_e[elements, :n_u] -= F_c
         return System(s.pm, K_e, f_e, s.g_e, assemble_vector(d.l2g, f_e, d.n_dofs), s.g,
-                      self.kind.assemble_matrix(d, K_e), (elements, K_c))
+                      self.kind.assemble_matrix(d, K_e), self.points.rigid_stiffness(active))
 
 
 def assemble(d: Discretisation, kind: Kind, implicit_dt: float = 0.0,

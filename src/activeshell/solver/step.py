@@ -188,9 +188,11 @@ class ShellSolver:
         """Mirror planes, then pins for the remaining rigid modes (those a contact does not
         hold): identity rows in K. Returns the admissible rigid modes and the fixed dofs."""
         topo, K = d.topo, system.K
-        modes = admissible_rigid_modes(rigid_modes(d.surface, topo.layout, d.d_edges, d.frames),
-                                       topo.fixed_sym)
-        modes = free_rigid_modes(modes, d.l2g[:, :3 * d.geo.p2.shape[1]], system.contact)
+        standard = rigid_modes(d.surface, topo.layout, d.d_edges, d.frames)
+        modes = admissible_rigid_modes(standard, topo.fixed_sym)
+        if system.contact is not None and modes.shape[1]:
+            coefficients = np.linalg.lstsq(standard, modes, rcond=None)[0]
+            modes = free_rigid_modes(modes, coefficients, system.contact)
         fixed, fixed_entries = topo.constrained(modes, repin)
         diag_scale = float(np.abs(K.data[topo.pattern.diagonal]).mean())
         K.data[fixed_entries] = 0.0
