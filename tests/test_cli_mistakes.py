@@ -396,6 +396,23 @@ def test_info_reports_status_progress_and_the_mesh_size(tmp_path, capsys):
     assert "not a run directory" in _error(capsys)
 
 
+def test_info_shares_stay_below_one_after_a_run_killed_without_closing(tmp_path, capsys):
+    # a killed run's manifest wall time misses the killed part, while its phase timings (saved
+    # with each checkpoint) hold it: the shares are of the larger, so none exceeds 100 %
+    out = tmp_path / "run"
+    assert _run(out) == 0
+    path = out / "manifest.json"
+    manifest = json.loads(path.read_text())
+    manifest["wall_time"] = 0.1 * sum(manifest["timings"].values())
+    path.write_text(json.dumps(manifest))
+    capsys.readouterr()
+    assert main(["info", str(out)]) == 0
+    line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("wall time"))
+    assert "at least" in line
+    shares = [int(v) for v in re.findall(r"(\d+)%", line)]
+    assert shares and max(shares) <= 100 and sum(shares) <= 100
+
+
 def test_resume_extends_a_completed_run_as_if_it_had_run_on(tmp_path, capsys):
     # the hypo-osmotic shock at a fixed Δt = 0.05: t_end = 0.1 then extended to 0.2 takes the
     # same steps as a run straight to 0.2, so the time series agree to round-off

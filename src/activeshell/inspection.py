@@ -98,9 +98,18 @@ def describe_run(path: str | Path) -> list[str]:
     else:
         lines.append("steps: none recorded")
     if "wall_time" in m:
-        phases = sorted(m.get("timings", {}).items(), key=lambda kv: -kv[1])[:3]
-        share = ", ".join(f"{k} {v / m['wall_time']:.0%}" for k, v in phases if m["wall_time"])
-        lines.append(f"wall time: {_duration(m['wall_time'])}" + (f" ({share})" if share else ""))
+        timings = m.get("timings", {})
+        # a run killed without closing (SIGKILL, a node lost) never added that part to its
+        # wall time, but its phase timings were saved with each checkpoint: the wall time is
+        # at least their sum, and the shares are of the larger
+        recorded = float(sum(timings.values()))
+        wall = max(float(m["wall_time"]), recorded)
+        phases = sorted(timings.items(), key=lambda kv: -kv[1])[:3]
+        share = ", ".join(f"{k} {v / wall:.0%}" for k, v in phases if wall)
+        text = f"wall time: {_duration(wall)}"
+        if recorded > float(m["wall_time"]):
+            text += " at least (part of the run ended without closing its manifest)"
+        lines.append(text + (f" ({share})" if share else ""))
     for resumed in m.get("resumed", []):
         lines.append(f"resumed at step {resumed['at_step']} on {resumed['when']}")
     return lines
