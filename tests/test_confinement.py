@@ -36,13 +36,14 @@ ORIGIN = np.zeros(3)
 BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
 
 
-def _cell(kind: str):
+def _cell(kind: str, formulation: str):
     """A mirrored unit sphere: the half meridian of 100 elements, or the eighth sphere at
-    h = 0.1, with its solver's class and its whole volume."""
+    h = 0.1, with a solver of the paper's cortex in ``formulation`` and its whole volume."""
     surface = (ellipse_meridian(1.0, 1.0, 100, True) if kind == "axisymmetric"
                else eighth_mesh(0.1))
     solver = AxisymmetricSolver if kind == "axisymmetric" else ShellSolver
-    return surface, solver, cell_kind(kind).volume(surface)
+    return (surface, solver(PAPER, ash.Terms(formulation=formulation)),
+            cell_kind(kind).volume(surface))
 
 
 # --- the obstacles' gaps ----------------------------------------------------------------------
@@ -211,8 +212,7 @@ def test_a_sphere_in_a_smaller_cavity_adds_k_times_the_overlap_to_its_pressure(k
     # sphere at the points, O(h⁴): measured 6e-9 on the meridian of 100 elements; 4.9e-5,
     # 1.2e-5, 3.2e-6 on the eighth sphere at h = 0.1, 0.07, 0.05 (order 4.0); asserted 1e-4.
     # Both formulations alike (the contact enters once in either, as the pressure does).
-    cell, solver_class, volume = _cell(kind)
-    solver = solver_class(PAPER, ash.Terms(formulation=formulation))
+    cell, solver, volume = _cell(kind, formulation)
     k, radius, dt = 100.0, 0.99, 0.04
     common = dict(volume_rate=0.0, volume_target=(volume, dt), implicit_dt=dt)
     free = solver.solve(cell, 0.02, 1.0, **common)
@@ -247,8 +247,7 @@ def test_the_power_balance_closes_with_a_cortex_sliding_over_the_contact(kind, f
     # towards the band (tangential speed at the contact points up to 3.7 % of the largest,
     # the furrow's inward, speed; asserted > 1 %), and the traction has no tangential part,
     # so no friction power can hide in the balance.
-    cell, solver_class, _ = _cell(kind)
-    solver = solver_class(PAPER, ash.Terms(formulation=formulation))
+    cell, solver, _ = _cell(kind, formulation)
     contact = ContactStep(SphereObstacle(ORIGIN, 0.995), 100.0, 0.0)
     res = solver.solve(cell, 0.03, BAND, 0.2, contact=contact)
     assert res.contact.area == pytest.approx(res.geometry.weights.sum(), rel=1e-12)
@@ -272,8 +271,7 @@ def test_the_power_balance_closes_with_the_contact_implicit_in_the_step(kind, fo
     # implicit update vanishes (v_p = k_d T), so the balance is w ΣD = P V̇ + P_contact, to
     # round-off (measured <= 1e-13, asserted 1e-9), and the contact holds the surface at the
     # wall (below).
-    cell, solver_class, volume = _cell(kind)
-    solver = solver_class(PAPER, ash.Terms(formulation=formulation))
+    cell, solver, _ = _cell(kind, formulation)
     contact = ContactStep(SphereObstacle(ORIGIN, 1.0005), 1000.0, 0.04)
     res = solver.solve(cell, 0.02, 0.0, 0.3, implicit_dt=0.04, contact=contact)
     assert res.contact.solves >= 2         # found from the prediction, not from the start

@@ -25,6 +25,7 @@ from activeshell.errors import ParameterError, RunDirectoryError
 from activeshell.formula import at_points
 from activeshell.geometry.furrow import DEFAULT_FURROW_PLANE
 from activeshell.geometry.obstacles import Obstacle
+from activeshell.geometry.symmetry import mirror_image, turned_about_z
 from activeshell.io.atomic import atomic_write_text
 from activeshell.io.config import Config, load_config, load_run_config
 from activeshell.io.results import read_manifest
@@ -204,15 +205,8 @@ def check_inside(obstacle: Obstacle, points: np.ndarray, axisymmetric: bool,
             f"the cell starts {where}: it overlaps it by {-gap[worst]:.4g} at "
             f"{np.array2string(points[worst], precision=4)} (move or resize the "
             "[confinement])")
-    images = []
-    if axisymmetric:
-        r = np.hypot(points[:, 0], points[:, 1])
-        images += [np.stack([r * np.cos(a), r * np.sin(a), points[:, 2]], axis=1)
-                   for a in (1.0, 2.5, 4.0)]
-    for axis, offset in planes:
-        image = points.copy()
-        image[:, axis] = 2.0 * offset - image[:, axis]
-        images.append(image)
+    images = [turned_about_z(points, a) for a in (1.0, 2.5, 4.0)] if axisymmetric else []
+    images += [mirror_image(points, axis, offset) for axis, offset in planes]
     scale = max(float(np.abs(gap).max()), 1e-300)
     for image in images:
         mismatch = float(np.abs(obstacle.gap(image, 0.0).gap - gap).max())
@@ -256,9 +250,7 @@ def check_mirror_symmetry(activity: ActivityPattern, points: np.ndarray,
         values = pattern(points)
         scale = max(float(np.abs(values).max()), 1e-300)
         for axis, offset in planes:
-            image = points.copy()
-            image[:, axis] = 2.0 * offset - image[:, axis]
-            gap = float(np.abs(pattern(image) - values).max())
+            gap = float(np.abs(pattern(mirror_image(points, axis, offset)) - values).max())
             if gap > 1e-9 * scale:
                 when = f" at t = {t:g}" if activity.time_dependent else ""
                 raise ParameterError(

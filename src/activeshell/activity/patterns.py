@@ -18,6 +18,7 @@ from pydantic import Field, PrivateAttr, field_validator
 
 from activeshell.errors import ParameterError
 from activeshell.formula import Formula, checked_setting
+from activeshell.geometry.symmetry import turned_about_z
 from activeshell.settings import Settings
 
 Vector = tuple[float, float, float]
@@ -185,8 +186,7 @@ def axial_asymmetry(activity: ActivityPattern, points: np.ndarray, t_end: float 
         base = pattern(points)
         scale = max(float(np.abs(base).max()), 1e-300)
         for phi in (0.7, 1.9, 3.1, 4.4):
-            c, s = np.cos(phi), np.sin(phi)
-            turned = points @ np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+            turned = turned_about_z(points, phi)
             gap = np.abs(pattern(turned) - base) / scale
             i = int(np.argmax(gap))
             if gap[i] > worst:

@@ -14,6 +14,19 @@ AXES = {axis.value: axis.index for axis in Axis}
 ON_PLANE_TOLERANCE = 1e-8
 
 
+def mirror_image(points: np.ndarray, axis: int, offset: float) -> np.ndarray:
+    """``points (n, 3)`` reflected across the plane ``x[axis] = offset``."""
+    image = points.copy()
+    image[:, axis] = 2.0 * offset - image[:, axis]
+    return image
+
+
+def turned_about_z(points: np.ndarray, angle: float) -> np.ndarray:
+    """``points (n, 3)`` turned by ``angle`` about the z axis."""
+    c, s = np.cos(angle), np.sin(angle)
+    return points @ np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
 def plane_tolerance(nodes: np.ndarray) -> float:
     """The distance within which a node of ``nodes`` counts as lying on a mirror plane."""
     return ON_PLANE_TOLERANCE * max(float(np.ptp(nodes, axis=0).max()), 1e-300)

@@ -63,9 +63,12 @@ class ContactPoints:
 
     ``geo`` is the solve's point geometry (its weights are the integration weights); the gap
     is taken at the anchor ``nodes`` interpolated to the points (on a meridian ``(r, z)`` is
-    the point ``(r, 0, z)`` of the obstacle, which must be symmetric about the z axis)."""
+    the point ``(r, 0, z)`` of the obstacle, which must be symmetric about the z axis);
+    ``anchored_here``: the anchor is the solve's own surface, whose gaps are then not taken
+    twice."""
 
-    def __init__(self, contact: ContactStep, geo, nodes: np.ndarray, moved: float) -> None:
+    def __init__(self, contact: ContactStep, geo, nodes: np.ndarray, moved: float,
+                 anchored_here: bool = False) -> None:
         self.stiffness = contact.stiffness
         self.moved = moved
         self.weights = geo.weights
@@ -85,8 +88,11 @@ class ContactPoints:
         # where the active-set iteration starts: the points that penetrate where the solve
         # stands, with the obstacle where the step ends (under BDF2 the solve stands on the
         # surface extrapolated to the step's end, so this is close to the settled set)
-        where = contact.obstacle.gap(_in_space(geo.points.reshape(-1, dim)), contact.time)
-        self.first_guess = where.gap.reshape(ne, nq) < 0
+        if anchored_here:
+            self.first_guess = self.gap < 0
+        else:
+            where = contact.obstacle.gap(_in_space(geo.points.reshape(-1, dim)), contact.time)
+            self.first_guess = where.gap.reshape(ne, nq) < 0
 
     def predicted(self, u_loc: np.ndarray) -> np.ndarray:
         """``g_{n+1}`` at the points for the element velocity dofs ``u_loc (ne, n_u)``."""

@@ -207,7 +207,7 @@ def solve_saddle(kind: Kind, surface: Any, thickness: Nodal, activity: Activity,
     if contact is not None:
         with timed_phase(timings, "contact"):
             nodes = d.surface.nodes if base_nodes is None else base_nodes
-            points = ContactPoints(contact, d.geo, nodes, implicit_dt)
+            points = ContactPoints(contact, d.geo, nodes, implicit_dt, base_nodes is None)
             active = points.first_guess
             penalised = _ContactedSystem(system, d, kind, points)
     solves = 0
