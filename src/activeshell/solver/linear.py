@@ -8,7 +8,11 @@
 
 from __future__ import annotations
 
+import functools
+import importlib.metadata
+import os
 import time
+from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
@@ -46,6 +50,9 @@ class PardisoSolver(LinearSolver):
         super().__init__()
         import pypardiso
 
+        runtime = mkl_runtime()
+        if runtime is not None:
+            os.environ.setdefault("PYPARDISO_MKL_RT", runtime)
         self._pardiso = pypardiso.PyPardisoSolver()
         self._pattern_key: tuple | None = None  # (symmetric, indptr, indices) analysed
         self._A: sp.csr_matrix | None = None
@@ -118,6 +125,27 @@ class ScipySolver(LinearSolver):
 SOLVERS = {LinearSolverName.PARDISO: PardisoSolver, LinearSolverName.SCIPY: ScipySolver}
 
 
+@functools.cache
+def mkl_runtime() -> str | None:
+    """Path of MKL's runtime library, from the files the ``mkl`` package installed.
+
+    Without it pypardiso searches every folder under ``sys.prefix/lib`` for the library each
+    time a solver is made (1.2 s in an environment with the test dependencies, three times per
+    run); with it, pypardiso loads the path given by ``PYPARDISO_MKL_RT``.
+    """
+    try:
+        files = importlib.metadata.files("mkl") or []
+    except importlib.metadata.PackageNotFoundError:
+        return None
+    for file in files:
+        if file.name.startswith("libmkl_rt") or file.name.startswith("mkl_rt"):
+            path = Path(file.locate()).resolve()
+            if path.is_file():
+                return str(path)
+    return None
+
+
+@functools.cache
 def pardiso_available() -> bool:
     try:
         import pypardiso  # noqa: F401
