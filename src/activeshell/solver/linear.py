@@ -48,12 +48,7 @@ class PardisoSolver(LinearSolver):
 
     def __init__(self) -> None:
         super().__init__()
-        import pypardiso
-
-        runtime = mkl_runtime()
-        if runtime is not None:
-            os.environ.setdefault("PYPARDISO_MKL_RT", runtime)
-        self._pardiso = pypardiso.PyPardisoSolver()
+        self._pardiso = _pypardiso_solver()
         self._pattern_key: tuple | None = None  # (symmetric, indptr, indices) analysed
         self._A: sp.csr_matrix | None = None
 
@@ -145,12 +140,20 @@ def mkl_runtime() -> str | None:
     return None
 
 
+def _pypardiso_solver():
+    """A new pypardiso solver, told where MKL's runtime library is (:func:`mkl_runtime`)."""
+    import pypardiso
+
+    runtime = mkl_runtime()
+    if runtime is not None:
+        os.environ.setdefault("PYPARDISO_MKL_RT", runtime)
+    return pypardiso.PyPardisoSolver()
+
+
 @functools.cache
 def pardiso_available() -> bool:
     try:
-        import pypardiso  # noqa: F401
-
-        pypardiso.PyPardisoSolver()
+        _pypardiso_solver()
     except Exception:
         return False
     return True
