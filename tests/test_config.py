@@ -75,7 +75,8 @@ MISTAKES = [
     ({"time": {"scheme": "bdf2"}}, r"scheme = 'bdf2' needs geometry_update = "
                                    r"'linearly_implicit'"),
     ({"time": {"scheme": "bdf2", "geometry_update": "linearly_implicit",
-               "thickness_scheme": "exponential"}}, r"thickness_scheme must be 'semi_implicit'"),
+               "thickness_scheme": "exponential"}},
+     r"thickness_scheme must be 'semi_implicit'.*or 'conservative'"),
     ({"time": {"scheme": "bdf2", "geometry_update": "linearly_implicit", "tolerance": 1e-3}},
      r"scheme = 'bdf2' has no error control"),
     ({"activity": {"kind": "gausian_band"}}, r"unknown activity kind 'gausian_band'.*did you "

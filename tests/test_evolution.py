@@ -30,7 +30,7 @@ CELLS = {"eighth_sphere": ['geometry.shape="eighth_sphere"', "geometry.h=0.1"],
 #: the paper's step (explicit Euler, semi-implicit thickness), which the tests vary from; the
 #: example itself ships the BDF2 step at dt = 0.1 (docs/model.md §7.7)
 PAPER_STEP = ["time.dt=0.05", 'time.scheme="euler"', 'time.implicit_tension="active"',
-              'time.geometry_update="explicit"']
+              'time.geometry_update="explicit"', 'time.thickness_scheme="semi_implicit"']
 
 
 def _hypo(overrides, cell="eighth_sphere"):
@@ -41,12 +41,17 @@ def _hypo(overrides, cell="eighth_sphere"):
     t = np.array([r["time"] for r in rows])
     V = np.array([r["volume"] for r in rows])
     T = np.array([r["thickness_mean"] for r in rows])
-    R0 = (3 * V[0] / (4 * np.pi)) ** (1 / 3)
+    R, ode = _radius_and_ode((3 * V[0] / (4 * np.pi)) ** (1 / 3))
+    return rows, t, V, T, R, ode
+
+
+def _radius_and_ode(R0):
+    """R(t) of the hypo-osmotic shock from R0, and eq:ode_T solved along it."""
     # for a sphere the mean normal velocity is dR/dt, so R(t) is known in closed form
     R = lambda s: R0 + 0.442 * (_sigmoid(5 * (s - 2)) - _sigmoid(-10))  # noqa: E731
     ode = solve_ivp(lambda s, y: [-y[0] * (2 * _u_n(s) / R(s) + KD - VP / y[0] - VP / R(s))],
                     (0, 5), [0.0204], rtol=1e-11, atol=1e-14, dense_output=True)
-    return rows, t, V, T, R, ode
+    return R, ode
 
 
 #: the long 3D runs (250 steps each) are slow: the meridian asserts the same in the default suite
@@ -148,6 +153,56 @@ def test_bdf2_scheme_is_second_order_on_the_hypo_osmotic_shock(formulation, cell
     order = np.log2(errors[0] / errors[1])
     assert errors[0] < 1e-3, f"thickness error {errors[0]:.2e}"
     assert abs(order - 2.0) < 0.3, f"errors {errors}: observed order {order:.2f}"
+
+
+def _conservative_bdf2_on_the_ode(dt, t_end=3.0):
+    """The largest error against eq:ode_T of the conservative two-step thickness form applied
+    to the sphere's own ODE: J = (R(t)/R_n)² exact at the three surfaces and quadratic between,
+    H = -1/R from the surfaces BDF2 solves on (extrapolated from the last two radii), halved
+    between two steps; what the solver should give when its geometry is exact."""
+    R, ode = _radius_and_ode(1.0)
+    phi = lambda z: (np.expm1(z) / z, (np.expm1(z) - z) / z**2,  # noqa: E731
+                     (np.expm1(z) - z - z * z / 2) / z**3)
+    T, errors, H_prev = 0.0204, [], -1 / R(0.0)
+    for n, t in enumerate(np.arange(0.0, t_end - 1e-9, dt)):
+        J_next, J_prev = (R(t + dt) / R(t)) ** 2, (R(t - dt) / R(t)) ** 2
+        c2 = ((J_next - 1) + (J_prev - 1)) / (2 * dt * dt) if n else 0.0
+        c1 = (J_next - 1) / dt - c2 * dt
+        H = -1 / (2 * R(t) - R(t - dt)) if n else H_prev
+        z = -(KD + VP * (H + H_prev) / 2) * dt
+        p1, p2, p3 = phi(z)
+        T = (T * np.exp(z) + VP * dt * (p1 + c1 * dt * p2 + 2 * c2 * dt * dt * p3)) / J_next
+        H_prev = H
+        errors.append(abs(T / ode.sol(t + dt)[0] - 1))
+    return max(errors)
+
+
+@pytest.mark.parametrize("cell", ["eighth_sphere", "axisymmetric"])
+@pytest.mark.parametrize("formulation", ["rayleighian", "virtual_power"])
+def test_bdf2_with_the_conservative_thickness_meets_the_ode_at_dt_0_1(formulation, cell):
+    # time.scheme = "bdf2" with thickness_scheme = "conservative": T dA carried with the three
+    # surfaces of the two-step scheme (J quadratic in time through them, H halfway), one solve
+    # per step. The volume program fixes the sphere, so the error against eq:ode_T is the
+    # thickness form's alone, and the same form applied to the sphere's ODE predicts it:
+    # 2.54e-4 and 4.80e-5 at dt = 0.1 and 0.05. Measured to t = 5: 2.543e-4 / 4.80e-5 (eighth
+    # sphere, h = 0.1), 2.507e-4 / 4.43e-5 (meridian, h = 0.05; 6.6e-6 at 0.025), in both
+    # formulations; the semi-implicit two-step form: 3.29e-3 / 8.69e-4. Asserted: the
+    # issue's 0.05 % at dt = 0.1, the prediction to 1e-5 (what remains is the mesh's own
+    # error, the same at both steps: 3.5e-6 on the meridian, under 1e-6 on the eighth
+    # sphere), and an order above 2 (2.4-2.5 measured: the geometry adds no error here)
+    errors = []
+    for dt in (0.1, 0.05):
+        rows, t, V, T, R, ode = _hypo([f"time.dt={dt}", "time.t_end=3.0", 'time.scheme="bdf2"',
+                                       'time.geometry_update="linearly_implicit"',
+                                       'time.implicit_tension="total"',
+                                       'time.thickness_scheme="conservative"',
+                                       f'model.formulation="{formulation}"'], cell)
+        errors.append(np.abs(T / ode.sol(t)[0] - 1).max())
+        assert np.abs(V / (4 / 3 * np.pi * R(t) ** 3) - 1).max() < 1e-9
+        predicted = _conservative_bdf2_on_the_ode(dt)
+        assert abs(errors[-1] - predicted) < 1e-5, f"dt = {dt}: predicted {predicted:.3e}"
+    assert errors[0] < 5e-4, f"thickness error {errors[0]:.2e} at dt = 0.1"
+    assert np.log2(errors[0] / errors[1]) > 2.0, f"errors {errors}"
 
 
 def test_step_doubling_holds_the_tolerance_and_records_rejected_steps():

@@ -134,22 +134,25 @@ def test_passive_tension_of_a_swelling_sphere_is_the_laplace_tension(formulation
     assert result.pressure * radius / 2 == pytest.approx(tau_a + tau_p.mean(), rel=1e-3)
 
 
-@pytest.mark.parametrize("scheme", ["euler", "bdf2"])
+@pytest.mark.parametrize("scheme,thickness", [("euler", "semi_implicit"),
+                                              ("bdf2", "semi_implicit"),
+                                              ("bdf2", "conservative")])
 @pytest.mark.parametrize("config", ["examples/cytokinesis_eighth.toml",
                                     "examples/cytokinesis_axisymmetric.toml"])
 def test_resume_is_exact_with_the_lagged_passive_tension_through_a_remesh(tmp_path, config,
-                                                                          scheme):
+                                                                          scheme, thickness):
     # with time.implicit_tension = "total" the state carries the previous solve's passive
-    # tension, and under "bdf2" the previous step as well: the checkpoint saves them and a
-    # remesh carries them over, so a run interrupted right after a remesh and resumed equals
-    # the uninterrupted one in every column
+    # tension, and under "bdf2" the previous step as well (with the conservative thickness,
+    # its solve's mean curvature too): the checkpoint saves them and a remesh carries them
+    # over, so a run interrupted right after a remesh and resumed equals the uninterrupted
+    # one in every column
     from activeshell.io.config import load_config
     from activeshell.simulation import Simulation
 
     h = "geometry.h=0.25" if "eighth" in config else "geometry.h=0.05"
     sets = [h, "time.t_end=0.2", "time.dt=0.02", "time.adaptive=false",
             'time.geometry_update="linearly_implicit"', 'time.implicit_tension="total"',
-            f'time.scheme="{scheme}"', 'time.thickness_scheme="semi_implicit"',
+            f'time.scheme="{scheme}"', f'time.thickness_scheme="{thickness}"',
             "remeshing.every=3", "output.checkpoint_every=3", "output.fields_every=0",
             "output.progress=false"]
     ref = Simulation(load_config(config, sets)).run(tmp_path / "ref", progress=False).rows

@@ -179,6 +179,8 @@ class RunDirectory:
                           history_dt=np.array(state.history.dt))
             if state.history.regulator is not None:
                 arrays["history_regulator"] = state.history.regulator
+            if state.history.mean_curvature is not None:
+                arrays["history_mean_curvature"] = state.history.mean_curvature
         if state.regulator is not None:
             arrays["regulator"] = state.regulator
 
@@ -205,9 +207,10 @@ def load_checkpoint(path: Path, cell: CellKind) -> State:
         lagged = d["lagged_tension"].copy() if "lagged_tension" in d else None
         history = None
         if "history_dt" in d:
+            optional = {key: d[f"history_{key}"].copy() if f"history_{key}" in d else None
+                        for key in ("regulator", "mean_curvature")}
             history = History(d["history_displacement"].copy(), d["history_thickness"].copy(),
-                              float(d["history_dt"]),
-                              d["history_regulator"].copy() if "history_regulator" in d else None)
+                              float(d["history_dt"]), **optional)
         regulator = d["regulator"].copy() if "regulator" in d else None
         return State(int(d["step"]), float(d["time"]), mesh, d["thickness"].copy(),
                      float(d["dt"]), RemeshDiagnostics(**remeshed), lagged, history, regulator)

@@ -87,7 +87,8 @@ class Remesher:
 
 def _carried_columns(state: State) -> np.ndarray | None:
     """The state's other nodal fields as columns: the regulator, the lagged tension, then the
-    history's displacement, thickness and regulator (None: the state has none of them)."""
+    history's displacement, thickness, mean curvature and regulator (None: the state has none
+    of them)."""
     parts = []
     if state.regulator is not None:
         parts.append(state.regulator[:, None])
@@ -95,6 +96,8 @@ def _carried_columns(state: State) -> np.ndarray | None:
         parts.append(state.lagged_tension[:, None])
     if state.history is not None:
         parts += [state.history.displacement, state.history.thickness[:, None]]
+        if state.history.mean_curvature is not None:
+            parts.append(state.history.mean_curvature[:, None])
         if state.history.regulator is not None:
             parts.append(state.history.regulator[:, None])
     return np.hstack(parts) if parts else None
@@ -112,11 +115,13 @@ def _with_carried(state: State, columns: np.ndarray | None, cell: CellKind) -> S
         lagged, columns = columns[:, 0], columns[:, 1:]
     history = state.history
     if history is not None:
-        previous = None
+        previous = curvature = None
         if history.regulator is not None:
             previous, columns = columns[:, -1], columns[:, :-1]
+        if history.mean_curvature is not None:
+            curvature, columns = columns[:, -1], columns[:, :-1]
         displacement = cell.held_on_mirrors(state.mesh, columns[:, :-1])
-        history = History(displacement, columns[:, -1], history.dt, previous)
+        history = History(displacement, columns[:, -1], history.dt, previous, curvature)
     return replace(state, lagged_tension=lagged, history=history, regulator=regulator)
 
 

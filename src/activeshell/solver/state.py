@@ -23,12 +23,15 @@ class RemeshDiagnostics:
 @dataclass(frozen=True, eq=False)
 class History:
     """The previous step, as a two-step scheme needs it: ``x_{n-1} - x_n`` at the nodes, the
-    nodal ``T_{n-1}`` and ``Δt_{n-1}`` (carried by a remesh as nodal fields)."""
+    nodal ``T_{n-1}``, ``Δt_{n-1}``, and the nodal mean curvature of the previous step's solve
+    (the conservative thickness form takes H halfway through the step; None in a checkpoint
+    written before it was kept), carried by a remesh as nodal fields."""
 
     displacement: np.ndarray
     thickness: np.ndarray
     dt: float
     regulator: np.ndarray | None = None  # c_{n-1} (a ``[regulator]`` run)
+    mean_curvature: np.ndarray | None = None
 
 
 @dataclass(frozen=True, eq=False)

@@ -211,9 +211,11 @@ class TwoStep(StepController):
         x_{n+1} = a x_n - b x_{n-1} + β Δt U(y*),          a = (1+ω)²/(1+2ω), b = ω²/(1+2ω),
         T_{n+1} (1 + β Δt λ*) = a T_n - b T_{n-1} + β Δt v_p,   β = (1+ω)/(1+2ω),
 
-    with ``λ* = a:Δ + k_d + v_p H`` of that solve. ``U`` is solved with the tension's load on
-    the end surface ``x_{n+1}`` (linearly implicit: ``β Δt K_τ`` in the operator, ``K_τ (y* -
-    base)`` on the right-hand side), and the volume target there. ``y*`` is within O(Δt²) of
+    with ``λ* = a:Δ + k_d + v_p H`` of that solve (with ``thickness_scheme = "conservative"``,
+    T dA carried with the three surfaces instead: :meth:`ThicknessUpdate.two_step`). ``U`` is
+    solved with the tension's load on the end surface ``x_{n+1}`` (linearly implicit: ``β Δt
+    K_τ`` in the operator, ``K_τ (y* - base)`` on the right-hand side), and the volume target
+    there. ``y*`` is within O(Δt²) of
     ``y_{n+1}``, so the explicit part is evaluated to second order: one solve per step. The first
     step of a run has no history: it is the extrapolated step of :class:`DoublingStep` (three
     solves), second order like the rest, so that the fast relaxation where the activity
@@ -247,13 +249,13 @@ class TwoStep(StepController):
         if h is None:  # the start: one extrapolated step
             advance = self.start.advance(steps, snap)
             history = History(state.mesh.nodes - advance.state.mesh.nodes, state.thickness, dt,
-                              state.regulator)
+                              state.regulator, snap.mean_curvature)
             return replace(advance, state=replace(advance.state, history=history))
         a, b, beta = _bdf2_weights(dt / h.dt)
         x, T = state.mesh.nodes, state.thickness
         nodes = x - b * h.displacement + beta * dt * snap.result.velocity
         moved = state.mesh.with_nodes(nodes)
-        thickness = steps.thickness.two_step(snap, h.thickness, a, b, beta)
+        thickness = steps.thickness.two_step(snap, h, nodes, a, b, beta)
         if thickness is None:
             raise _positivity_error(state, dt)
         regulator = None
@@ -265,7 +267,8 @@ class TwoStep(StepController):
             state, step=state.step + 1, time=state.time + dt, mesh=moved,
             thickness=thickness, dt=self.next_dt(steps, snap, dt),
             remeshed=RemeshDiagnostics(), lagged_tension=snap.passive_tension,
-            history=History(x - nodes, T, dt, state.regulator), regulator=regulator)
+            history=History(x - nodes, T, dt, state.regulator, snap.mean_curvature),
+            regulator=regulator)
         return Advance(snap, following, update_time=time.perf_counter() - t0)
 
 

@@ -15,6 +15,7 @@ from activeshell.errors import ParameterError
 from activeshell.model.parameters import Material
 from activeshell.solver.cells import CellKind
 from activeshell.solver.record import Snapshot
+from activeshell.solver.state import History
 
 
 class ThicknessUpdate:
@@ -73,17 +74,52 @@ class ThicknessUpdate:
         m = self.material
         return snap.divergence + m.depolymerization + m.polymerization * snap.mean_curvature
 
-    def two_step(self, snap: Snapshot, previous: np.ndarray, a: float, b: float,
-                 beta: float) -> np.ndarray | None:
-        """``T_{n+1}`` of the two-step form of eq:thickness_discrete,
-        ``T_{n+1} (1 + β Δt λ) = a T_n - b T_{n-1} + β Δt v_p`` with λ of the snapshot's solve
-        (``time.scheme = "bdf2"``); None where that is not positive."""
+    def two_step(self, snap: Snapshot, history: History, moved_nodes: np.ndarray, a: float,
+                 b: float, beta: float) -> np.ndarray | None:
+        """``T_{n+1}`` of a two-step (``time.scheme = "bdf2"``) step that ends at
+        ``moved_nodes``, None where it is not positive.
+
+        ``semi_implicit``: the two-step form of eq:thickness_discrete,
+        ``T_{n+1} (1 + β Δt λ) = a T_n - b T_{n-1} + β Δt v_p``, λ of the snapshot's solve.
+        ``conservative``: :meth:`conservative_two_step`."""
+        if self.scheme is ThicknessScheme.CONSERVATIVE:
+            return self.conservative_two_step(snap, history, moved_nodes)
         dt, vp = snap.dt, self.material.polymerization
-        numerator = a * snap.state.thickness - b * previous + beta * dt * vp
+        numerator = a * snap.state.thickness - b * history.thickness + beta * dt * vp
         denominator = 1.0 + beta * dt * self.decay_rate(snap)
         if np.any(numerator <= 0) or np.any(denominator <= 0):
             return None
         return numerator / denominator
+
+    def conservative_two_step(self, snap: Snapshot, history: History,
+                              moved_nodes: np.ndarray) -> np.ndarray | None:
+        """``T_{n+1}`` from ``Θ = T J`` (J = dA/dA_n), as :meth:`conservative` does, with what
+        a two-step scheme knows: J at the three surfaces ``x_{n-1}, x_n, x_{n+1}``, taken
+        quadratic in time through them, and H halfway, the mean of the previous and this
+        step's solve (docs/model.md §7.6). The linear equation ``Θ' = -μ Θ + v_p J(t)`` is
+        then integrated exactly over the step (``s = t - t_n``, ``J = 1 + c1 s + c2 s²``):
+
+            Θ_{n+1} = T_n e^{-μΔt} + v_p Δt (φ1 + c1 Δt φ2 + 2 c2 Δt² φ3)(-μΔt).
+
+        Its local error is O(Δt³) (J to third order, μ to second), so the scheme adds no error
+        of its own to BDF2's second order, and nothing of the stretching that the surfaces
+        carry is lost at any Δt."""
+        state, dt, m = snap.state, snap.dt, self.material
+        mesh = state.mesh
+        J_next = self.cell.area_ratio(mesh, moved_nodes)
+        J_prev = self.cell.area_ratio(mesh, mesh.nodes + history.displacement)
+        c2 = ((J_next - 1.0) / dt + (J_prev - 1.0) / history.dt) / (dt + history.dt)
+        c1 = (J_next - 1.0) / dt - c2 * dt
+        H = snap.mean_curvature
+        if history.mean_curvature is not None:
+            H = 0.5 * (H + history.mean_curvature)
+        z = -(m.depolymerization + m.polymerization * H) * dt
+        phi1, phi2 = _phi(z)
+        theta = state.thickness * np.exp(z) + m.polymerization * dt * (
+            phi1 + c1 * dt * phi2 + 2.0 * c2 * dt * dt * _phi3(z))
+        if np.any(theta <= 0) or np.any(J_next <= 0):
+            return None
+        return theta / J_next
 
     def conservative(self, snap: Snapshot, moved_nodes: np.ndarray) -> np.ndarray:
         """``T_{n+1}`` from the cortex per material area, ``Θ = T J`` (J = dA/dA_n):
@@ -101,6 +137,15 @@ class ThicknessUpdate:
         phi1, phi2 = _phi(z)
         theta = state.thickness * np.exp(z) + m.polymerization * dt * (phi1 + (J - 1.0) * phi2)
         return theta / J
+
+
+def _phi3(z: np.ndarray) -> np.ndarray:
+    """``φ3(z) = (e^z - 1 - z - z²/2)/z³``, by series where z is small (|z| < 0.01, where
+    the difference loses up to 7 digits)."""
+    small = np.abs(z) < 1e-2
+    safe = np.where(small, 1.0, z)
+    series = 1 / 6 + z / 24 + z * z / 120 + z**3 / 720 + z**4 / 5040
+    return np.where(small, series, (np.expm1(safe) - safe - safe * safe / 2) / safe**3)
 
 
 def _phi(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

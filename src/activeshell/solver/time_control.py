@@ -69,7 +69,8 @@ class TimeControl(Settings):
         "coupled geometry and thickness, three solves per step (docs/model.md §7.5); 'bdf2': "
         "the two-step backward differentiation formula with the solve on the surface "
         "extrapolated from the last two steps, second order at one solve per step (needs the "
-        "linearly implicit update and the semi-implicit thickness scheme; docs/model.md §7.6)")
+        "linearly implicit update and the semi-implicit or conservative thickness scheme; "
+        "docs/model.md §7.6)")
     tolerance: float | None = Field(
         None, gt=0, description="local error per step by step doubling: the largest node "
         "displacement error relative to the cell size, and the largest relative thickness "
@@ -85,10 +86,10 @@ class TimeControl(Settings):
         if self.scheme is TimeScheme.BDF2:
             if not self.implicit_geometry:
                 raise ValueError("scheme = 'bdf2' needs geometry_update = 'linearly_implicit'")
-            if self.thickness_scheme is not ThicknessScheme.SEMI_IMPLICIT:
-                raise ValueError("scheme = 'bdf2' takes the thickness with its own two-step "
-                                 "form of eq:thickness_discrete: thickness_scheme must be "
-                                 "'semi_implicit'")
+            if self.thickness_scheme is ThicknessScheme.EXPONENTIAL:
+                raise ValueError("scheme = 'bdf2' takes the thickness in a two-step form: "
+                                 "thickness_scheme must be 'semi_implicit' (eq:thickness_"
+                                 "discrete) or 'conservative' (T dA carried with the surface)")
             if self.tolerance is not None:
                 raise ValueError("scheme = 'bdf2' has no error control: remove tolerance")
         return self
