@@ -12,7 +12,9 @@ Where a scheme changed, the rows no longer match: ``curves`` interpolates the fi
 the times of the coarser one (over the times both reach) and prints the largest relative
 difference of the furrow radius, the mean thickness and the volume, and the last time of each.
 ``costs`` prints, per example and run, the steps, the wall time of the steps (the manifest's
-phase timings), the seconds per step and the share of each phase.
+phase timings), the seconds per step, the share of each phase and the wall time of the whole
+command (start and build included). ``run`` skips the examples a checkout does not have, and
+the other commands compare the examples both runs hold.
 """
 
 from __future__ import annotations
@@ -43,14 +45,30 @@ IGNORED = {"wall_time"}
 
 
 def run(out: Path) -> None:
+    """Run every example this checkout has into ``out``; each command's whole wall time (start
+    and build included) goes to ``out/wall.json``."""
     out.mkdir(parents=True, exist_ok=True)
+    wall_file = out / "wall.json"
+    walls = json.loads(wall_file.read_text()) if wall_file.exists() else {}
     for name, overrides in EXAMPLES.items():
+        config = Path("examples") / f"{name}.toml"
+        if not config.exists():
+            print(f"{name:>22s}   absent from this checkout", flush=True)
+            continue
         sets = [a for o in overrides for a in ("--set", o)]
         t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "activeshell.cli", "run", f"examples/{name}.toml",
+        subprocess.run([sys.executable, "-m", "activeshell.cli", "run", str(config),
                         "--out", str(out / name), "--quiet", "--overwrite", *sets], check=True,
                        stdout=subprocess.DEVNULL)
-        print(f"{name:>22s} {time.perf_counter() - t0:8.1f} s", flush=True)
+        walls[name] = time.perf_counter() - t0
+        wall_file.write_text(json.dumps(walls, indent=1))
+        print(f"{name:>22s} {walls[name]:8.1f} s", flush=True)
+
+
+def shared(*runs: Path) -> list[str]:
+    """The examples every run directory holds."""
+    return [name for name in EXAMPLES
+            if all((run / name / "timeseries.csv").exists() for run in runs)]
 
 
 def read(path: Path) -> dict[str, list[float]]:
@@ -62,7 +80,7 @@ def read(path: Path) -> dict[str, list[float]]:
 def compare(a: Path, b: Path) -> float:
     worst = 0.0
     print(f"{'example':>22s} {'rows':>6s} {'max rel. diff':>14s}  column")
-    for name in EXAMPLES:
+    for name in shared(a, b):
         ta, tb = read(a / name / "timeseries.csv"), read(b / name / "timeseries.csv")
         if len(ta["time"]) != len(tb["time"]):
             print(f"{name:>22s} rows differ: {len(ta['time'])} / {len(tb['time'])}")
@@ -87,7 +105,7 @@ PHASES = ("geometry", "assemble", "factor", "solve", "remesh", "diagnostics")
 
 def curves(a: Path, b: Path) -> None:
     print(f"{'example':>22s} " + " ".join(f"{c:>15s}" for c in CURVES) + "   t_end A / B")
-    for name in EXAMPLES:
+    for name in shared(a, b):
         ta, tb = read(a / name / "timeseries.csv"), read(b / name / "timeseries.csv")
         # the finer series, interpolated at the times of the coarser one (within both)
         fine, coarse = (ta, tb) if len(ta["time"]) >= len(tb["time"]) else (tb, ta)
@@ -102,18 +120,23 @@ def curves(a: Path, b: Path) -> None:
 
 
 def costs(*runs: Path) -> None:
+    """Per example and run: steps, the steps' wall time (the manifest's phase timings), seconds
+    per step, each phase's share, and the whole command's wall time where ``run`` saved it."""
     print(f"{'example':>22s} {'run':>12s} {'steps':>6s} {'wall s':>8s} {'s/step':>7s}  "
-          + " ".join(f"{p[:8]:>8s}" for p in PHASES) + f" {'other':>8s}")
-    for name in EXAMPLES:
+          + " ".join(f"{p[:8]:>8s}" for p in PHASES) + f" {'other':>8s} {'command s':>9s}")
+    for name in shared(*runs):
         for run_dir in runs:
             manifest = json.loads((run_dir / name / "manifest.json").read_text())
             timings = manifest.get("timings", {})
             total = sum(timings.values())
             steps = sum(1 for dt in read(run_dir / name / "timeseries.csv")["dt"] if dt > 0)
             shares = [timings.get(p, 0.0) / total for p in PHASES]
+            wall_file = run_dir / "wall.json"
+            command = json.loads(wall_file.read_text()).get(name) if wall_file.exists() else None
             print(f"{name:>22s} {run_dir.name[-12:]:>12s} {steps:6d} {total:8.1f} "
                   f"{total / max(steps, 1):7.3f}  " + " ".join(f"{x:8.1%}" for x in shares)
-                  + f" {1 - sum(shares):8.1%}")
+                  + f" {1 - sum(shares):8.1%} "
+                  + (f"{command:9.1f}" if command is not None else f"{'-':>9s}"))
 
 
 def main() -> None:

@@ -56,6 +56,11 @@ SCHEMES: dict[str, tuple[tuple[str, ...], float | None]] = {
                                       "time.thickness_scheme=\"semi_implicit\"",
                                       "time.implicit_tension=\"total\""), dt)
        for dt in (0.04, 0.02)},
+    **{f"implicit_bdf2_total_conservative_{dt}": (("time.geometry_update=\"linearly_implicit\"",
+                                                   "time.scheme=\"bdf2\"",
+                                                   "time.thickness_scheme=\"conservative\"",
+                                                   "time.implicit_tension=\"total\""), dt)
+       for dt in (0.04, 0.02)},
 }
 REFERENCE = ("reference_extrapolated_0.005",
              (("time.geometry_update=\"linearly_implicit\"", "time.scheme=\"extrapolated\""),
