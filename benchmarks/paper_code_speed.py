@@ -42,18 +42,24 @@ def paper_code_run(code: Path, python: str, steps: int | None) -> dict:
     folder = code / "Examples" / "HypoOsmoticShock"
     start = time.perf_counter()
     stamps = []
-    proc = subprocess.Popen([python, "../../main.py"], cwd=folder, stdout=subprocess.PIPE,
+    # unbuffered, so that each iteration's line arrives when it is printed
+    proc = subprocess.Popen([python, "-u", "../../main.py"], cwd=folder, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, bufsize=1)
+    stopped = False
     for line in proc.stdout:
         if line.startswith("Iteration"):
             stamps.append(time.perf_counter() - start)
             if steps is not None and len(stamps) > steps:
-                proc.terminate()
+                proc.kill()
+                stopped = True
                 break
+    proc.stdout.close()
     proc.wait()
-    finished = steps is None and proc.returncode == 0
-    if steps is None and proc.returncode != 0:
+    if not stopped and proc.returncode != 0:
         sys.exit(f"the paper's code failed (exit code {proc.returncode}) in {folder}")
+    if len(stamps) < 2:
+        sys.exit(f"the paper's code printed fewer than two iterations in {folder}")
+    finished = not stopped
     per_step = [b - a for a, b in itertools.pairwise(stamps)]
     return {"run": "paper's code, Δt = 0.05", "dofs": None,
             "steps": len(stamps) if finished else len(per_step),

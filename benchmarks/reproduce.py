@@ -66,9 +66,13 @@ def run(out: Path) -> None:
 
 
 def shared(*runs: Path) -> list[str]:
-    """The examples every run directory holds."""
-    return [name for name in EXAMPLES
-            if all((run / name / "timeseries.csv").exists() for run in runs)]
+    """The examples every run directory holds (the others are named, once)."""
+    names = [name for name in EXAMPLES
+             if all((run / name / "timeseries.csv").exists() for run in runs)]
+    missing = [name for name in EXAMPLES if name not in names]
+    if missing:
+        print(f"not in every run: {', '.join(missing)}")
+    return names
 
 
 def read(path: Path) -> dict[str, list[float]]:

@@ -172,12 +172,35 @@ def _conservative_bdf2_on_the_ode(dt, t_end=3.0):
         z = -(KD + VP * (H + H_prev) / 2) * dt
         p1, p2, p3 = phi(z)
         T = (T * np.exp(z) + VP * dt * (p1 + c1 * dt * p2 + 2 * c2 * dt * dt * p3)) / J_next
-        H_prev = H
+        H_prev = H if n else -1 / R(dt)  # the start (an extrapolated step) keeps H about t_1
         errors.append(abs(T / ode.sol(t + dt)[0] - 1))
     return max(errors)
 
 
-@pytest.mark.parametrize("cell", ["eighth_sphere", "axisymmetric"])
+def test_the_conservative_two_step_form_integrates_its_quadratic_exactly_at_unequal_steps():
+    # the quadratic J(t) through J_{n-1}, 1 and J_{n+1} at steps Δt_{n-1} ≠ Δt, and
+    # Θ' = -μΘ + v_p J(t) integrated exactly along it (φ1-φ3, across the series switch of φ3
+    # at |z| = 0.01), against adaptive quadrature: both to round-off
+    from scipy.integrate import quad
+
+    from activeshell.solver.thickness import cortex_after_step, quadratic_in_step
+
+    dt, dt_prev, vp, T = 0.1, 0.07, 0.08, 0.02
+    J_prev, J_next = np.array([0.97]), np.array([1.05])
+    j1, j2 = quadratic_in_step(J_prev, J_next, dt_prev, dt)
+    J = lambda s: 1 + j1[0] * s / dt + j2[0] * (s / dt) ** 2  # noqa: E731
+    assert J(dt) == pytest.approx(J_next[0], abs=1e-15)
+    assert J(-dt_prev) == pytest.approx(J_prev[0], abs=1e-15)
+    for mu in (4.0, 0.2, 0.099, 0.05, 1e-6, -3.0):
+        z = np.array([-mu * dt])
+        exact = T * np.exp(-mu * dt) + vp * quad(lambda s, m=mu: np.exp(-m * (dt - s)) * J(s),
+                                                 0, dt, epsabs=1e-15, epsrel=1e-13)[0]
+        got = cortex_after_step(np.array([T]), z, vp * dt, j1, j2)[0]
+        assert got == pytest.approx(exact, rel=1e-12), mu
+
+
+@pytest.mark.parametrize("cell", [pytest.param("eighth_sphere", marks=pytest.mark.slow),
+                                  "axisymmetric"])
 @pytest.mark.parametrize("formulation", ["rayleighian", "virtual_power"])
 def test_bdf2_with_the_conservative_thickness_meets_the_ode_at_dt_0_1(formulation, cell):
     # time.scheme = "bdf2" with thickness_scheme = "conservative": T dA carried with the three

@@ -286,3 +286,41 @@ def test_a_remesh_carries_a_second_nodal_field_by_interpolation(kind):
     assert out.carried.shape == (out.mesh.n_nodes,)
     assert np.abs(out.carried - (1.0 + z(out.mesh.nodes) ** 2)).max() < 2e-3
     assert cell.remesh(mesh, np.full(mesh.n_nodes, 0.02), np.zeros(1), request).carried is None
+
+
+@pytest.mark.parametrize("fields", [("history",), ("history", "curvature"),
+                                    ("regulator", "lagged", "history", "curvature")])
+def test_every_carried_field_comes_back_in_its_own_place(fields):
+    # a remesh interpolates the state's optional nodal fields as one block of columns and
+    # splits them again: on an unchanged mesh each field must come back as itself (the
+    # history's displacement held on the mirror planes), whichever of them the state has
+    from activeshell.geometry.generate import eighth_sphere
+    from activeshell.solver.cells.triangulated import TriangulatedCell
+    from activeshell.solver.remeshing import _carried_columns, _with_carried
+    from activeshell.solver.state import History, State
+
+    mesh = eighth_sphere(1.0, 0.3)
+    n = mesh.n_nodes
+    rng = np.random.default_rng(1)
+    cell = TriangulatedCell()
+    displacement = cell.held_on_mirrors(mesh, rng.normal(size=(n, 3)))
+    regulator = rng.random(n) if "regulator" in fields else None
+    history = History(displacement, rng.random(n), 0.03,
+                      rng.random(n) if regulator is not None else None,
+                      rng.normal(size=n) if "curvature" in fields else None)
+    state = State(3, 0.1, mesh, rng.random(n), 0.04,
+                  lagged_tension=rng.random(n) if "lagged" in fields else None,
+                  history=history, regulator=regulator)
+    back = _with_carried(state, _carried_columns(state), cell)
+    pairs = [(back.history.displacement, history.displacement),
+             (back.history.thickness, history.thickness)]
+    for name, got, want in (("regulator", back.regulator, state.regulator),
+                            ("lagged", back.lagged_tension, state.lagged_tension),
+                            ("history regulator", back.history.regulator, history.regulator),
+                            ("curvature", back.history.mean_curvature, history.mean_curvature)):
+        assert (got is None) == (want is None), name
+        if want is not None:
+            pairs.append((got, want))
+    for got, want in pairs:
+        np.testing.assert_array_equal(got, want)
+    assert back.history.dt == history.dt

@@ -141,12 +141,13 @@ def mkl_runtime() -> str | None:
 
 
 def _pypardiso_solver():
-    """A new pypardiso solver, told where MKL's runtime library is (:func:`mkl_runtime`)."""
+    """A new pypardiso solver, told where MKL's runtime library is (:func:`mkl_runtime`)
+    before pypardiso is imported: importing it makes a solver of its own."""
+    runtime = mkl_runtime()
+    if runtime is not None and not os.environ.get("PYPARDISO_MKL_RT"):
+        os.environ["PYPARDISO_MKL_RT"] = runtime
     import pypardiso
 
-    runtime = mkl_runtime()
-    if runtime is not None:
-        os.environ.setdefault("PYPARDISO_MKL_RT", runtime)
     return pypardiso.PyPardisoSolver()
 
 

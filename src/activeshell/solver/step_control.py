@@ -215,11 +215,10 @@ class TwoStep(StepController):
     T dA carried with the three surfaces instead: :meth:`ThicknessUpdate.two_step`). ``U`` is
     solved with the tension's load on the end surface ``x_{n+1}`` (linearly implicit: ``β Δt
     K_τ`` in the operator, ``K_τ (y* - base)`` on the right-hand side), and the volume target
-    there. ``y*`` is within O(Δt²) of
-    ``y_{n+1}``, so the explicit part is evaluated to second order: one solve per step. The first
-    step of a run has no history: it is the extrapolated step of :class:`DoublingStep` (three
-    solves), second order like the rest, so that the fast relaxation where the activity
-    switches on is not taken by a first-order step."""
+    there. ``y*`` is within O(Δt²) of ``y_{n+1}``, so the explicit part is evaluated to second
+    order: one solve per step. The first step of a run has no history: it is the extrapolated
+    step of :class:`DoublingStep` (three solves), second order like the rest, so that the fast
+    relaxation where the activity switches on is not taken by a first-order step."""
 
     def __init__(self, control: TimeControl) -> None:
         super().__init__(control)
@@ -248,8 +247,11 @@ class TwoStep(StepController):
         h = state.history
         if h is None:  # the start: one extrapolated step
             advance = self.start.advance(steps, snap)
+            # H about t_1, as a BDF2 solve's stands about its step's end: extrapolated from
+            # the solves at x_0 and at the half step
+            curvature = 2.0 * advance.solves[-1].mean_curvature - snap.mean_curvature
             history = History(state.mesh.nodes - advance.state.mesh.nodes, state.thickness, dt,
-                              state.regulator, snap.mean_curvature)
+                              state.regulator, curvature)
             return replace(advance, state=replace(advance.state, history=history))
         a, b, beta = _bdf2_weights(dt / h.dt)
         x, T = state.mesh.nodes, state.thickness

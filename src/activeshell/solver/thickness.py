@@ -108,15 +108,12 @@ class ThicknessUpdate:
         mesh = state.mesh
         J_next = self.cell.area_ratio(mesh, moved_nodes)
         J_prev = self.cell.area_ratio(mesh, mesh.nodes + history.displacement)
-        c2 = ((J_next - 1.0) / dt + (J_prev - 1.0) / history.dt) / (dt + history.dt)
-        c1 = (J_next - 1.0) / dt - c2 * dt
+        j1, j2 = quadratic_in_step(J_prev, J_next, history.dt, dt)
         H = snap.mean_curvature
         if history.mean_curvature is not None:
             H = 0.5 * (H + history.mean_curvature)
         z = -(m.depolymerization + m.polymerization * H) * dt
-        phi1, phi2 = _phi(z)
-        theta = state.thickness * np.exp(z) + m.polymerization * dt * (
-            phi1 + c1 * dt * phi2 + 2.0 * c2 * dt * dt * _phi3(z))
+        theta = cortex_after_step(state.thickness, z, m.polymerization * dt, j1, j2)
         if np.any(theta <= 0) or np.any(J_next <= 0):
             return None
         return theta / J_next
@@ -134,14 +131,34 @@ class ThicknessUpdate:
         state, dt, m = snap.state, snap.dt, self.material
         J = self.cell.area_ratio(state.mesh, moved_nodes)
         z = -(m.depolymerization + m.polymerization * snap.mean_curvature) * dt
-        phi1, phi2 = _phi(z)
-        theta = state.thickness * np.exp(z) + m.polymerization * dt * (phi1 + (J - 1.0) * phi2)
-        return theta / J
+        return cortex_after_step(state.thickness, z, m.polymerization * dt, J - 1.0) / J
+
+
+def cortex_after_step(thickness: np.ndarray, z: np.ndarray, vp_dt: float, j1: np.ndarray,
+                      j2: np.ndarray | None = None) -> np.ndarray:
+    """``Θ_{n+1}`` of ``Θ' = -μ Θ + v_p J(t)`` from ``Θ_n = T_n`` over one step, exactly, for
+    ``J(t_n + τΔt) = 1 + j1 τ + j2 τ²`` (τ in [0, 1]), ``z = -μΔt`` and ``vp_dt = v_p Δt``:
+    ``T_n e^z + v_p Δt (φ1(z) + j1 φ2(z) + 2 j2 φ3(z))``, since
+    ``∫_0^1 e^{z(1-τ)} τ^k dτ = k! φ_{k+1}(z)``."""
+    phi1, phi2 = _phi(z)
+    source = phi1 + j1 * phi2
+    if j2 is not None:
+        source = source + 2.0 * j2 * _phi3(z)
+    return thickness * np.exp(z) + vp_dt * source
+
+
+def quadratic_in_step(previous: np.ndarray, following: np.ndarray, dt_previous: float,
+                      dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(j1, j2)`` of ``J(t_n + τΔt) = 1 + j1 τ + j2 τ²``, the quadratic through ``J = 1`` at
+    ``t_n``, ``previous`` at ``t_n - Δt_{n-1}`` and ``following`` at ``t_n + Δt``."""
+    c2 = ((following - 1.0) / dt + (previous - 1.0) / dt_previous) / (dt + dt_previous)
+    c1 = (following - 1.0) / dt - c2 * dt
+    return c1 * dt, c2 * dt * dt
 
 
 def _phi3(z: np.ndarray) -> np.ndarray:
     """``φ3(z) = (e^z - 1 - z - z²/2)/z³``, by series where z is small (|z| < 0.01, where
-    the difference loses up to 7 digits)."""
+    the difference loses about 4 digits)."""
     small = np.abs(z) < 1e-2
     safe = np.where(small, 1.0, z)
     series = 1 / 6 + z / 24 + z * z / 120 + z**3 / 720 + z**4 / 5040
