@@ -98,6 +98,21 @@ class _Surface(Discretisation):
     frames: np.ndarray
 
 
+def _arrays_without_huge_pages() -> None:
+    """Ask numpy not to put its large arrays on transparent huge pages (its default on Linux).
+
+    A 3D step makes element temporaries of tens of MB that live for one call (the tension
+    stiffness, the element matrices). On huge pages the kernel now and then stalls to find
+    contiguous memory for them: a 0.06-s call took up to 0.8 s. Without them the assembly of
+    10 hypo-osmotic steps on the paper's mesh took 4.4-5.4 s instead of 8.0 s (three runs
+    each), with the same results bit for bit. numpy's switch is private; where it is missing,
+    nothing changes."""
+    multiarray = getattr(getattr(np, "_core", None), "multiarray", None)
+    switch = getattr(multiarray, "_set_madvise_hugepage", None)
+    if switch is not None:
+        switch(False)
+
+
 class ShellSolver:
     """Reusable step solver: caches the CSR pattern and the solver's symbolic analysis while the
     mesh connectivity is unchanged (meshes made by ``mesh.with_nodes`` share it).
@@ -117,6 +132,7 @@ class ShellSolver:
         self.material = material or Material()
         self.terms = terms or Terms()
         self.linear = make_solver(solver) if isinstance(solver, str) else solver
+        _arrays_without_huge_pages()
         if quadrature_degree < 4:
             raise ParameterError("quadrature degree must be >= 4 (P2 products with curvature)")
         self.quadrature_degree = quadrature_degree
