@@ -378,22 +378,28 @@ def test_swelling_in_a_sphere_is_the_free_swelling_until_contact_then_held_at_th
     #   pressure at the same time, 2γ/R of the same sphere: measured 6e-12 relative at t = 5,
     #   asserted 1e-6; the penetration is the volume's excess, 0.00119 of 0.0012 (the
     #   program's tail still to come).
-    confined = _rows(SWELLING, [])
-    free = _rows(_without_confinement(SWELLING, tmp_path), [])
+    end = _swelling_held_at_the_wall(SWELLING, tmp_path)
+    assert end["contact_area"] == pytest.approx(end["area"], rel=1e-12)
+    assert 1.15e-3 < end["penetration_max"] < 1.2e-3
+
+
+def _swelling_held_at_the_wall(config, tmp_path):
+    """The swelling's three assertions (the free run until contact, the volume program at
+    every step, the wall taking the excess pressure at the end); the last confined row."""
+    confined = _rows(config, [])
+    free = _rows(_without_confinement(config, tmp_path), [])
     touched = next(i for i, r in enumerate(confined) if r["contact_area"] > 0)
     assert touched >= 25
     for a, b in zip(confined[:touched], free[:touched], strict=True):
         assert all(a[k] == b[k] for k in b if k != "wall_time")
-    sim = Simulation(load_config(SWELLING, []))
-    program = sim.stepper.volume
+    program = Simulation(load_config(config, [])).stepper.volume
     for a, b in zip(confined[:-1], confined[1:], strict=True):
         target = program.target(a["time"], b["time"], a["volume"], a["area"])
         assert b["volume"] == pytest.approx(target, rel=1e-12)
     end, end_free = confined[-1], free[-1]
     mean_contact = end["contact_force"] / end["contact_area"]
     assert end["pressure"] - mean_contact == pytest.approx(end_free["pressure"], rel=1e-6)
-    assert end["contact_area"] == pytest.approx(end["area"], rel=1e-12)
-    assert 1.15e-3 < end["penetration_max"] < 1.2e-3
+    return end
 
 
 def test_a_run_in_contact_resumes_exactly_and_writes_the_contact_pressure(tmp_path):
@@ -478,20 +484,7 @@ def test_swelling_in_a_sphere_on_the_eighth_sphere_is_held_at_the_wall(tmp_path)
     # the 3D example (h = 0.05) under the swelling test's three assertions; the first contact
     # comes at row 30 here too, and P - <p_c> is the free cell's pressure to 5e-10 (asserted
     # 1e-6)
-    config = EXAMPLES / "hypo_osmotic_in_sphere_eighth.toml"
-    confined = _rows(config, [])
-    free = _rows(_without_confinement(config, tmp_path), [])
-    touched = next(i for i, r in enumerate(confined) if r["contact_area"] > 0)
-    assert touched >= 25
-    for a, b in zip(confined[:touched], free[:touched], strict=True):
-        assert all(a[k] == b[k] for k in b if k != "wall_time")
-    program = Simulation(load_config(config, [])).stepper.volume
-    for a, b in zip(confined[:-1], confined[1:], strict=True):
-        assert b["volume"] == pytest.approx(
-            program.target(a["time"], b["time"], a["volume"], a["area"]), rel=1e-12)
-    end, end_free = confined[-1], free[-1]
-    assert (end["pressure"] - end["contact_force"] / end["contact_area"]
-            == pytest.approx(end_free["pressure"], rel=1e-6))
+    end = _swelling_held_at_the_wall(EXAMPLES / "hypo_osmotic_in_sphere_eighth.toml", tmp_path)
     assert end["contact_area"] == pytest.approx(end["area"], rel=1e-9)
 
 
