@@ -4,9 +4,9 @@ from enum import Enum
 from pathlib import Path
 
 from activeshell.activity import ACTIVITY_KINDS
-from activeshell.geometry.obstacles import Confinement
 from activeshell.io.config import Config
 from activeshell.model.regulator import Regulator
+from activeshell.solver.confinement import Confinement
 
 ACTIVITY = """## [activity]
 

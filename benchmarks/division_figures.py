@@ -24,9 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
+from activeshell.analysis.sweep_plots import OUTCOME_MARKERS
 from activeshell.enums import StopReason
 from activeshell.io.results import read_manifest, read_timeseries
-from activeshell.sweep import OUTCOME_MARKERS, read_table
+from activeshell.io.sweep_table import read_table
 
 DELTA = "activity.overactivity"
 RIGIDITY = "material.bending_rigidity"

@@ -27,8 +27,8 @@ from scipy.signal import find_peaks
 
 from activeshell.enums import StopReason
 from activeshell.io.results import read_run
+from activeshell.io.sweep_table import read_table
 from activeshell.solver.cells.axisymmetric import OUTPUT_SECTORS
-from activeshell.sweep import read_table
 
 DELTA, DIFFUSION = "regulator.overactivity", "regulator.diffusion"
 STANDS_OUT = 1.0   # (max c - min c) / mean c at which a pattern has formed

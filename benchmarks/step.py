@@ -47,7 +47,7 @@ def general_lu_solver():
 
 def run_case(shape: str, h: float, formulation: str, lu: bool = False) -> dict:
     import activeshell as ash
-    from activeshell.solver.step import ShellSolver
+    from activeshell.solver.discretisation.triangulated import ShellSolver
 
     mesh = ash.sphere(1.0, h) if shape == "sphere" else ash.eighth_sphere(1.0, h)
     band = ash.make_activity("gaussian_band", basal=1.0, overactivity=20.0, width=0.15,
@@ -57,7 +57,7 @@ def run_case(shape: str, h: float, formulation: str, lu: bool = False) -> dict:
     out = {"shape": shape, "h": h, "formulation": formulation, "triangles": mesh.n_elements}
     for label, m in (("first", mesh), ("next", mesh.with_nodes(mesh.nodes * 1.001))):
         t0 = time.perf_counter()
-        res = solver.solve(m, 0.02, band)
+        res = solver.solve(ash.SolveRequest(m, 0.02, band))
         out[label] = {"total": time.perf_counter() - t0, **res.timings}
     out["dofs"] = res.n_dofs
     out["solver"] = res.solver

@@ -11,7 +11,8 @@ from activeshell.errors import ParameterError
 from activeshell.geometry.meridian import ellipse_meridian
 from activeshell.io.config import ConfigError, apply_override, parse_config
 from activeshell.simulation import Simulation
-from activeshell.solver.axisymmetric import AxisymmetricSolver
+from activeshell.solver.discretisation.meridian import AxisymmetricSolver
+from activeshell.solver.solve.request import SolveRequest
 
 BAND = dict(basal=1.0, overactivity=20.0, width=0.15, axis=(0.0, 0.0, 1.0))
 #: the band of eq:cytokinesis_activity_signal written as a formula
@@ -32,8 +33,8 @@ def test_a_formula_of_the_band_solves_as_the_band(kind):
     else:
         surface = ash.eighth_sphere(h=0.15)
         solver = ash.ShellSolver()
-    a = solver.solve(surface, 0.02, band, 0.0)
-    b = solver.solve(surface, 0.02, formula, 0.0)
+    a = solver.solve(SolveRequest(surface, 0.02, band, 0.0))
+    b = solver.solve(SolveRequest(surface, 0.02, formula, 0.0))
     assert np.abs(a.velocity - b.velocity).max() < 1e-12 * np.abs(a.velocity).max()
     assert b.pressure == pytest.approx(a.pressure, rel=1e-12)
 

@@ -10,8 +10,9 @@ import activeshell as ash
 from activeshell.activity.patterns import GaussianBand
 from activeshell.errors import ParameterError
 from activeshell.geometry.meridian import Meridian, ellipse_meridian, profile_meridian
-from activeshell.solver.axisymmetric import AxisymmetricSolver
-from activeshell.solver.step import ShellSolver
+from activeshell.solver.discretisation.meridian import AxisymmetricSolver
+from activeshell.solver.discretisation.triangulated import ShellSolver
+from activeshell.solver.solve.request import SolveRequest
 
 FORMULATIONS = ("rayleighian", "virtual_power")
 BAND = GaussianBand(kind="gaussian_band", basal=1.0, overactivity=20.0, width=0.15,
@@ -34,8 +35,8 @@ def test_axisymmetric_sphere_at_rest_has_the_exact_pressure(formulation, mirrore
     # second-order error of the curvature terms (1.6e-3 at 32 elements, 4e-4 at 64; see the
     # next test): measured 1.25e-6 at 32 elements, so that set is checked at 64
     n = 32 if term_set == "complete" else 64
-    res = _solver(formulation, term_set=term_set).solve(ellipse_meridian(1.0, 1.0, n, mirrored),
-                                                        T0, ZETA, 0.0)
+    res = _solver(formulation, term_set=term_set).solve(
+        SolveRequest(ellipse_meridian(1.0, 1.0, n, mirrored), T0, ZETA, 0.0))
     assert res.pressure == pytest.approx(sum(STEADY_TERMS_BY_SET[term_set].values()), rel=1e-6)
     # U = 0 for the continuum; discretely driven by the O(h²) error of the director field
     assert np.abs(res.velocity).max() < 1e-5 * ZETA / MU
@@ -54,7 +55,7 @@ def test_axisymmetric_each_active_term_gives_its_own_pressure(term, formulation,
     expected = STEADY_TERMS_BY_SET[term_set]
     others = {name: False for name in expected if name != term}
     solver = _solver(formulation, term_set=term_set, **others)
-    errors = [abs(solver.solve(ellipse_meridian(1.0, 1.0, n), T0, ZETA, 0.0).pressure
+    errors = [abs(solver.solve(SolveRequest(ellipse_meridian(1.0, 1.0, n), T0, ZETA, 0.0)).pressure
                   / expected[term] - 1) for n in (32, 64)]
     assert errors[1] < 1e-3, f"errors {errors}"
     assert errors[0] > 3.5 * errors[1], f"errors {errors}: slower than second order"
@@ -70,8 +71,8 @@ def test_axisymmetric_dp_dvdot_is_exact_and_fourth_order(formulation):
     for n in (8, 16, 32):
         meridian = ellipse_meridian(1.0, 1.0, n)
         solver = _solver(formulation)
-        slope = solver.solve(meridian, T0, ZETA, 1.0).pressure - \
-            solver.solve(meridian, T0, ZETA, 0.0).pressure
+        slope = solver.solve(SolveRequest(meridian, T0, ZETA, 1.0)).pressure - \
+            solver.solve(SolveRequest(meridian, T0, ZETA, 0.0)).pressure
         errors.append(abs(slope / exact - 1))
     assert errors[-1] < 1e-6
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
@@ -83,8 +84,8 @@ def test_axisymmetric_dp_dvdot_is_exact_and_fourth_order(formulation):
 def test_axisymmetric_power_balance_holds_to_round_off(formulation, term_set):
     # w ΣD = ΣP_term + P V̇ with w = 2 (rayleighian) or 1 (virtual power), docs/model.md §3.5:
     # the force balance tested with the real velocity, so it holds to the solver's round-off
-    res = _solver(formulation, term_set=term_set).solve(ellipse_meridian(1.0, 1.0, 60, True),
-                                                        0.02, BAND, 0.3)
+    res = _solver(formulation, term_set=term_set).solve(
+        SolveRequest(ellipse_meridian(1.0, 1.0, 60, True), 0.02, BAND, 0.3))
     t = res.totals
     dissipation = t["D_stretch"] + t["D_bend"] + t["D_cross"] + t["D_shear"]
     power = sum(v for k, v in t.items() if k.startswith("P_"))
@@ -96,12 +97,13 @@ def _band_gaps_to_the_3d_solver(sizes):
     """Relative gaps (furrow speed, D_stretch, P_contractility) between one solve of the
     cytokinesis band on the axisymmetric cell (200 elements of the half meridian, converged
     to 4e-5) and on the whole 3D sphere at each mesh size; the pressures must agree."""
-    axi = AxisymmetricSolver(PAPER).solve(ellipse_meridian(1.0, 1.0, 200, True), 0.02, BAND, 0.0)
+    axi = AxisymmetricSolver(PAPER).solve(
+        SolveRequest(ellipse_meridian(1.0, 1.0, 200, True), 0.02, BAND, 0.0))
     axi_speed = -axi.velocity[-1, 0]
     gaps = []
     for h in sizes:
         mesh = sphere_mesh(h)
-        res = ShellSolver(PAPER).solve(mesh, 0.02, BAND, 0.0)
+        res = ShellSolver(PAPER).solve(SolveRequest(mesh, 0.02, BAND, 0.0))
         x = mesh.nodes
         equator = np.abs(x[:, 2]) < 1e-9
         speed = -np.mean(np.einsum("nc,nc->n", res.velocity[equator, :2], x[equator, :2])
@@ -172,7 +174,8 @@ def test_activity_that_is_not_symmetric_about_the_axis_is_rejected():
     tilted = GaussianBand(kind="gaussian_band", basal=1.0, overactivity=20.0, width=0.15,
                           axis=(1.0, 0.0, 0.0), center=(0.0, 0.0, 0.0))
     with pytest.raises(ParameterError, match="not symmetric about the z axis"):
-        AxisymmetricSolver(PAPER).solve(ellipse_meridian(1.0, 1.0, 16), 0.02, tilted, 0.0)
+        AxisymmetricSolver(PAPER).solve(
+            SolveRequest(ellipse_meridian(1.0, 1.0, 16), 0.02, tilted, 0.0))
 
 
 # -- time stepping -------------------------------------------------------------------------
@@ -259,15 +262,18 @@ def test_axisymmetric_resume_is_exact(tmp_path):
 def test_meridian_remesh_restores_volume_and_cortex_and_keeps_the_curve():
     # nodes move along the old P2 curve, so the sphere stays a sphere to the curve's own error
     # (O(h³) between nodes); the volume and ∫T dA are restored to round-off
-    from activeshell.geometry.meridian import _cortex, remesh_meridian
+    from activeshell.geometry.meridian import cortex_volume
+    from activeshell.solver.remeshing.meridian import remesh_meridian
+    from activeshell.solver.remeshing.request import RemeshRequest
 
     m = ellipse_meridian(1.0, 1.0, 40, True)
     T = 0.02 * (1 + 0.3 * m.nodes[:, 1] ** 2)
     kappa = np.where(m.nodes[:, 1] < 0.2, 30.0, 1.0)  # ask for refinement near the equator
-    out = remesh_meridian(m, T, 0.05, 0.005, 6.0, kappa)
+    out = remesh_meridian(m, T, RemeshRequest(0.05, 0.005, 6.0), kappa)
     nodes = out.meridian.nodes
     assert out.meridian.volume() == pytest.approx(m.volume(), rel=1e-13)
-    assert _cortex(out.meridian, out.thickness) == pytest.approx(_cortex(m, T), rel=1e-13)
+    assert cortex_volume(out.meridian, out.thickness) == pytest.approx(cortex_volume(m, T),
+                                                                      rel=1e-13)
     assert np.abs(np.linalg.norm(nodes, axis=1) - 1).max() < 1e-5
     lengths = np.linalg.norm(np.diff(nodes, axis=0), axis=1)
     assert lengths[-10:].max() < 0.5 * lengths[:10].min()  # refined where κ is large
@@ -378,15 +384,15 @@ def test_meridian_diffusion_step_damps_a_harmonic_exactly_and_keeps_the_cortex()
     # of size a gives T/(1 + 2a) up to the discretisation error (measured 6.8e-9, 4.3e-10,
     # 2.7e-11 at 20, 40, 80 elements: fourth order); ∫T dA is kept exactly
     from activeshell.fem.meridian_elements import diffuse_on_meridian, meridian_geometry
-    from activeshell.geometry.meridian import _cortex
+    from activeshell.geometry.meridian import cortex_volume
 
     meridian = ellipse_meridian(1.0, 1.0, 40)
     geo = meridian_geometry(meridian.nodes)
     z = meridian.nodes[:, 1]
     stepped = diffuse_on_meridian(geo, 0.02 + 0.01 * z, 0.3)
     assert np.abs(stepped - (0.02 + 0.01 * z / 1.6)).max() < 5e-9
-    assert _cortex(meridian, stepped) == pytest.approx(_cortex(meridian, 0.02 + 0.01 * z),
-                                                       rel=1e-12)
+    assert cortex_volume(meridian, stepped) == pytest.approx(
+        cortex_volume(meridian, 0.02 + 0.01 * z), rel=1e-12)
 
 
 def _furrow_curves(path, sets, t_end):

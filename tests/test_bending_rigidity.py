@@ -36,8 +36,9 @@ from activeshell.model.axisymmetric_kinematics import axisymmetric_kinematics
 from activeshell.model.diagnostics import group_powers
 from activeshell.model.kinematics import build_kinematics, sym_to_mandel
 from activeshell.model.operator import ACTIVE_TERMS, point_model
-from activeshell.solver.axisymmetric import AxisymmetricSolver
-from activeshell.solver.step import ShellSolver
+from activeshell.solver.discretisation.meridian import AxisymmetricSolver
+from activeshell.solver.discretisation.triangulated import ShellSolver
+from activeshell.solver.solve.request import SolveRequest
 
 KB = 1e-3
 FORMULATIONS = ("rayleighian", "virtual_power")
@@ -183,12 +184,12 @@ def test_rest_pressure_of_a_sphere_is_unchanged(kind, formulation):
     size, tol, part_tol = (32, 1e-7, 1e-3) if kind == "axisymmetric" else (0.2, 1e-4, 1e-4)
     surface = _surface(kind, size, (1.0, 1.0))
     terms = ash.Terms(formulation=formulation)
-    p0 = _solver(kind, _material(0.0), terms).solve(surface, T0, ZETA, 0.0).pressure
-    p1 = _solver(kind, _material(), terms).solve(surface, T0, ZETA, 0.0).pressure
+    p0 = _solver(kind, _material(0.0), terms).solve(SolveRequest(surface, T0, ZETA, 0.0)).pressure
+    p1 = _solver(kind, _material(), terms).solve(SolveRequest(surface, T0, ZETA, 0.0)).pressure
     assert abs(p1 - p0) < tol * 4 * KB, f"ΔP = {p1 - p0:.3e}"
     for name, share in (("bending_elastic_tension", -4 * KB), ("bending_elastic_moment", 4 * KB)):
         alone = ash.Terms.only(*PASSIVE, name, formulation=formulation)
-        p = _solver(kind, _material(), alone).solve(surface, T0, ZETA, 0.0).pressure
+        p = _solver(kind, _material(), alone).solve(SolveRequest(surface, T0, ZETA, 0.0)).pressure
         assert p == pytest.approx(share, rel=2 * part_tol), name
     # the quadrature energy of the sphere is 8πk_b (the Willmore minimum); the axisymmetric
     # surface is half of it
@@ -206,7 +207,7 @@ def test_dp_dvdot_is_unchanged(kind, formulation):
     slopes, scale = [], 0.0
     for k_b in (0.0, KB):
         solver = _solver(kind, _material(k_b), ash.Terms(formulation=formulation))
-        p = [solver.solve(surface, 0.03, BAND, rate).pressure for rate in (0.0, 1.0)]
+        p = [solver.solve(SolveRequest(surface, 0.03, BAND, rate)).pressure for rate in (0.0, 1.0)]
         slopes.append(p[1] - p[0])
         scale = max(scale, *map(abs, p))
     assert abs(slopes[1] - slopes[0]) < 1e-10 * scale
@@ -231,7 +232,8 @@ def test_axisymmetric_power_balance_closes_and_the_power_is_minus_dE_dt(formulat
     for n in (16, 32, 64):
         surface = _surface("axisymmetric", n)
         terms = ash.Terms(formulation=formulation, term_set=term_set)
-        res = _solver("axisymmetric", _material(), terms).solve(surface, 0.03, BAND, 0.2)
+        res = _solver("axisymmetric", _material(), terms).solve(
+            SolveRequest(surface, 0.03, BAND, 0.2))
         t = res.totals
         dissipation = t["D_stretch"] + t["D_bend"] + t["D_cross"] + t["D_shear"]
         inputs = sum(v for k, v in t.items() if k.startswith("P_"))
@@ -257,8 +259,8 @@ def test_axisymmetric_gap_to_the_surface_energy_is_the_shear_penalty_tilt():
     for k_pen in (1e2, 1e3, 1e4):
         surface = _surface("axisymmetric", 128)
         terms = ash.Terms.only(*PASSIVE, *ELASTIC, formulation="virtual_power")
-        res = _solver("axisymmetric", _material(shear_penalty=k_pen), terms).solve(
-            surface, 0.03, 0.0, 0.0)
+        res = _solver("axisymmetric", _material(shear_penalty=k_pen), terms).solve(SolveRequest(
+            surface, 0.03, 0.0, 0.0))
         _, own = _energy_rates(surface, res, KB, eps=1e-5)
         gaps.append(abs(_elastic_power(res) + own) / abs(own))
     assert gaps[1] < gaps[0] / 6 and gaps[2] < gaps[1] / 6, f"gaps {gaps}"
@@ -276,7 +278,7 @@ def test_3d_power_balance_closes_and_the_power_is_minus_dE_dt(formulation):
     for h in (0.3, 0.2, 0.14):
         surface = _surface("3d", h)
         res = _solver("3d", _material(), ash.Terms(formulation=formulation)).solve(
-            surface, 0.03, BAND, 0.2)
+            SolveRequest(surface, 0.03, BAND, 0.2))
         t = res.totals
         dissipation = t["D_stretch"] + t["D_bend"] + t["D_cross"] + t["D_shear"]
         inputs = sum(v for k, v in t.items() if k.startswith("P_"))
@@ -301,7 +303,7 @@ def test_the_elastic_term_alone_drives_a_spheroid_towards_a_sphere(kind, formula
     a, c = shape
     surface = _surface(kind, 32 if kind == "axisymmetric" else 0.3, shape)
     terms = ash.Terms.only(*PASSIVE, *ELASTIC, formulation=formulation)
-    res = _solver(kind, _material(), terms).solve(surface, 0.03, 0.0, 0.0)
+    res = _solver(kind, _material(), terms).solve(SolveRequest(surface, 0.03, 0.0, 0.0))
     power = _elastic_power(res)
     _, own = _energy_rates(surface, res, KB)
     assert power > 0 and own < 0
@@ -327,10 +329,10 @@ def test_zero_rigidity_changes_nothing(kind, formulation):
     # the solve equals, bit for bit, the one with its switches off, i.e. the package without
     # the term; the time-series column reads 0
     surface = _surface(kind, 16 if kind == "axisymmetric" else 0.3)
-    default = _solver(kind, _material(0.0), ash.Terms(formulation=formulation)).solve(
-        surface, 0.03, BAND, 0.2)
+    request = SolveRequest(surface, 0.03, BAND, 0.2)
+    default = _solver(kind, _material(0.0), ash.Terms(formulation=formulation)).solve(request)
     switched_off = _solver(kind, _material(0.0), ash.Terms(
-        formulation=formulation, **dict.fromkeys(ELASTIC, False))).solve(surface, 0.03, BAND, 0.2)
+        formulation=formulation, **dict.fromkeys(ELASTIC, False))).solve(request)
     for name in ("velocity", "director_rate", "theta", "strain_rates"):
         assert np.array_equal(getattr(default, name), getattr(switched_off, name)), name
     assert default.pressure == switched_off.pressure and default.totals == switched_off.totals
@@ -371,7 +373,7 @@ def test_the_step_is_bounded_by_the_elastic_bending_time_and_stays_stable():
     # Δt ≲ 2.4e-3 (w = 2). Before the bound the tension limit allowed Δt ≈ 0.009 and the run
     # blew up (max speed 0.26 -> 230 by t = 1.39, the meridian crossing itself); with it, every
     # step is within tension_cfl times the bending time and the speed stays at its start value
-    from activeshell.solver.saddle import bending_relaxation_time
+    from activeshell.solver.solve.time_scales import bending_relaxation_time
 
     sim = ash.Simulation.from_file("examples/cytokinesis_division_axisymmetric.toml",
                                    ["geometry.h=0.032", "activity.overactivity=10",

@@ -15,17 +15,18 @@ from activeshell.errors import ParameterError
 from activeshell.geometry.meridian import ellipse_meridian
 from activeshell.geometry.meshfile import load_mesh
 from activeshell.geometry.obstacles import (
-    Confinement,
     EllipsoidObstacle,
     PlatesObstacle,
     SphereObstacle,
 )
 from activeshell.io.config import ConfigError, load_config
 from activeshell.simulation import Simulation
-from activeshell.solver.axisymmetric import AxisymmetricSolver
 from activeshell.solver.cells import cell_kind
+from activeshell.solver.confinement import Confinement
 from activeshell.solver.contact import ContactStep
-from activeshell.solver.step import ShellSolver
+from activeshell.solver.discretisation.meridian import AxisymmetricSolver
+from activeshell.solver.discretisation.triangulated import ShellSolver
+from activeshell.solver.solve.request import SolveRequest
 
 FORMULATIONS = ("rayleighian", "virtual_power")
 KINDS = ("axisymmetric", "eighth_sphere")
@@ -114,7 +115,10 @@ def test_a_whole_cell_in_a_cavity_keeps_its_free_rotations_free_under_a_two_step
     # stay pinned and projected out: the solution has no rigid rotation (its L2 rotation part
     # measured <= 3e-14 of max|U|, asserted 1e-6; with the rigid stiffness taken on the
     # solve's own surface it was 0.40 against a flow of 0.007). Translations are held.
-    from activeshell.solver.constraints import rigid_modes, rigid_projector
+    from activeshell.solver.discretisation.triangulated_constraints import (
+        rigid_modes,
+        rigid_projector,
+    )
     mesh = ash.sphere(1.0, 0.3)
     solver = ShellSolver(PAPER)
     d = solver.discretise(mesh, 0.02, 1.0)
@@ -125,9 +129,10 @@ def test_a_whole_cell_in_a_cavity_keeps_its_free_rotations_free_under_a_two_step
     for offset in (1e-4, 1e-3):
         noise = rng.normal(size=mesh.nodes.shape)
         noise -= (noise * mesh.nodes).sum(1, keepdims=True) * mesh.nodes
-        res = solver.solve(mesh, 0.02, 1.0, volume_rate=0.0, implicit_dt=0.01,
-                           base_nodes=mesh.nodes + offset * noise,
-                           contact=ContactStep(SphereObstacle(ORIGIN, 0.999), 1000.0, 0.01))
+        res = solver.solve(SolveRequest(
+            mesh, 0.02, 1.0, volume_rate=0.0, implicit_dt=0.01,
+            base_nodes=mesh.nodes + offset * noise,
+            contact=ContactStep(SphereObstacle(ORIGIN, 0.999), 1000.0, 0.01)))
         x = np.zeros(d.n_dofs)
         x[:res.velocity.size] = res.velocity.ravel()
         rigid = np.abs(x - without_rotation(x)).max()
@@ -167,10 +172,11 @@ def test_a_mesh_file_cavity_adds_k_times_the_overlap_to_the_pressure_of_a_whole_
     volume = cell_kind("sphere").volume(cell)
     common = dict(volume_rate=0.0, volume_target=(volume, 0.04), implicit_dt=0.04)
     obstacle = MeshObstacle(ORIGIN, load_mesh(_sphere_file(tmp_path / "c.vtu", 0.99, 0.05)))
-    free = solver.solve(cell, 0.02, 1.0, **common)
-    res = solver.solve(cell, 0.02, 1.0, contact=ContactStep(obstacle, 100.0, 0.04), **common)
-    exact = solver.solve(cell, 0.02, 1.0, **common,
-                         contact=ContactStep(SphereObstacle(ORIGIN, 0.99), 100.0, 0.04))
+    free = solver.solve(SolveRequest(cell, 0.02, 1.0, **common))
+    res = solver.solve(SolveRequest(cell, 0.02, 1.0, contact=ContactStep(obstacle, 100.0, 0.04),
+                                    **common))
+    exact = solver.solve(SolveRequest(
+        cell, 0.02, 1.0, **common, contact=ContactStep(SphereObstacle(ORIGIN, 0.99), 100.0, 0.04)))
     assert (res.pressure - free.pressure) / (100.0 * 0.01) == pytest.approx(1.0, abs=1e-3)
     assert res.pressure == pytest.approx(exact.pressure, rel=1e-5)
 
@@ -215,9 +221,9 @@ def test_a_sphere_in_a_smaller_cavity_adds_k_times_the_overlap_to_its_pressure(k
     cell, solver, volume = _cell(kind, formulation)
     k, radius, dt = 100.0, 0.99, 0.04
     common = dict(volume_rate=0.0, volume_target=(volume, dt), implicit_dt=dt)
-    free = solver.solve(cell, 0.02, 1.0, **common)
+    free = solver.solve(SolveRequest(cell, 0.02, 1.0, **common))
     contact = ContactStep(SphereObstacle(ORIGIN, radius), k, dt)
-    res = solver.solve(cell, 0.02, 1.0, contact=contact, **common)
+    res = solver.solve(SolveRequest(cell, 0.02, 1.0, contact=contact, **common))
     overlap = 1.0 - radius
     assert (res.pressure - free.pressure) / (k * overlap) == pytest.approx(1.0, abs=1e-4)
     area = res.geometry.weights.sum()
@@ -249,7 +255,7 @@ def test_the_power_balance_closes_with_a_cortex_sliding_over_the_contact(kind, f
     # so no friction power can hide in the balance.
     cell, solver, _ = _cell(kind, formulation)
     contact = ContactStep(SphereObstacle(ORIGIN, 0.995), 100.0, 0.0)
-    res = solver.solve(cell, 0.03, BAND, 0.2, contact=contact)
+    res = solver.solve(SolveRequest(cell, 0.03, BAND, 0.2, contact=contact))
     assert res.contact.area == pytest.approx(res.geometry.weights.sum(), rel=1e-12)
     dissipation, inputs = _balance(res, formulation)
     assert dissipation == pytest.approx(inputs, rel=1e-9)
@@ -273,7 +279,7 @@ def test_the_power_balance_closes_with_the_contact_implicit_in_the_step(kind, fo
     # wall (below).
     cell, solver, _ = _cell(kind, formulation)
     contact = ContactStep(SphereObstacle(ORIGIN, 1.0005), 1000.0, 0.04)
-    res = solver.solve(cell, 0.02, 0.0, 0.3, implicit_dt=0.04, contact=contact)
+    res = solver.solve(SolveRequest(cell, 0.02, 0.0, 0.3, implicit_dt=0.04, contact=contact))
     assert res.contact.solves >= 2         # found from the prediction, not from the start
     dissipation, inputs = _balance(res, formulation)
     assert dissipation == pytest.approx(inputs, rel=1e-9)

@@ -9,7 +9,7 @@ from activeshell.fem.element_geometry import element_geometry
 from activeshell.geometry.normals import edge_frames, nodal_normals
 from activeshell.model.kinematics import build_kinematics
 from activeshell.model.operator import element_matrices, point_model
-from activeshell.solver.constraints import DofLayout, rigid_modes
+from activeshell.solver.discretisation.triangulated_constraints import DofLayout, rigid_modes
 
 
 def _setup(mesh, T=0.05):

@@ -14,7 +14,7 @@ from activeshell.io.config import (
     parse_config,
 )
 from activeshell.model.parameters import Material, Terms, check_thin_shell
-from activeshell.solver.time_control import TimeControl
+from activeshell.solver.time_settings import TimeControl
 
 
 def _message(call) -> str:

@@ -7,8 +7,8 @@ from scipy.spatial import cKDTree
 
 import activeshell as ash
 from activeshell.geometry.furrow import furrow_measures
-from activeshell.geometry.measures import enclosed_volume
-from activeshell.geometry.remesh import element_quality, remesh
+from activeshell.geometry.measures import element_quality, enclosed_volume
+from activeshell.solver.remeshing.surface import MmgSizing, remesh
 
 
 def _pinched(mesh, depth=0.4):
@@ -22,7 +22,7 @@ def _pinched(mesh, depth=0.4):
 def test_remesh_keeps_volume_cortex_and_planes(make):
     shape = _pinched(make(0.1))
     T = 0.02 * (1.0 + 0.5 * np.cos(3.0 * shape.nodes[:, 2]))
-    out = remesh(shape, {"thickness": T}, hausd=0.002, hsiz=0.08)
+    out = remesh(shape, {"thickness": T}, MmgSizing(hausd=0.002, hsiz=0.08))
     new = out.mesh
     # before the correction: transfer onto the old P2 surface is accurate far beyond the
     # required 1e-4 (volume) and 0.5 % (cortex volume); measured ~3e-7 and ~3e-6
@@ -30,7 +30,7 @@ def test_remesh_keeps_volume_cortex_and_planes(make):
     assert abs(out.integral_errors["thickness"]) < 1e-4
     # after the correction: exact to round-off
     assert enclosed_volume(new) == pytest.approx(enclosed_volume(shape), rel=1e-12)
-    from activeshell.geometry.remesh import _integral
+    from activeshell.solver.remeshing.surface import _integral
 
     assert _integral(new, out.fields["thickness"]) == pytest.approx(_integral(shape, T),
                                                                     rel=1e-12)
@@ -62,14 +62,13 @@ def test_refinement_near_a_corner_of_the_mirror_planes():
     # vertices refined to 0.005 near the corner (1, 0, 0) where the planes y = 0 and z = 0 meet:
     # each open edge is snapped to its own plane, so none of these vertices is pulled onto the
     # corner (which would collapse triangles and give NaN normals)
-    from activeshell.geometry.remesh import remesh
 
     mesh = eighth_mesh(0.15)
     corners = mesh.nodes[: mesh.n_vertices]
     near = np.linalg.norm(corners - [1.0, 0.0, 0.0], axis=1)
     sizes = np.clip(0.005 + 0.5 * near, 0.005, 0.15)
     thickness = 0.02 + 0.01 * mesh.nodes[:, 2]
-    out = remesh(mesh, {"thickness": thickness}, hausd=0.002, hsiz=0.15, sizes=sizes)
+    out = remesh(mesh, {"thickness": thickness}, MmgSizing(hausd=0.002, hsiz=0.15, sizes=sizes))
     new = out.mesh
     assert np.all(np.isfinite(new.nodes)) and np.all(np.isfinite(out.fields["thickness"]))
     v = new.nodes[: new.n_vertices]
@@ -86,8 +85,8 @@ def test_curvature_sizes_resolve_a_catenoid_like_neck(make):
     # and r'' = a/s² - (1 - a) = 2 = 1/r, so the principal curvatures are ±2 and H = 0, as on a
     # catenoid. Sizes follow κ_max = 2 there; a 2|H| rule would leave the neck at hsiz
     from activeshell.fem.projection import P2Projector
-    from activeshell.geometry.remesh import curvature_sizes
-    from activeshell.solver.step import solve_step
+    from activeshell.solver.discretisation.triangulated import solve_step
+    from activeshell.solver.remeshing.sizes import curvature_sizes
 
     a, s2 = 0.5, 0.2
     mesh = make(0.05)
@@ -203,8 +202,8 @@ def test_furrow_refinement_resolves_a_creased_neck():
     # (r''(0) - 1/r(0))/2. Measured errors 7.2 %, 2.0 %, 0.51 % at furrow sizes 0.01, 0.005,
     # 0.0025: second order in the furrow size (39 % at the uniform size 0.1)
     from activeshell.fem.projection import P2Projector
-    from activeshell.geometry.remesh import furrow_sizes
-    from activeshell.solver.step import solve_step
+    from activeshell.solver.discretisation.triangulated import solve_step
+    from activeshell.solver.remeshing.sizes import furrow_sizes
 
     A, a, s = 0.3, 0.006, 0.025
     r0 = (1 - A) * (1 - a)
@@ -216,7 +215,7 @@ def test_furrow_refinement_resolves_a_creased_neck():
         def cap(points, size=size):
             return furrow_sizes(points, (0, 0, 1), (0, 0, 0), 0.05, size)
 
-        mesh = remesh(base, {}, 0.001, 0.1, 1.3, conserve=(), size_cap=cap).mesh
+        mesh = remesh(base, {}, MmgSizing(0.001, 0.1, 1.3, size_cap=cap), conserve=()).mesh
         x = mesh.nodes / np.linalg.norm(mesh.nodes, axis=1)[:, None]
         z = x[:, 2:3]
         x[:, :2] *= (1 - A * np.exp(-z**2 / 0.1)) * (1 - a * np.exp(-z**2 / (2 * s**2)))
@@ -236,7 +235,7 @@ def test_the_remesher_refines_the_furrow_on_both_kinds_of_cell():
 
     from activeshell.geometry.meridian import ellipse_meridian
     from activeshell.solver.cells import AxisymmetricCell, TriangulatedCell
-    from activeshell.solver.remeshing import Remesher, RemeshPolicy
+    from activeshell.solver.remeshing.policy import Remesher, RemeshPolicy
     from activeshell.solver.state import State
 
     policy = RemeshPolicy(furrow_size=0.01, furrow_width=0.05, hsiz=0.1)
@@ -270,7 +269,8 @@ def test_a_remesh_carries_a_second_nodal_field_by_interpolation(kind):
     # correction's offset (measured 3.0e-4 on the ellipsoid, 3.4e-5 on the meridian), and
     # unscaled (only the thickness keeps its integral)
     from activeshell.geometry.meridian import ellipse_meridian
-    from activeshell.solver.cells import AxisymmetricCell, RemeshRequest, TriangulatedCell
+    from activeshell.solver.cells import AxisymmetricCell, TriangulatedCell
+    from activeshell.solver.remeshing.request import RemeshRequest
 
     if kind == "triangulated":
         cell, mesh = TriangulatedCell(), ash.ellipsoid((1.2, 1.0, 0.8), 0.2)
@@ -296,7 +296,7 @@ def test_every_carried_field_comes_back_in_its_own_place(fields):
     # history's displacement held on the mirror planes), whichever of them the state has
     from activeshell.geometry.generate import eighth_sphere
     from activeshell.solver.cells.triangulated import TriangulatedCell
-    from activeshell.solver.remeshing import _carried_columns, _with_carried
+    from activeshell.solver.remeshing.policy import _carried_columns, _with_carried
     from activeshell.solver.state import History, State
 
     mesh = eighth_sphere(1.0, 0.3)

@@ -6,6 +6,7 @@ from conftest import PAPER, eighth_mesh
 
 import activeshell as ash
 from activeshell.solver.linear import pardiso_available
+from activeshell.solver.solve.request import SolveRequest
 
 BAND = ash.make_activity("gaussian_band", basal=1.0, overactivity=20.0, width=0.15,
                          axis=(0.0, 1.0, 0.0))
@@ -30,10 +31,10 @@ def test_scipy_fallback_matches_pardiso(settings):
 def test_reused_solver_gives_same_answer_on_moved_mesh():
     # the cached pattern / symbolic analysis must not leak between geometries
     mesh = eighth_mesh(0.1)
-    solver = ash.solver.step.ShellSolver(PAPER)
-    first = solver.solve(mesh, 0.02, BAND)
+    solver = ash.ShellSolver(PAPER)
+    first = solver.solve(SolveRequest(mesh, 0.02, BAND))
     moved = mesh.with_nodes(mesh.nodes * 1.05)
-    again = solver.solve(moved, 0.02, BAND)
+    again = solver.solve(SolveRequest(moved, 0.02, BAND))
     fresh = ash.solve_step(moved, 0.02, BAND, material=PAPER)
     assert np.abs(again.velocity - fresh.velocity).max() < 1e-10 * np.abs(fresh.velocity).max()
     assert np.abs(again.velocity - first.velocity).max() > 1e-3
@@ -50,10 +51,10 @@ def test_gaussian_band_profile():
 
 def test_solver_reuse_across_different_meshes():
     # a reused ShellSolver must notice a new connectivity (no stale pattern or analysis)
-    solver = ash.solver.step.ShellSolver(PAPER)
+    solver = ash.ShellSolver(PAPER)
     for h in (0.2, 0.15):
         mesh = ash.eighth_sphere(1.0, h)
-        reused = solver.solve(mesh, 0.02, BAND)
+        reused = solver.solve(SolveRequest(mesh, 0.02, BAND))
         fresh = ash.solve_step(mesh, 0.02, BAND, material=PAPER)
         assert np.abs(reused.velocity - fresh.velocity).max() < 1e-10 * np.abs(
             fresh.velocity).max()

@@ -18,9 +18,9 @@ from activeshell.io.config import (
 from activeshell.model.operator import ACTIVE_TERMS, POWER_GROUPS
 from activeshell.model.parameters import Material, Terms
 from activeshell.simulation import Simulation
-from activeshell.solver.loop import Observer, run_loop
 from activeshell.solver.record import COLUMNS
-from activeshell.solver.time_control import TimeControl
+from activeshell.solver.time_loop import Observer, run_loop
+from activeshell.solver.time_settings import TimeControl
 
 BAND = ["geometry.h=0.25", "time.t_end=0.06", "output.progress=false"]
 

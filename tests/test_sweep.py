@@ -5,7 +5,8 @@ import math
 import pytest
 
 from activeshell.cli import main
-from activeshell.sweep import bisect, read_table
+from activeshell.io.sweep_table import read_table
+from activeshell.sweep import bisect
 
 # a tiny division-like setting: "division completes" = furrow radius below 0.95 by t = 0.2.
 # These tests check the sweep engine (table, outcomes, bisection), not the physics; their

@@ -10,6 +10,7 @@ import activeshell as ash
 from activeshell.fem.element_geometry import element_geometry
 from activeshell.geometry.measures import surface_area
 from activeshell.model.tension_stiffness import tension_stiffness
+from activeshell.solver.solve.request import SolveRequest
 
 
 def _global(mesh, K_e):
@@ -54,8 +55,8 @@ def test_implicit_tension_leaves_the_rest_state_unchanged(formulation):
     terms = ash.Terms(formulation=formulation)
     solver = ash.ShellSolver(PAPER, terms)
     T = PAPER.steady_thickness(1.0)
-    explicit = solver.solve(mesh, T, 2.0)
-    implicit = solver.solve(mesh, T, 2.0, implicit_dt=0.05)
+    explicit = solver.solve(SolveRequest(mesh, T, 2.0))
+    implicit = solver.solve(SolveRequest(mesh, T, 2.0, implicit_dt=0.05))
     spurious = np.abs(explicit.velocity).max()
     assert spurious < 2e-4
     assert np.abs(implicit.velocity).max() <= spurious
@@ -123,7 +124,8 @@ def test_passive_tension_of_a_swelling_sphere_is_the_laplace_tension(formulation
     terms = ash.Terms(formulation=formulation)
     T, zeta, e = 0.02, 1.0, 0.1
     volume = enclosed_volume(mesh)   # the whole cell's
-    result = ash.ShellSolver(PAPER, terms).solve(mesh, T, zeta, volume_rate=3 * e * volume)
+    result = ash.ShellSolver(PAPER, terms).solve(
+        ash.SolveRequest(mesh, T, zeta, volume_rate=3 * e * volume))
     tau_p = result.passive_tension
     expected = 6 * terms.passive_weight * PAPER.viscosity * T * e
     assert tau_p.min() == pytest.approx(expected, rel=1e-3)

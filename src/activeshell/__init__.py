@@ -20,7 +20,9 @@ from activeshell.io.config import ConfigError, load_config
 from activeshell.io.results import RunResults, read_run
 from activeshell.model.parameters import Material, Terms
 from activeshell.simulation import Simulation, resume
-from activeshell.solver.step import ShellSolver, StepResult, solve_step
+from activeshell.solver.discretisation.triangulated import ShellSolver, solve_step
+from activeshell.solver.solve.request import SolveRequest
+from activeshell.solver.solve.result import StepResult
 
 __version__ = "0.1.0"
 
@@ -33,6 +35,7 @@ __all__ = [
     "RunResults",
     "ShellSolver",
     "Simulation",
+    "SolveRequest",
     "SolverError",
     "StepResult",
     "SurfaceMesh",

@@ -204,7 +204,7 @@ def cmd_plot(args) -> int:
     from activeshell.io.results import TIMESERIES, read_manifest
 
     if (Path(args.run_dir) / "sweep.csv").exists():
-        from activeshell.sweep import plot_sweep
+        from activeshell.analysis.sweep_plots import plot_sweep
 
         _check_output(args.out)
         print(f"wrote {plot_sweep(args.run_dir, args.quantity, args.out)}")

@@ -1,4 +1,4 @@
-"""Observers of the time loop (:class:`activeshell.solver.loop.Observer`): the run directory,
+"""Observers of the time loop (:class:`activeshell.solver.time_loop.Observer`): the run directory,
 the progress bar, user callbacks, the thin-shell warning and the rows of the summary."""
 
 from __future__ import annotations
@@ -12,10 +12,10 @@ from activeshell.io.config import OutputConfig
 from activeshell.io.run import RunDirectory
 from activeshell.model.regulator import Regulator
 from activeshell.solver.cells import CellKind
-from activeshell.solver.loop import Observer
 from activeshell.solver.record import StepRecord
+from activeshell.solver.solve.timing import timed_phase
 from activeshell.solver.state import State
-from activeshell.solver.step import timed_phase
+from activeshell.solver.time_loop import Observer
 
 
 class RowCollector(Observer):

@@ -4,7 +4,7 @@
     summary = sim.run("runs/hypo")
 
 The step itself is :class:`activeshell.solver.stepper.Stepper` and the loop
-:func:`activeshell.solver.loop.run_loop`; this module builds them from the configuration and
+:func:`activeshell.solver.time_loop.run_loop`; this module builds them from the configuration and
 hangs the observers of :mod:`activeshell.observers` (run directory, progress, callbacks) on the
 loop.
 """
@@ -33,11 +33,11 @@ from activeshell.io.run import RunDirectory, load_checkpoint
 from activeshell.model.parameters import Material, check_bending_length, check_thin_shell
 from activeshell.observers import Callbacks, Progress, RowCollector, RunWriter, ThinShellWarning
 from activeshell.solver.cells import CellKind, cell_kind
-from activeshell.solver.loop import run_loop
 from activeshell.solver.record import StepRecord
-from activeshell.solver.remeshing import Remesher
+from activeshell.solver.remeshing.policy import Remesher
 from activeshell.solver.state import State
-from activeshell.solver.stepper import Stepper
+from activeshell.solver.stepper import RunConditions, Stepper
+from activeshell.solver.time_loop import run_loop
 from activeshell.solver.volume import make_volume_program
 
 Callback = Callable[[StepRecord, dict], None]
@@ -114,8 +114,10 @@ class Simulation:
         plane = furrow_plane(config)
         volume = make_volume_program(config.volume.mode, config.volume.formula)
         volume.check_over(0.0, self.control.t_end)
-        self.stepper = Stepper(self.cell, self.solver, config.activity, volume, self.control,
-                               config.stop, plane, config.regulator, config.confinement)
+        conditions = RunConditions(config.activity, volume, config.regulator,
+                                   config.confinement)
+        self.stepper = Stepper(self.cell, self.solver, conditions, self.control, config.stop,
+                               plane)
         self.remesher = Remesher(config.remeshing, config.geometry.h, self.cell, plane,
                                  self.stepper.regulator)
 

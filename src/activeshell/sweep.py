@@ -2,15 +2,14 @@
 
 Each variant is a full run (its own run directory) executed by a Dask worker — a local cluster by
 default, or an existing scheduler given by address. A failed run is a row with its error, never a
-crashed sweep. Results: ``sweep.csv`` (one row per run) and ``bifurcation.png`` (final furrow
-radius against the swept parameter) or, over two parameters, ``phase_diagram.png``.
+crashed sweep. Results: ``sweep.csv`` (one row per run, :mod:`activeshell.io.sweep_table`) and
+``bifurcation.png`` (final furrow radius against the swept parameter) or, over two parameters,
+``phase_diagram.png`` (:mod:`activeshell.analysis.sweep_plots`).
 """
 
 from __future__ import annotations
 
 import copy
-import csv
-import io
 import itertools
 import json
 import shutil
@@ -21,16 +20,14 @@ from pathlib import Path
 
 import numpy as np
 
+from activeshell.analysis.sweep_plots import plot_bifurcation, plot_phase_diagram
 from activeshell.enums import Criterion, Outcome
 from activeshell.errors import ActiveShellError, RunDirectoryError
 from activeshell.io.atomic import atomic_write_text
 from activeshell.io.config import ConfigError, apply_override, parse_config, read_config_data
 from activeshell.io.lock import DirectoryLock
-from activeshell.io.results import TIMESERIES, read_timeseries
+from activeshell.io.sweep_table import write_table
 from activeshell.simulation import Simulation
-
-TABLE_COLUMNS = ["run", "final_furrow_radius", "divided", "outcome", "division_time",
-                 "final_time", "stop_reason", "steps", "wall_time", "run_dir", "error"]
 
 
 def parse_values(spec: str) -> tuple[str, list[float]]:
@@ -275,154 +272,3 @@ def _bisection_round(engine: Engine, data: dict, key: str, low: float, high: flo
     fail = [p for p, r in zip(points, results, strict=True) if r["outcome"] not in above]
     high = min(done, default=high)
     return max([f for f in fail if f < high], default=low), high
-
-
-def write_table(path: Path, rows: list[dict], keys: list[str]) -> None:
-    """``sweep.csv``: one row per run, sorted by the swept values (CSV quoting by the csv
-    module: a field with a comma, a quote or a line break is quoted, its quotes doubled)."""
-    columns = [*keys, *TABLE_COLUMNS]
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(columns)
-    for r in sorted(rows, key=lambda r: tuple(r.get(k, 0.0) for k in keys)):
-        writer.writerow([_cell(r.get(c, "")) for c in columns])
-    atomic_write_text(path, buf.getvalue())
-
-
-def _cell(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        return repr(v)
-    return str(v)
-
-
-def read_table(path: str | Path) -> list[dict]:
-    """The rows of a ``sweep.csv`` as dicts of strings."""
-    with Path(path).open(newline="") as f:
-        return list(csv.DictReader(f))
-
-
-def plot_sweep(sweep_dir: str | Path, quantity: str = "furrow_radius",
-               out: str | Path | None = None) -> Path:
-    """Redraw a finished sweep's figure from its sweep.csv (bifurcation.png over one swept
-    key, phase_diagram.png over two), with the final value of any time-series column."""
-    sweep_dir = Path(sweep_dir)
-    rows = read_table(sweep_dir / "sweep.csv")
-    columns = list(rows[0]) if rows else ["run"]
-    keys = columns[: columns.index("run")]
-    for r in rows:
-        for k in keys:
-            r[k] = float(r[k])
-        r["run_dir"] = str(sweep_dir / r["run"])
-    if not rows or len(keys) not in (1, 2):
-        raise ConfigError(f"{sweep_dir / 'sweep.csv'} has {len(rows)} runs over {len(keys)} "
-                          "keys: a sweep figure needs runs over one or two keys")
-    config = next((Path(r["run_dir"]) / "config.toml" for r in rows
-                   if (Path(r["run_dir"]) / "config.toml").exists()), None)
-    data = read_config_data(config) if config else {}
-    name = "bifurcation" if len(keys) == 1 else "phase_diagram"
-    path = Path(out) if out else sweep_dir / f"{name}_{quantity}.png"
-    if len(keys) == 1:
-        plot_bifurcation(path, rows, keys[0], data, quantity)
-    else:
-        plot_phase_diagram(path, rows, keys, data, quantity)
-    return path
-
-
-def final_values(rows: list[dict], quantity: str = "furrow_radius") -> np.ndarray:
-    """The last recorded value of the time-series column ``quantity`` of each run (NaN for a
-    run that recorded none); the furrow radius is read from the table itself."""
-    if quantity == "furrow_radius":
-        return np.array([float(r["final_furrow_radius"]) if r.get("final_furrow_radius")
-                         not in (None, "") else np.nan for r in rows])
-    out = []
-    for r in rows:
-        path = Path(r["run_dir"]) / TIMESERIES
-        series = read_timeseries(path) if path.exists() else {}
-        if series and quantity not in series:
-            raise ConfigError(f"no time-series column {quantity!r}; choose one of "
-                              f"{', '.join(series)}")
-        column = series.get(quantity, ())
-        out.append(float(column[-1]) if len(column) else np.nan)
-    return np.array(out)
-
-
-def plot_bifurcation(path: Path, rows: list[dict], key: str, data: dict,
-                     quantity: str = "furrow_radius") -> None:
-    """The final ``quantity`` (the furrow radius by default) against the parameter (divided
-    by ζ0 for the over-activity), one marker per outcome; failed runs as red crosses on the
-    axis."""
-    from matplotlib.figure import Figure
-
-    label, scale = _axis_label(key, data)
-    ok = [r for r in rows if not r["error"]]
-    x = np.array([r[key] for r in ok]) / scale
-    y = final_values(ok, quantity)
-    outcome = np.array([r["outcome"] for r in ok])
-    fig = Figure(figsize=(5, 3.5))  # not pyplot: no backend chosen, no figure kept
-    ax = fig.subplots()
-    for name, marker, text in OUTCOME_MARKERS:
-        sel = outcome == name
-        if sel.any():
-            ax.plot(x[sel], y[sel], marker, label=text)
-    failed = [r for r in rows if r["error"]]
-    if failed:
-        floor = float(np.nanmin(y)) if np.isfinite(y).any() else 0.0
-        ax.plot([r[key] / scale for r in failed], [floor] * len(failed), "x", color="r",
-                label=f"failed ({len(failed)})")
-    ax.set_xlabel(label)
-    ax.set_ylabel(f"final {quantity.replace('_', ' ')}")
-    if rows:
-        ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-
-
-OUTCOME_MARKERS = ((Outcome.OPEN_AT_T_END, "o", "furrow open at t_end"),
-                   (Outcome.STALLED, "v", "furrow stalled, open"),
-                   (Outcome.THIN_SHELL_LIMIT, "^", "stopped at the thin-shell limit"),
-                   (Outcome.STEP_AT_MINIMUM, "P", "stopped: the step fell to dt_min"),
-                   (Outcome.DIVIDED, "s", "division completed"))
-
-
-def _axis_label(key: str, data: dict) -> tuple[str, float]:
-    """The axis label of ``key`` and the scale its values are divided by (ζ0 for δζ)."""
-    basal = float(data.get("activity", {}).get("basal", 1.0))
-    if key == "activity.overactivity" and basal:
-        return "δζ/ζ0", basal
-    return key, 1.0
-
-
-def plot_phase_diagram(path: Path, rows: list[dict], keys: list[str], data: dict,
-                       quantity: str = "furrow_radius") -> None:
-    """The final ``quantity`` over two parameters (colour), each run's outcome (marker)."""
-    from matplotlib.figure import Figure
-
-    (xlabel, xs), (ylabel, ys) = (_axis_label(k, data) for k in keys)
-    ok = [r for r in rows if not r["error"]]
-    x = np.array([r[keys[0]] for r in ok]) / xs
-    y = np.array([r[keys[1]] for r in ok]) / ys
-    radius = final_values(ok, quantity)
-    outcome = np.array([r["outcome"] for r in ok])
-    fig = Figure(figsize=(5.5, 4.2))
-    ax = fig.subplots()
-    for name, marker, label in OUTCOME_MARKERS:
-        sel = outcome == name
-        if sel.any():
-            shown = ax.scatter(x[sel], y[sel], c=radius[sel], marker=marker, s=70,
-                               vmin=np.nanmin(radius), vmax=np.nanmax(radius),
-                               cmap="viridis", edgecolors="k", linewidths=0.4, label=label)
-    failed = [r for r in rows if r["error"]]
-    if failed:
-        ax.scatter([r[keys[0]] / xs for r in failed], [r[keys[1]] / ys for r in failed],
-                   marker="x", c="r", label="failed")
-    if ok:
-        fig.colorbar(shown, ax=ax, label=f"final {quantity.replace('_', ' ')}")
-        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2,
-                  frameon=False)
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)

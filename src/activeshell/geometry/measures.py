@@ -1,4 +1,5 @@
-"""Integral measures of a P2 surface: area, enclosed volume (exact with degree-4 quadrature)."""
+"""Measures of a P2 surface: area, enclosed volume (exact with degree-4 quadrature), centroid,
+and the quality of its triangles."""
 
 from __future__ import annotations
 
@@ -50,3 +51,11 @@ def surface_centroid(mesh, nodes: np.ndarray | None = None) -> np.ndarray:
     for plane in mesh.symmetry_planes:
         centre[plane.axis] = plane.offset
     return centre
+
+
+def element_quality(mesh) -> np.ndarray:
+    """``4√3 A / Σ l²`` of the corner triangles (1 for equilateral, → 0 when degenerate)."""
+    x = mesh.nodes[mesh.triangles[:, :3]]
+    e = x[:, [1, 2, 0]] - x
+    area = 0.5 * np.linalg.norm(np.cross(e[:, 0], -e[:, 2]), axis=1)
+    return 4.0 * np.sqrt(3.0) * area / (e**2).sum(axis=(1, 2))

@@ -7,7 +7,6 @@ mid-node, vertex along the arc, so element ``e`` has nodes ``2e, 2e + 1, 2e + 2`
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -17,7 +16,6 @@ from activeshell.fem.meridian_elements import (
     meridian_geometry,
     p2_chain,
     p2_derivatives_1d,
-    p2_values_1d,
 )
 
 #: a node is on the axis (or the mirror plane) within this fraction of the cell's size
@@ -320,74 +318,8 @@ def axis_centroid(meridian: Meridian) -> tuple[float, float, float]:
     return (0.0, 0.0, float((geo.points[..., 1] * geo.weights).sum() / geo.weights.sum()))
 
 
-@dataclass(frozen=True, eq=False)
-class MeridianRemesh:
-    """A redistributed meridian, its thickness, and the relative errors of the volume and of
-    ``∫T dA`` before they were restored (both are restored to round-off); ``carried``: the
-    other nodal field interpolated onto it, if one was given."""
-
-    meridian: Meridian
-    thickness: np.ndarray
-    volume_error: float
-    cortex_error: float
-    carried: np.ndarray | None = None
-
-
-def remesh_meridian(meridian: Meridian, thickness: np.ndarray, size: float, hmin: float,
-                    points_per_radius: float = 0.0, curvature: np.ndarray | None = None,
-                    size_cap: Callable[[np.ndarray], np.ndarray] | None = None,
-                    samples: int = 16, carried: np.ndarray | None = None) -> MeridianRemesh:
-    """Redistribute the nodes along the arc, with element lengths
-    ``h = clip(1 / (points_per_radius κ), hmin, size)`` (uniform ``size`` without curvature),
-    and at most ``size_cap((r, z) points)`` where that is given (the furrow refinement).
-
-    The new nodes lie on the old P2 curve (found by arc length on ``samples`` points per
-    element), the thickness (and a ``carried`` nodal field) is its P2 interpolant there, the
-    cell is dilated back onto its volume and the thickness scaled back onto its ``∫T dA``."""
-    sub = np.linspace(0.0, 1.0, samples + 1)[:-1]
-    xi = np.concatenate([e + sub for e in range(meridian.n_elements)] + [[meridian.n_elements]])
-    points, values = _on_curve(meridian, xi, thickness)
-    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
-    h = np.full(arc.size, size)
-    if points_per_radius > 0 and curvature is not None:
-        kappa = np.abs(_on_curve(meridian, xi, curvature)[1])
-        with np.errstate(divide="ignore"):
-            h = np.clip(1.0 / (points_per_radius * kappa), hmin, size)
-    if size_cap is not None:
-        h = np.minimum(h, size_cap(points))
-    density = np.concatenate([[0.0], np.cumsum(np.diff(arc) * 0.5 * (1 / h[1:] + 1 / h[:-1]))])
-    n = max(4, int(np.ceil(density[-1])))
-    targets = np.interp(np.linspace(0.0, density[-1], 2 * n + 1), density, arc)
-    new_xi = np.interp(targets, arc, xi)
-    new_xi[0], new_xi[-1] = 0.0, meridian.n_elements
-    nodes, T = _on_curve(meridian, new_xi, thickness)
-    nodes[0, 0] = 0.0
-    if meridian.mirrored:
-        nodes[-1, 1] = 0.0
-    else:
-        nodes[-1, 0] = 0.0
-    moved = Meridian(square_to_mirror(nodes, meridian.mirrored), meridian.mirrored)
-    volume, cortex = meridian.volume(), _cortex(meridian, thickness)
-    volume_error = moved.volume() / volume - 1.0
-    moved = moved.with_nodes(dilated_to(moved, volume))
-    cortex_error = _cortex(moved, T) / cortex - 1.0
-    moved_carried = None if carried is None else _on_curve(meridian, new_xi, carried)[1]
-    return MeridianRemesh(moved, T / (1.0 + cortex_error), float(volume_error),
-                          float(cortex_error), moved_carried)
-
-
-def _on_curve(meridian: Meridian, xi: np.ndarray, field: np.ndarray
-              ) -> tuple[np.ndarray, np.ndarray]:
-    """Points of the P2 curve and the P2 interpolant of a nodal ``field`` (``(n,)`` or ``(n,
-    k)``) at the global parameters ``xi`` (element e spans [e, e + 1])."""
-    e = np.minimum(np.floor(xi).astype(int), meridian.n_elements - 1)
-    s = xi - e
-    shape = p2_values_1d(s)
-    nodes = p2_chain(meridian.n_elements)[e]
-    return (np.einsum("pa,pac->pc", shape, meridian.nodes[nodes]),
-            np.einsum("pa,pa...->p...", shape, np.asarray(field)[nodes]))
-
-
-def _cortex(meridian: Meridian, thickness: np.ndarray) -> float:
+def cortex_volume(meridian: Meridian, thickness: np.ndarray) -> float:
+    """The cortex volume ``∫ T dA`` of the simulated part of the cell (the half of a mirrored
+    one) for the nodal ``thickness``."""
     geo = meridian_geometry(meridian.nodes)
     return geo.integrate(geo.interpolate(thickness))

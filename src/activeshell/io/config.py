@@ -40,14 +40,14 @@ from activeshell.enums import (
 )
 from activeshell.errors import ActiveShellError, ParameterError
 from activeshell.formula import checked_setting
-from activeshell.geometry.obstacles import Confinement
 from activeshell.model.parameters import Material, Terms, check_thin_shell
 from activeshell.model.regulator import Regulator
 from activeshell.settings import Settings, problem
 from activeshell.solver.cells import cell_kind
-from activeshell.solver.remeshing import RemeshPolicy
-from activeshell.solver.stepper import StopRule
-from activeshell.solver.time_control import TimeControl
+from activeshell.solver.confinement import Confinement
+from activeshell.solver.remeshing.policy import RemeshPolicy
+from activeshell.solver.stop_rules import StopRule
+from activeshell.solver.time_settings import TimeControl
 from activeshell.solver.volume import make_volume_program
 
 

@@ -26,9 +26,6 @@ from scipy.linalg import null_space
 
 from activeshell.geometry.obstacles import Obstacle
 
-#: re-solves allowed for the active set to settle before the step is refused
-MAX_ACTIVE_SET_SOLVES = 12
-
 
 @dataclass(frozen=True, eq=False)
 class ContactStep:

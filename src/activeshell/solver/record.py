@@ -16,8 +16,8 @@ from activeshell.model.diagnostics import group_powers
 from activeshell.model.operator import ACTIVE_TERMS, ELASTIC_GROUP
 from activeshell.solver.cells import CellKind
 from activeshell.solver.regulator_update import RegulatorUpdate
+from activeshell.solver.solve.result import StepResult
 from activeshell.solver.state import State
-from activeshell.solver.step import StepResult
 
 
 @dataclass(eq=False)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from activeshell.model.regulator import Regulator
+from activeshell.solver.state import Bdf2Weights
 
 
 class RegulatorUpdate:
@@ -54,8 +55,9 @@ class RegulatorUpdate:
         return self.cell.solve_scalar(mass_1 + (dt * r.diffusion) * stiffness_1, rhs)
 
     def two_step(self, mesh, c: np.ndarray, previous_mesh, previous: np.ndarray, moved,
-                 dt: float, a: float, b: float, beta: float) -> np.ndarray:
-        """``c_{n+1}`` of the variable-step BDF2 (``a``, ``b``, ``β`` its weights)."""
+                 dt: float, weights: Bdf2Weights) -> np.ndarray:
+        """``c_{n+1}`` of the variable-step BDF2 (``weights = (a, b, β)``)."""
+        a, b, beta = weights
         r = self.regulator
         stiffness_1, mass_1 = self.matrices(moved)
         h = beta * dt

@@ -4,6 +4,7 @@ holds."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -32,6 +33,14 @@ class History:
     dt: float
     regulator: np.ndarray | None = None  # c_{n-1} (a ``[regulator]`` run)
     mean_curvature: np.ndarray | None = None
+
+
+class Bdf2Weights(NamedTuple):
+    """``(a, b, β)`` of the variable-step BDF2 ``y_{n+1} = a y_n - b y_{n-1} + β Δt f``."""
+
+    a: float
+    b: float
+    beta: float
 
 
 @dataclass(frozen=True, eq=False)

@@ -12,7 +12,7 @@ One step from ``t_n`` to ``t_{n+1} = t_n + Δt``:
 
 How the step is taken and sized — once, or against two half steps for error control or the
 Richardson extrapolation (second order, docs/model.md §7.5) — is the
-:mod:`~activeshell.solver.step_control` controller's; the stop rules (furrow closed, cortex
+:mod:`~activeshell.solver.schemes` controller's; the stop rules (furrow closed, cortex
 out of the thin-shell regime) are :class:`StopRule`'s. What the step needs of the cell comes
 from its :class:`~activeshell.solver.cells.CellKind`. Everything the next step needs is in the
 :class:`~activeshell.solver.state.State`, so a run resumed from a checkpoint takes the same
@@ -22,83 +22,54 @@ steps as one that was never interrupted.
 from __future__ import annotations
 
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
-from pydantic import Field
 
 from activeshell.activity import ActivityPattern
-from activeshell.enums import RunStatus, StopReason, VolumeMode
+from activeshell.enums import StopReason, VolumeMode
 from activeshell.errors import ParameterError
 from activeshell.geometry.furrow import DEFAULT_FURROW_PLANE
-from activeshell.geometry.obstacles import Confinement
 from activeshell.model.regulator import Regulator
-from activeshell.settings import Settings
-from activeshell.solver.axisymmetric import AxisymmetricSolver
 from activeshell.solver.cells import CellKind
+from activeshell.solver.confinement import Confinement
 from activeshell.solver.contact import ContactStep
-from activeshell.solver.record import Snapshot, StepRecord, StepRow, measure
+from activeshell.solver.record import Snapshot, StepRecord, measure
 from activeshell.solver.regulator_update import RegulatorUpdate
+from activeshell.solver.schemes import TwoStepSolve, step_controller
+from activeshell.solver.solve.request import SolveRequest
+from activeshell.solver.solve.system import StepSolver
 from activeshell.solver.state import RemeshDiagnostics, State
-from activeshell.solver.step import ShellSolver
-from activeshell.solver.step_control import TwoStepSolve, step_controller
+from activeshell.solver.stop_rules import StopRule
 from activeshell.solver.thickness import ThicknessUpdate
-from activeshell.solver.time_control import TimeControl
+from activeshell.solver.time_settings import TimeControl
 from activeshell.solver.volume import VolumeProgram
 
 
-class StopRule(Settings):
-    """When a run ends before ``t_end``."""
+@dataclass(frozen=True, eq=False)
+class RunConditions:
+    """What a run imposes on its cell: the activity pattern, the volume program, and the
+    optional regulator (``[regulator]``) and confinement (``[confinement]``)."""
 
-    furrow_radius_below: float | None = Field(
-        None, gt=0, description=f"division: stop (status '{RunStatus.DIVIDED}') when the furrow "
-        "radius falls below this (the paper's criterion is 3 T0 = 0.06); it must be below the "
-        "initial furrow radius")
-    furrow_stall_rate: float | None = Field(
-        None, gt=0, description=f"stop (status '{RunStatus.STALLED}') when the furrow radius "
-        "changes slower than this, |dr/dt| below it (per unit time): an open furrow that has "
-        "reached its steady radius, below the threshold of division. Just above the threshold "
-        "a furrow passes a bottleneck where it slows to a rate proportional to the distance "
-        "to the threshold, so a larger value counts some dividing runs as stalled "
-        "(docs/paper.md §3.1)")
-    furrow_stall_after: float = Field(
-        0.0, ge=0, description="the stall rule applies only from this time on: a furrow that "
-        "starts at rest (a regulator seeded at noise level, which takes a while to form a "
-        "ring) is not stalled before it has begun")
-    thickness_curvature_above: float | None = Field(
-        None, gt=0, description=f"stop (status '{RunStatus.LEFT_THIN_SHELL_REGIME}') when max "
-        "T·κ exceeds "
-        "this; None: where the passive laws stop being dissipative, T·κ = 3/2 (rayleighian, "
-        "paper coupling, or any coupling with numerics.cross_curvature_limit) or 3/4 "
-        "(virtual_power with the symmetric coupling), docs/model.md §7.1")
-
-    def reason(self, row: StepRow, dissipative_limit: float) -> StopReason | None:
-        """Why the run stops at ``row`` (None: it goes on)."""
-        reason = None
-        if self.furrow_radius_below is not None and row.furrow_radius < self.furrow_radius_below:
-            reason = StopReason.FURROW_CLOSED
-        elif (self.furrow_stall_rate is not None and row.time >= self.furrow_stall_after
-              and abs(row.furrow_rate) < self.furrow_stall_rate):
-            reason = StopReason.FURROW_STALLED
-        limit = self.thickness_curvature_above or dissipative_limit
-        if row.thickness_curvature_max > limit:
-            reason = StopReason.THIN_SHELL_LIMIT
-        return reason
+    activity: ActivityPattern
+    volume: VolumeProgram
+    regulator: Regulator | None = None
+    confinement: Confinement | None = None
 
 
 class Stepper:
     """Advances a :class:`State` by one step: ``step(state) -> (next state, record)``.
 
-    ``cell`` is the kind of cell the ``solver`` solves; ``furrow_plane = (axis, center)`` is the
-    plane the furrow measures of the record are taken on. The material's turnover bounds the
-    step (``TimeControl.check_turnover``). The stepper holds only caches of the mesh
-    connectivity, never run state."""
+    ``cell`` is the kind of cell the ``solver`` solves, under the run's ``conditions``;
+    ``furrow_plane = (axis, center)`` is the plane the furrow measures of the record are taken
+    on. The material's turnover bounds the step (``TimeControl.check_turnover``). The stepper
+    holds only caches of the mesh connectivity, never run state."""
 
-    def __init__(self, cell: CellKind, solver: ShellSolver | AxisymmetricSolver,
-                 activity: ActivityPattern, volume: VolumeProgram, control: TimeControl,
-                 stop: StopRule | None = None, furrow_plane=DEFAULT_FURROW_PLANE,
-                 regulator: Regulator | None = None, confinement: Confinement | None = None
-                 ) -> None:
+    def __init__(self, cell: CellKind, solver: StepSolver, conditions: RunConditions,
+                 control: TimeControl, stop: StopRule | None = None,
+                 furrow_plane=DEFAULT_FURROW_PLANE) -> None:
+        activity, volume = conditions.activity, conditions.volume
+        regulator, confinement = conditions.regulator, conditions.confinement
         control.check_turnover(solver.material)
         if control.two_step and solver.material.thickness_diffusion > 0:
             raise ParameterError("time.scheme = 'bdf2' does not take a thickness diffusion "
@@ -198,15 +169,16 @@ class Stepper:
         if dt > 0:
             moved = dt if at is None else at.weight * dt
             target = self.volume.target(state.time, state.time + dt, volume, area)
-            res = self.solver.solve(mesh, thickness, activity, volume_rate=rate,
-                                    volume_target=None if target is None else (target, moved),
-                                    implicit_dt=moved if self.control.implicit_geometry else 0.0,
-                                    lagged_tension=state.lagged_tension if lagging else None,
-                                    base_nodes=None if at is None else at.base_nodes,
-                                    contact=self.contact(state.time + dt))
+            res = self.solver.solve(SolveRequest(
+                mesh, thickness, activity, volume_rate=rate,
+                volume_target=None if target is None else (target, moved),
+                implicit_dt=moved if self.control.implicit_geometry else 0.0,
+                lagged_tension=state.lagged_tension if lagging else None,
+                base_nodes=None if at is None else at.base_nodes,
+                contact=self.contact(state.time + dt)))
         else:
-            res = self.solver.solve(mesh, thickness, activity, volume_rate=rate,
-                                    contact=self.contact(state.time))
+            res = self.solver.solve(SolveRequest(mesh, thickness, activity, volume_rate=rate,
+                                                 contact=self.contact(state.time)))
         div_q = res.strain_rates[..., 0] + res.strain_rates[..., 1]
         columns = [div_q, res.mean_curvature, res.max_curvature]
         if lagging:

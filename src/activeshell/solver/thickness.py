@@ -15,7 +15,7 @@ from activeshell.errors import ParameterError
 from activeshell.model.parameters import Material
 from activeshell.solver.cells import CellKind
 from activeshell.solver.record import Snapshot
-from activeshell.solver.state import History
+from activeshell.solver.state import Bdf2Weights, History
 
 
 class ThicknessUpdate:
@@ -74,16 +74,17 @@ class ThicknessUpdate:
         m = self.material
         return snap.divergence + m.depolymerization + m.polymerization * snap.mean_curvature
 
-    def two_step(self, snap: Snapshot, history: History, moved_nodes: np.ndarray, a: float,
-                 b: float, beta: float) -> np.ndarray | None:
-        """``T_{n+1}`` of a two-step (``time.scheme = "bdf2"``) step that ends at
-        ``moved_nodes``, None where it is not positive.
+    def two_step(self, snap: Snapshot, history: History, moved_nodes: np.ndarray,
+                 weights: Bdf2Weights) -> np.ndarray | None:
+        """``T_{n+1}`` of a two-step (``time.scheme = "bdf2"``, ``weights = (a, b, β)``) step
+        that ends at ``moved_nodes``, None where it is not positive.
 
         ``semi_implicit``: the two-step form of eq:thickness_discrete,
         ``T_{n+1} (1 + β Δt λ) = a T_n - b T_{n-1} + β Δt v_p``, λ of the snapshot's solve.
         ``conservative``: :meth:`conservative_two_step`."""
         if self.scheme is ThicknessScheme.CONSERVATIVE:
             return self.conservative_two_step(snap, history, moved_nodes)
+        a, b, beta = weights
         dt, vp = snap.dt, self.material.polymerization
         numerator = a * snap.state.thickness - b * history.thickness + beta * dt * vp
         denominator = 1.0 + beta * dt * self.decay_rate(snap)

@@ -22,27 +22,23 @@ from activeshell.geometry.meridian import (
     ellipse_meridian,
     profile_meridian,
     read_profile,
-    remesh_meridian,
     revolved,
 )
 from activeshell.geometry.symmetry import SymmetryPlane
 from activeshell.model.parameters import Material, Terms
-from activeshell.solver.axisymmetric import AxisymmetricSolver
-from activeshell.solver.cells.base import (
-    CellKind,
-    FieldFrame,
-    FurrowMeasures,
-    RemeshOutcome,
-    RemeshRequest,
-)
+from activeshell.solver.cells.base import CellKind, FieldFrame, FurrowMeasures
+from activeshell.solver.discretisation.meridian import AxisymmetricSolver
+from activeshell.solver.remeshing.meridian import remesh_meridian
+from activeshell.solver.remeshing.request import RemeshOutcome, RemeshRequest
 
 #: azimuthal sectors of the surface of revolution written as output fields
 OUTPUT_SECTORS = 16
 
 
 class AxisymmetricCell(CellKind):
-    """A meridian, solved by :class:`~activeshell.solver.axisymmetric.AxisymmetricSolver`.
-    Its furrow plane is ``z = center[2]``; its points lie in the plane y = 0 as ``(r, 0, z)``."""
+    """A meridian, solved by
+    :class:`~activeshell.solver.discretisation.meridian.AxisymmetricSolver`. Its furrow plane
+    is ``z = center[2]``; its points lie in the plane y = 0 as ``(r, 0, z)``."""
 
     #: one sparse LU and Gauss points of its own; a curve has no MMG settings or mirror list
     ignored_settings = ("geometry.symmetry", "numerics.solver", "numerics.quadrature_degree",
@@ -179,13 +175,7 @@ class AxisymmetricCell(CellKind):
     def remesh(self, mesh: Meridian, thickness: np.ndarray, max_curvature: np.ndarray,
                request: RemeshRequest, carried: np.ndarray | None = None) -> RemeshOutcome:
         """Nodes redistributed along the meridian (the MMG settings do not apply to a curve)."""
-        r = request
-        cap = None
-        if r.cap is not None:
-            def cap(rz: np.ndarray) -> np.ndarray:
-                return r.cap(np.column_stack([rz[:, 0], np.zeros(len(rz)), rz[:, 1]]))
-        out = remesh_meridian(mesh, thickness, r.size, r.hmin, r.points_per_radius,
-                              max_curvature, cap, carried=carried)
+        out = remesh_meridian(mesh, thickness, request, max_curvature, carried=carried)
         return RemeshOutcome(out.meridian, out.thickness, out.volume_error, out.cortex_error,
                              out.carried)
 

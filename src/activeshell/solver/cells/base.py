@@ -18,7 +18,8 @@ import scipy.sparse.linalg as spla
 from activeshell.enums import VolumeMode
 from activeshell.geometry.symmetry import SymmetryPlane
 from activeshell.model.parameters import Material, Terms
-from activeshell.solver.state import RemeshDiagnostics
+from activeshell.solver.remeshing.request import RemeshOutcome, RemeshRequest
+from activeshell.solver.solve.system import StepSolver
 
 
 @dataclass(frozen=True)
@@ -33,22 +34,6 @@ class FurrowMeasures:
 
 
 @dataclass(frozen=True)
-class RemeshOutcome:
-    """A remeshed cell, its thickness (and any other nodal field given) carried over, and the
-    diagnostics of the transfer."""
-
-    mesh: Any
-    thickness: np.ndarray
-    volume_error: float
-    cortex_error: float
-    carried: np.ndarray | None = None
-
-    def diagnostics(self) -> RemeshDiagnostics:
-        """What the remeshing changed, for the time series."""
-        return RemeshDiagnostics(1.0, self.volume_error, self.cortex_error)
-
-
-@dataclass(frozen=True)
 class FieldFrame:
     """One frame of output fields on a triangulated surface in 3D (what ParaView opens)."""
 
@@ -57,19 +42,6 @@ class FieldFrame:
     node_fields: dict[str, np.ndarray]
     cell_fields: dict[str, np.ndarray]
     planes: tuple[SymmetryPlane, ...] = field(default=())
-
-
-@dataclass(frozen=True)
-class RemeshRequest:
-    """What a remeshing asks of the kind: the target size, the curvature sizing, the MMG
-    settings (triangulated surfaces only) and an optional size cap ``cap(points (n, 3))``."""
-
-    size: float
-    hmin: float
-    points_per_radius: float
-    hausd: float
-    hgrad: float
-    cap: Any = None
 
 
 class CellKind(ABC):
@@ -111,8 +83,8 @@ class CellKind(ABC):
         program this kind of cell cannot carry."""
 
     @abstractmethod
-    def make_solver(self, material: Material, terms: Terms, numerics, geometry) -> Any:
-        """The step solver of this kind (``solve(mesh, thickness, activity, ...)``)."""
+    def make_solver(self, material: Material, terms: Terms, numerics, geometry) -> StepSolver:
+        """The step solver of this kind (``solve(request)``)."""
 
     # -- measures of the stepper --------------------------------------------------------------
     @abstractmethod

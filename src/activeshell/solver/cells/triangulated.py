@@ -14,11 +14,15 @@ from activeshell.fem.topology_cache import TopologyCache
 from activeshell.geometry import eighth_sphere, ellipsoid, load_mesh, quarter_sphere, sphere
 from activeshell.geometry.furrow import furrow_measures
 from activeshell.geometry.generate import flat_patch
-from activeshell.geometry.measures import enclosed_volume, surface_area, surface_centroid
+from activeshell.geometry.measures import (
+    element_quality,
+    enclosed_volume,
+    surface_area,
+    surface_centroid,
+)
 from activeshell.geometry.mesh import SurfaceMesh
 from activeshell.geometry.normals import nodal_area_ratio, nodal_normals
 from activeshell.geometry.perturb import perturb
-from activeshell.geometry.remesh import curvature_sizes, element_quality, remesh
 from activeshell.geometry.symmetry import (
     SymmetryPlane,
     plane_rows,
@@ -26,14 +30,11 @@ from activeshell.geometry.symmetry import (
     planes_from_rows,
 )
 from activeshell.model.parameters import Material, Terms
-from activeshell.solver.cells.base import (
-    CellKind,
-    FieldFrame,
-    FurrowMeasures,
-    RemeshOutcome,
-    RemeshRequest,
-)
-from activeshell.solver.step import ShellSolver
+from activeshell.solver.cells.base import CellKind, FieldFrame, FurrowMeasures
+from activeshell.solver.discretisation.triangulated import ShellSolver
+from activeshell.solver.remeshing.request import RemeshOutcome, RemeshRequest
+from activeshell.solver.remeshing.sizes import curvature_sizes
+from activeshell.solver.remeshing.surface import MmgSizing, remesh
 
 _GENERATED = {Shape.SPHERE: lambda g: sphere(g.radius, g.h),
               Shape.EIGHTH_SPHERE: lambda g: eighth_sphere(g.radius, g.h),
@@ -44,7 +45,8 @@ _GENERATED = {Shape.SPHERE: lambda g: sphere(g.radius, g.h),
 
 
 class TriangulatedCell(CellKind):
-    """A triangulated surface, solved by :class:`~activeshell.solver.step.ShellSolver`."""
+    """A triangulated surface, solved by
+    :class:`~activeshell.solver.discretisation.triangulated.ShellSolver`."""
 
     ignored_settings = ("geometry.profile", "geometry.mirror")
 
@@ -150,7 +152,7 @@ class TriangulatedCell(CellKind):
     def remesh(self, mesh: SurfaceMesh, thickness: np.ndarray, max_curvature: np.ndarray,
                request: RemeshRequest, carried: np.ndarray | None = None) -> RemeshOutcome:
         """MMG on the surface, sized by the curvature of the step just taken (see
-        :mod:`activeshell.geometry.remesh`)."""
+        :mod:`activeshell.solver.remeshing.surface`)."""
         r = request
         sizes = None
         if r.points_per_radius > 0:
@@ -158,7 +160,7 @@ class TriangulatedCell(CellKind):
         fields = {"thickness": thickness}
         if carried is not None:
             fields["carried"] = carried
-        out = remesh(mesh, fields, r.hausd, r.size, r.hgrad, sizes, size_cap=r.cap)
+        out = remesh(mesh, fields, MmgSizing(r.hausd, r.size, r.hgrad, sizes, size_cap=r.cap))
         return RemeshOutcome(out.mesh, out.fields["thickness"], out.volume_error,
                              out.integral_errors.get("thickness", 0.0), out.fields.get("carried"))
 

@@ -1,6 +1,6 @@
-"""One time step's velocity, director rate and pressure on a triangulated P2 surface.
+"""The triangulated P2 surface's discretisation of one solve (:class:`ShellSolver`).
 
-The surface kind of the shared saddle point (:mod:`activeshell.solver.saddle`, eq:discr-Lagrangian
+The surface kind of the shared pipeline (:mod:`activeshell.solver.solve`, eq:discr-Lagrangian
 / eq:Lagrangian-volume-change): the element geometry, the director frames on the edges and the
 kinematics of :mod:`activeshell.model.kinematics`; mirror planes and pins for the rigid modes as
 constraints; a reusable sparse direct solver; the rigid modes projected out of the solution.
@@ -26,7 +26,8 @@ from activeshell.model.constitutive import invariants
 from activeshell.model.kinematics import build_kinematics
 from activeshell.model.parameters import Material, Terms
 from activeshell.model.tension_stiffness import tension_stiffness
-from activeshell.solver.constraints import (
+from activeshell.solver.contact import free_rigid_modes
+from activeshell.solver.discretisation.triangulated_constraints import (
     DofLayout,
     admissible_rigid_modes,
     pin_dofs,
@@ -34,23 +35,12 @@ from activeshell.solver.constraints import (
     rigid_projector,
     symmetry_dofs,
 )
-from activeshell.solver.contact import ContactStep, free_rigid_modes
 from activeshell.solver.linear import LinearSolver, make_solver
-from activeshell.solver.saddle import (
-    Activity,
-    Discretisation,
-    Nodal,
-    StepResult,
-    System,
-    nodal_field,
-    nodal_thickness,
-    solve_saddle,
-    tension_relaxation_time,
-    timed_phase,
-)
-
-__all__ = ["ShellSolver", "StepResult", "nodal_field", "solve_step", "tension_relaxation_time",
-           "timed_phase"]
+from activeshell.solver.solve.inputs import Activity, Nodal, nodal_field, nodal_thickness
+from activeshell.solver.solve.pipeline import solve_request
+from activeshell.solver.solve.request import SolveRequest
+from activeshell.solver.solve.result import StepResult
+from activeshell.solver.solve.system import Discretisation, System
 
 
 class _Topology:
@@ -149,31 +139,11 @@ class ShellSolver:
         """The linear solver's name (recorded in the run manifest)."""
         return self.linear.name
 
-    def solve(self, mesh: SurfaceMesh, thickness: Nodal, activity: Activity,
-              volume_rate: float | None = 0.0,
-              volume_target: tuple[float, float] | None = None,
-              implicit_dt: float = 0.0, lagged_tension: Nodal | None = None,
-              base_nodes: np.ndarray | None = None, contact: ContactStep | None = None
-              ) -> StepResult:
-        """Solve ``(U, ω, P)`` on ``mesh`` for nodal ``thickness`` and ``activity``.
-
-        ``volume_rate`` is the imposed dV/dt of the whole cell (0: conserved volume; None: no
-        volume constraint, P = 0). ``volume_target = (V, dt)`` instead chooses P so that the
-        moved surface ``x + dt U`` encloses exactly the whole-cell volume V (used by the time
-        stepper so that a volume program is followed without drift); ``volume_rate`` is then
-        only used for ``pressure_rate``, the multiplier of the instantaneous constraint.
-
-        ``implicit_dt`` > 0 evaluates the active tension's load on the surface moved by
-        ``implicit_dt U`` (to first order: the tension stiffness of
-        :mod:`activeshell.model.tension_stiffness` enters the operator), the linearly implicit
-        surface update. ``lagged_tension`` (nodal) adds a passive tension known from the
-        previous solve to the active one there (``time.implicit_tension = "total"``).
-        ``base_nodes``: the step ends at ``base_nodes + implicit_dt U`` (the two-step scheme
-        ``time.scheme = "bdf2"``), where the volume target and the implicit tension are then
-        taken. The diagnostics stay those of the laws on the current surface.
-        """
-        return solve_saddle(self, mesh, thickness, activity, volume_rate, volume_target,
-                            implicit_dt, lagged_tension, base_nodes, contact)
+    def solve(self, request: SolveRequest) -> StepResult:
+        """Solve ``(U, ω, P)`` on ``request.surface`` (a :class:`SurfaceMesh`) for the nodal
+        thickness and activity of ``request`` (see
+        :class:`~activeshell.solver.solve.request.SolveRequest`)."""
+        return solve_request(self, request)
 
     #: the element Hessian of ∫ τ dA on the 18 velocity dofs of a triangle
     tension_stiffness = staticmethod(tension_stiffness)
@@ -255,7 +225,7 @@ def solve_step(mesh: SurfaceMesh, thickness: Nodal, activity: Activity,
                quadrature_degree: int = 4) -> StepResult:
     """Solve one step's ``(U, ω, P)`` on the current geometry (see :class:`ShellSolver`)."""
     return ShellSolver(material, terms, solver, quadrature_degree).solve(
-        mesh, thickness, activity, volume_rate)
+        SolveRequest(mesh, thickness, activity, volume_rate))
 
 
 def _activity_field(activity: Activity, mesh: SurfaceMesh) -> np.ndarray:

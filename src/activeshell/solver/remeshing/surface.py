@@ -1,4 +1,4 @@
-"""Surface remeshing with MMG (mmgpy ``MmgMeshS``) and transfer of nodal fields.
+"""A triangulated surface remeshed with MMG (mmgpy ``MmgMeshS``), its nodal fields carried over.
 
 1. MMG remeshes the corner triangulation (Hausdorff distance ``hausd``, size ``hsiz`` or a
    per-vertex size map, gradation ``hgrad``).
@@ -27,6 +27,21 @@ from activeshell.geometry.normals import nodal_normals
 
 
 @dataclass(frozen=True, eq=False)
+class MmgSizing:
+    """What MMG is asked: the Hausdorff distance ``hausd``, the size ``hsiz`` (or a per-vertex
+    size map ``sizes`` on the old vertices), the gradation ``hgrad``, and an optional cap
+    ``size_cap(points (n, 3))`` on the sizes where it is finite (the furrow refinement), met
+    in at most ``cap_passes`` passes."""
+
+    hausd: float
+    hsiz: float
+    hgrad: float = 1.3
+    sizes: np.ndarray | None = None
+    size_cap: Callable[[np.ndarray], np.ndarray] | None = None
+    cap_passes: int = 3
+
+
+@dataclass(frozen=True, eq=False)
 class RemeshResult:
     """The new mesh, the transferred fields and the relative errors before correction."""
 
@@ -36,73 +51,39 @@ class RemeshResult:
     integral_errors: dict[str, float]
 
 
-def element_quality(mesh: SurfaceMesh) -> np.ndarray:
-    """``4√3 A / Σ l²`` of the corner triangles (1 for equilateral, → 0 when degenerate)."""
-    x = mesh.nodes[mesh.triangles[:, :3]]
-    e = x[:, [1, 2, 0]] - x
-    area = 0.5 * np.linalg.norm(np.cross(e[:, 0], -e[:, 2]), axis=1)
-    return 4.0 * np.sqrt(3.0) * area / (e**2).sum(axis=(1, 2))
-
-
-def curvature_sizes(mesh: SurfaceMesh, max_curvature: np.ndarray, hsiz: float,
-                    hmin: float, points_per_radius: float) -> np.ndarray:
-    """Vertex sizes ``min(hsiz, 1 / (points_per_radius κ_max))`` clipped to ``hmin``.
-
-    ``max_curvature`` is the largest principal curvature in magnitude at the nodes, so the
-    surface is resolved where it bends most in any direction — at a saddle-shaped furrow neck
-    too, where the mean curvature ``H`` (0 on a catenoid) would see nothing."""
-    kappa = np.abs(max_curvature[: mesh.n_vertices])
-    with np.errstate(divide="ignore"):
-        h = np.where(kappa > 0, 1.0 / (points_per_radius * kappa), hsiz)
-    return np.clip(h, hmin, hsiz)
-
-
-def furrow_sizes(points: np.ndarray, axis, center, width: float, size: float) -> np.ndarray:
-    """``size`` at the points within ``width`` of the furrow plane ``n·(x − c) = 0``, ∞ elsewhere.
-
-    The neck of a dividing cell has a meridional curvature peak far narrower than its radius
-    of curvature, so the curvature sizes alone leave it under-resolved (docs/axisymmetric.md
-    §5); this cap resolves it."""
-    n = np.asarray(axis, dtype=float)
-    n = n / np.linalg.norm(n)
-    distance = np.abs((np.asarray(points, dtype=float) - np.asarray(center, dtype=float)) @ n)
-    return np.where(distance <= width, size, np.inf)
-
-
 def _integral(mesh: SurfaceMesh, nodal: np.ndarray) -> float:
     geo = element_geometry(mesh)
     return geo.integrate(geo.interpolate(nodal))
 
 
-def remesh(mesh: SurfaceMesh, fields: dict[str, np.ndarray], hausd: float, hsiz: float,
-           hgrad: float = 1.3, sizes: np.ndarray | None = None,
-           conserve: tuple[str, ...] = ("thickness",),
-           size_cap: Callable[[np.ndarray], np.ndarray] | None = None,
-           cap_passes: int = 3) -> RemeshResult:
+def remesh(mesh: SurfaceMesh, fields: dict[str, np.ndarray], sizing: MmgSizing,
+           conserve: tuple[str, ...] = ("thickness",)) -> RemeshResult:
     """Remesh ``mesh`` and carry ``fields`` (nodal, ``(n_nodes, ...)``) over to the new mesh.
 
-    ``size_cap(points)`` bounds the sizes where it is finite (the furrow refinement). A size
-    map lives on the old vertices, so a zone narrower than the old spacing is only reached by
-    interpolation; MMG is run again on its own output (the old sizes carried over by the
-    nearest old vertex, the cap evaluated at the new vertices) until a pass changes the number
-    of vertices by less than 5 %, at most ``cap_passes`` times."""
+    ``sizing.size_cap(points)`` bounds the sizes where it is finite (the furrow refinement). A
+    size map lives on the old vertices, so a zone narrower than the old spacing is only
+    reached by interpolation; MMG is run again on its own output (the old sizes carried over
+    by the nearest old vertex, the cap evaluated at the new vertices) until a pass changes the
+    number of vertices by less than 5 %, at most ``sizing.cap_passes`` times."""
     import mmgpy
 
+    hausd, hsiz, hgrad, sizes = sizing.hausd, sizing.hsiz, sizing.hgrad, sizing.sizes
+    size_cap = sizing.size_cap
     if hausd <= 0 or hsiz <= 0 or hgrad < 1:
         raise ParameterError(f"remeshing needs hausd > 0, hsiz > 0, hgrad >= 1 (got {hausd}, "
                              f"{hsiz}, {hgrad})")
     corners = np.ascontiguousarray(mesh.nodes[: mesh.n_vertices])
     tri = np.ascontiguousarray(mesh.triangles[:, :3].astype(np.int32))
     if size_cap is None:
-        corners, tri = _mmg_pass(mmgpy, corners, tri, hausd, hsiz, hgrad, sizes)
+        corners, tri = _mmg_pass(mmgpy, corners, tri, sizing, sizes)
         corners = _snap_boundary(corners, tri, mesh)
     else:
         base = np.full(mesh.n_vertices, hsiz) if sizes is None else np.asarray(sizes, float)
         nearest_old = cKDTree(corners)
-        for _ in range(cap_passes):
+        for _ in range(sizing.cap_passes):
             carried = base[nearest_old.query(corners)[1]]
             count = corners.shape[0]
-            corners, tri = _mmg_pass(mmgpy, corners, tri, hausd, hsiz, hgrad,
+            corners, tri = _mmg_pass(mmgpy, corners, tri, sizing,
                                      np.minimum(carried, size_cap(corners)))
             corners = _snap_boundary(corners, tri, mesh)
             if abs(corners.shape[0] / count - 1) < 0.05:   # the cap is met: nothing to add
@@ -140,16 +121,17 @@ def _transfer(mesh: SurfaceMesh, candidate: SurfaceMesh, fields: dict[str, np.nd
     return RemeshResult(new, moved, float(volume_error), errors)
 
 
-def _mmg_pass(mmgpy, corners: np.ndarray, tri: np.ndarray, hausd: float, hsiz: float,
-              hgrad: float, sizes: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-    """One MMG surface remeshing of a corner triangulation: ``(vertices, triangles)``."""
+def _mmg_pass(mmgpy, corners: np.ndarray, tri: np.ndarray, sizing: MmgSizing,
+              sizes: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """One MMG surface remeshing of a corner triangulation with the vertex ``sizes`` (None:
+    the uniform ``sizing.hsiz``): ``(vertices, triangles)``."""
     mm = mmgpy.MmgMeshS(np.ascontiguousarray(corners, dtype=float),
                         np.ascontiguousarray(tri, dtype=np.int32))
-    options = {"hausd": hausd, "hgrad": hgrad, "verbose": -1}
+    options = {"hausd": sizing.hausd, "hgrad": sizing.hgrad, "verbose": -1}
     if sizes is not None:
         mm.set_field("metric", np.ascontiguousarray(sizes, dtype=float).reshape(-1, 1))
     else:
-        options["hsiz"] = hsiz
+        options["hsiz"] = sizing.hsiz
     report = mm.remesh(**options)
     if report.get("return_code", 0) != 0:
         raise MeshError(f"MMG remeshing failed: {report}")

@@ -8,11 +8,12 @@ import numpy as np
 from pydantic import Field
 
 from activeshell.geometry.furrow import DEFAULT_FURROW_PLANE
-from activeshell.geometry.remesh import furrow_sizes
 from activeshell.settings import Settings
-from activeshell.solver.cells import CellKind, RemeshRequest
+from activeshell.solver.cells import CellKind
 from activeshell.solver.record import StepRecord
 from activeshell.solver.regulator_update import RegulatorUpdate
+from activeshell.solver.remeshing.request import RemeshRequest
+from activeshell.solver.remeshing.sizes import furrow_sizes
 from activeshell.solver.state import History, State
 
 

@@ -1,11 +1,12 @@
-"""One step's velocity, director rate and pressure on a surface of revolution.
+"""The meridian's discretisation of one solve on a surface of revolution
+(:class:`AxisymmetricSolver`).
 
-The meridian kind of the shared saddle point (:mod:`activeshell.solver.saddle`, the same
-pipeline as the 3D step of :mod:`activeshell.solver.step`): the discrete force balance of the
-chosen formulation with the constitutive point model of :mod:`activeshell.model.operator`
-(every term of eq:N_composite and eq:M_composite), on the axisymmetric strain rates of
-:mod:`activeshell.model.axisymmetric_kinematics`, plus the volume constraint ``∫ U·n dA = V̇``
-with the pressure as multiplier::
+The meridian kind of the shared pipeline (:mod:`activeshell.solver.solve`, the same as the
+triangulated surface's of :mod:`activeshell.solver.discretisation.triangulated`): the discrete
+force balance of the chosen formulation with the constitutive point model of
+:mod:`activeshell.model.operator` (every term of eq:N_composite and eq:M_composite), on the
+axisymmetric strain rates of :mod:`activeshell.model.axisymmetric_kinematics`, plus the volume
+constraint ``∫ U·n dA = V̇`` with the pressure as multiplier::
 
     K x - P g = -f,    gᵀ x = V̇
 
@@ -43,17 +44,12 @@ from activeshell.model.axisymmetric_kinematics import (
 )
 from activeshell.model.constitutive import invariants
 from activeshell.model.parameters import Material, Terms
-from activeshell.solver.contact import ContactStep, free_rigid_modes
-from activeshell.solver.saddle import (
-    Activity,
-    Discretisation,
-    Nodal,
-    StepResult,
-    System,
-    nodal_field,
-    nodal_thickness,
-    solve_saddle,
-)
+from activeshell.solver.contact import free_rigid_modes
+from activeshell.solver.solve.inputs import Activity, Nodal, nodal_field, nodal_thickness
+from activeshell.solver.solve.pipeline import solve_request
+from activeshell.solver.solve.request import SolveRequest
+from activeshell.solver.solve.result import StepResult
+from activeshell.solver.solve.system import Discretisation, System
 
 
 class AxisymmetricSolver:
@@ -75,21 +71,12 @@ class AxisymmetricSolver:
     #: the element Hessian of ∫ τ dA on the 6 velocity dofs of a meridian element
     tension_stiffness = staticmethod(axisymmetric_tension_stiffness)
 
-    def solve(self, meridian: Meridian, thickness: Nodal, activity: Activity,
-              volume_rate: float | None = 0.0,
-              volume_target: tuple[float, float] | None = None,
-              implicit_dt: float = 0.0, lagged_tension: Nodal | None = None,
-              base_nodes: np.ndarray | None = None, contact: ContactStep | None = None
-              ) -> StepResult:
-        """Solve ``(U, θ, P)`` on ``meridian`` for nodal ``thickness`` and ``activity`` (a
-        number, nodal values, or a pattern evaluated at ``(r, 0, z)``). ``volume_rate`` is the
-        whole cell's dV/dt (None: no constraint, P = 0); ``volume_target = (V, dt)`` instead
-        chooses P so that ``x + dt U`` encloses exactly V (as the 3D solver does);
-        ``implicit_dt`` > 0 adds the tension stiffness, the linearly implicit update, with the
-        nodal ``lagged_tension`` added to the active one where it is given; ``base_nodes``:
-        the step ends at ``base_nodes + implicit_dt U`` (``time.scheme = "bdf2"``)."""
-        return solve_saddle(self, meridian, thickness, activity, volume_rate, volume_target,
-                            implicit_dt, lagged_tension, base_nodes, contact)
+    def solve(self, request: SolveRequest) -> StepResult:
+        """Solve ``(U, θ, P)`` on ``request.surface`` (a :class:`Meridian`) for the nodal
+        thickness and activity of ``request`` (an activity pattern is evaluated at ``(r, 0,
+        z)``); the volume rate or target, the implicit update and a two-step base as on the
+        3D surface (:class:`~activeshell.solver.solve.request.SolveRequest`)."""
+        return solve_request(self, request)
 
     def discretise(self, meridian: Meridian, thickness: Nodal, activity: Activity
                    ) -> _MeridianDiscretisation:

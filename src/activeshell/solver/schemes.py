@@ -20,9 +20,9 @@ from activeshell.errors import ParameterError
 from activeshell.solver.cells import CellKind
 from activeshell.solver.record import Snapshot
 from activeshell.solver.regulator_update import RegulatorUpdate
-from activeshell.solver.state import History, RemeshDiagnostics, State
+from activeshell.solver.state import Bdf2Weights, History, RemeshDiagnostics, State
 from activeshell.solver.thickness import ThicknessUpdate
-from activeshell.solver.time_control import TimeControl
+from activeshell.solver.time_settings import TimeControl
 
 
 class Steps(Protocol):
@@ -81,7 +81,7 @@ class StepController(ABC):
 
     def next_dt(self, steps: Steps, snap: Snapshot, dt: float) -> float:
         """The next step: ``time.dt``, or with adaptive steps the largest within the limits of
-        :class:`~activeshell.solver.time_control.TimeControl` (half-edge CFL, tension limit
+        :class:`~activeshell.solver.time_settings.TimeControl` (half-edge CFL, tension limit
         unless the geometry update is linearly implicit, the elastic bending limit, thickness
         change, 1.5× growth)."""
         c = self.control
@@ -253,18 +253,19 @@ class TwoStep(StepController):
             history = History(state.mesh.nodes - advance.state.mesh.nodes, state.thickness, dt,
                               state.regulator, curvature)
             return replace(advance, state=replace(advance.state, history=history))
-        a, b, beta = _bdf2_weights(dt / h.dt)
+        weights = _bdf2_weights(dt / h.dt)
+        a, b, beta = weights
         x, T = state.mesh.nodes, state.thickness
         nodes = x - b * h.displacement + beta * dt * snap.result.velocity
         moved = state.mesh.with_nodes(nodes)
-        thickness = steps.thickness.two_step(snap, h, nodes, a, b, beta)
+        thickness = steps.thickness.two_step(snap, h, nodes, weights)
         if thickness is None:
             raise _positivity_error(state, dt)
         regulator = None
         if steps.regulator is not None:
             regulator = steps.regulator.two_step(
                 state.mesh, state.regulator, state.mesh.with_nodes(x + h.displacement),
-                h.regulator, moved, dt, a, b, beta)
+                h.regulator, moved, dt, weights)
         following = replace(
             state, step=state.step + 1, time=state.time + dt, mesh=moved,
             thickness=thickness, dt=self.next_dt(steps, snap, dt),
@@ -274,10 +275,11 @@ class TwoStep(StepController):
         return Advance(snap, following, update_time=time.perf_counter() - t0)
 
 
-def _bdf2_weights(omega: float) -> tuple[float, float, float]:
-    """``(a, b, β)`` of the variable-step BDF2 ``y_{n+1} = a y_n - b y_{n-1} + β Δt f``."""
-    return ((1 + omega) ** 2 / (1 + 2 * omega), omega ** 2 / (1 + 2 * omega),
-            (1 + omega) / (1 + 2 * omega))
+def _bdf2_weights(omega: float) -> Bdf2Weights:
+    """``(a, b, β)`` of the variable-step BDF2 ``y_{n+1} = a y_n - b y_{n-1} + β Δt f`` for
+    the step ratio ``omega = Δt_n / Δt_{n-1}``."""
+    return Bdf2Weights((1 + omega) ** 2 / (1 + 2 * omega), omega ** 2 / (1 + 2 * omega),
+                       (1 + omega) / (1 + 2 * omega))
 
 
 def step_controller(control: TimeControl) -> StepController:
