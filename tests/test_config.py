@@ -197,3 +197,21 @@ def test_term_set_combines_with_terms_off():
                           "numerics": {"terms_off": ["cross"]}}).terms()
     assert terms.term_set == "paper_code"
     assert not terms.cross and terms.bending and terms.turnover_curvature_tension
+
+
+@pytest.mark.parametrize("shape", [
+    ['geometry.shape="sphere"'],
+    ['geometry.shape="axisymmetric"', 'geometry.profile="sphere"'],
+    ['geometry.shape="axisymmetric"', 'geometry.profile="sphere"', "geometry.mirror=true"],
+])
+def test_a_shell_as_thick_as_its_sphere_is_refused_at_load_time_on_every_kind(shape):
+    # The thin-shell rule T0 < R on a cell that starts as a sphere is the kind's
+    # (CellKind.check_initial_thickness), asked by the file as by a Python run, so an
+    # axisymmetric sphere is refused in the file's words before any mesh is built, as a 3D one
+    # is (it was asked of geometry.shape alone, which is not spherical for 'axisymmetric': the
+    # file loaded, and the run failed later naming Python's 'thickness' and 'radius').
+    with pytest.raises(ConfigError, match=r"material\.initial_thickness = 1\.5 must be smaller "
+                       r"than the radius \(geometry\.radius = 1\.0\)"):
+        load_config("examples/cytokinesis_axisymmetric.toml",
+                    [*shape, "material.initial_thickness=1.5"])
+

@@ -271,23 +271,25 @@ def test_the_harmonic_seed_has_mean_zero_rms_one_and_the_cells_symmetries(axisym
     # exact by construction: no l = 0 term (mean 0), Σa² = 1 over harmonics of unit mean
     # square (RMS 1, Parseval); the quadrature of 2e5 nearly uniform points is good to ~1e-7
     # for a field of degree 10
+    from activeshell.geometry.symmetry import CellSymmetry
     from activeshell.model.regulator import harmonic_noise
 
+    symmetry = CellSymmetry(axisymmetric, planes)
     points = _fibonacci_sphere(200_000)
-    u = harmonic_noise(points, 10, 7, axisymmetric, planes)
+    u = harmonic_noise(points, 10, 7, symmetry)
     assert abs(u.mean()) < 1e-6
     assert np.sqrt(np.mean(u**2)) == pytest.approx(1.0, abs=1e-6)
     for axis, _ in planes:  # even about every mirror plane, to round-off
         image = points.copy()
         image[:, axis] *= -1.0
-        assert np.abs(harmonic_noise(image, 10, 7, axisymmetric, planes) - u).max() < 1e-12
+        assert np.abs(harmonic_noise(image, 10, 7, symmetry) - u).max() < 1e-12
     if axisymmetric:  # unchanged by any rotation about the z axis
         turn = np.random.default_rng(0).uniform(0.0, 2.0 * np.pi, len(points))
         x, y = points[:, 0].copy(), points[:, 1].copy()
         turned = points.copy()
         turned[:, 0], turned[:, 1] = x * np.cos(turn) - y * np.sin(turn), \
             x * np.sin(turn) + y * np.cos(turn)
-        assert np.abs(harmonic_noise(turned, 10, 7, axisymmetric, planes) - u).max() < 1e-12
+        assert np.abs(harmonic_noise(turned, 10, 7, symmetry) - u).max() < 1e-12
 
 
 def test_a_run_seeded_by_harmonics_converges_in_h():

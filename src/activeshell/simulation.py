@@ -19,18 +19,18 @@ from pathlib import Path
 import numpy as np
 
 from activeshell.activity import ActivityPattern, GaussianBand
-from activeshell.activity.patterns import FormulaActivity, sample_times
+from activeshell.activity.patterns import FormulaActivity, check_symmetric
 from activeshell.enums import RunStatus, StopReason
 from activeshell.errors import ParameterError, RunDirectoryError
 from activeshell.formula import at_points
 from activeshell.geometry.furrow import DEFAULT_FURROW_PLANE
 from activeshell.geometry.obstacles import Obstacle
-from activeshell.geometry.symmetry import mirror_image, turned_about_z
+from activeshell.geometry.symmetry import CellSymmetry
 from activeshell.io.atomic import atomic_write_text
 from activeshell.io.config import Config, load_config, load_run_config
 from activeshell.io.results import read_manifest
 from activeshell.io.run import RunDirectory, load_checkpoint
-from activeshell.model.parameters import Material, check_bending_length, check_thin_shell
+from activeshell.model.parameters import Material, check_bending_length
 from activeshell.observers import Callbacks, Progress, RowCollector, RunWriter, ThinShellWarning
 from activeshell.solver.cells import CellKind, cell_kind
 from activeshell.solver.record import StepRecord
@@ -140,24 +140,19 @@ class Simulation:
             raise ParameterError(f"stop.furrow_radius_below = {limit:g} is not below the "
                                  f"initial furrow radius {r0:.4g}: the run would end at once")
         points = self.cell.points(mesh)
+        symmetry = self.cell.symmetry(mesh)
         zeta = np.broadcast_to(self.activity(points), thickness.shape)
-        t_end = self.control.t_end
-        self.cell.check_activity(self.activity, points, t_end)
-        check_mirror_symmetry(self.activity, points, self.cell.mirror_planes(mesh), t_end)
+        check_symmetric(self.activity, points, symmetry, self.control.t_end)
         check_bending_length(self.material.bending_rigidity, float(np.mean(zeta * thickness)),
                              float(shape.radii.max()))
         regulator = (None if self.config.regulator is None
-                     else self.config.regulator.initial_values(
-                         points, self.cell.axisymmetric, self.cell.mirror_planes(mesh)))
+                     else self.config.regulator.initial_values(points, symmetry))
         initial = None if regulator is None else self.config.regulator.initial
         if isinstance(initial, str):  # a formula: the cell's symmetries, as the activity's
             pattern = FormulaActivity(formula=initial, center=(0.0, 0.0, 0.0))
-            self.cell.check_activity(pattern, points, key="regulator.initial")
-            check_mirror_symmetry(pattern, points, self.cell.mirror_planes(mesh),
-                                  name=f"regulator.initial {initial!r}")
+            check_symmetric(pattern, points, symmetry, name="regulator.initial")
         if self.stepper.obstacle is not None:
-            check_inside(self.stepper.obstacle, points, self.cell.axisymmetric,
-                         self.cell.mirror_planes(mesh))
+            check_inside(self.stepper.obstacle, points, symmetry)
             check_centred(self.stepper.obstacle, self.cell.centroid(mesh), points)
         return State(0, 0.0, mesh, thickness, self.control.dt, regulator=regulator)
 
@@ -189,12 +184,11 @@ class Simulation:
                           time.perf_counter() - start, rows.rows, record.stop)
 
 
-def check_inside(obstacle: Obstacle, points: np.ndarray, axisymmetric: bool,
-                 planes: tuple[tuple[int, float], ...]) -> None:
+def check_inside(obstacle: Obstacle, points: np.ndarray, symmetry: CellSymmetry) -> None:
     """The cell starts on the admissible side of its confinement, which has the cell's
-    symmetries (about the z axis on an axisymmetric cell, about each mirror plane), else a
+    ``symmetry`` (about the z axis on an axisymmetric cell, about each mirror plane), else a
     one-line :class:`ParameterError` with the largest overlap or asymmetry."""
-    if not obstacle.exact_symmetry and (axisymmetric or planes):
+    if not obstacle.exact_symmetry and symmetry.reduced:
         raise ParameterError(
             "confinement.shape = 'file' needs a whole 3D cell: a mesh is symmetric only to "
             "its resolution, so each mirror image of a reduced cell (or each meridian plane of "
@@ -207,17 +201,14 @@ def check_inside(obstacle: Obstacle, points: np.ndarray, axisymmetric: bool,
             f"the cell starts {where}: it overlaps it by {-gap[worst]:.4g} at "
             f"{np.array2string(points[worst], precision=4)} (move or resize the "
             "[confinement])")
-    images = [turned_about_z(points, a) for a in (1.0, 2.5, 4.0)] if axisymmetric else []
-    images += [mirror_image(points, axis, offset) for axis, offset in planes]
-    scale = max(float(np.abs(gap).max()), 1e-300)
-    for image in images:
-        mismatch = float(np.abs(obstacle.gap(image, 0.0).gap - gap).max())
-        if mismatch > 1e-9 * scale:
-            raise ParameterError(
-                "the [confinement] does not have the cell's symmetry (its gap differs by "
-                f"{mismatch:.3g} between mirror images of the cell): on an axisymmetric cell "
-                "put its centre on the z axis (plates normal to z, an ellipsoid with equal x "
-                "and y semi-axes); on a mirrored cell put its centre on the mirror planes")
+    found = symmetry.asymmetry(lambda p: obstacle.gap(p, 0.0).gap, points)
+    if found is not None:
+        raise ParameterError(
+            "the [confinement] does not have the cell's symmetry (its gap differs by "
+            f"{found.gap:.3g} of its largest value under {found.image()}): on an "
+            "axisymmetric cell put its centre on the z axis (plates normal to z, an ellipsoid "
+            "with equal x and y semi-axes); on a mirrored cell put its centre on the mirror "
+            "planes")
 
 
 def check_centred(obstacle: Obstacle, centroid, points: np.ndarray) -> None:
@@ -237,32 +228,6 @@ def check_centred(obstacle: Obstacle, centroid, points: np.ndarray) -> None:
             "default)")
 
 
-def check_mirror_symmetry(activity: ActivityPattern, points: np.ndarray,
-                          planes: tuple[tuple[int, float], ...], t_end: float | None = None,
-                          name: str | None = None) -> None:
-    """The activity is its own mirror image about every plane that closes the cell (at
-    several times if it changes), else :class:`ParameterError`: on a mirrored cell each image
-    carries the pattern of the simulated part, so a band that does not fit the planes (an axis
-    or centre off them) would silently become another pattern (two bands, patches at the
-    poles). ``name`` says what the pattern is in the message (default: the activity)."""
-    names = "xyz"
-    name = name or f"the activity {activity!r}"
-    for t in sample_times(activity, t_end):
-        pattern = activity.at(t)
-        values = pattern(points)
-        scale = max(float(np.abs(values).max()), 1e-300)
-        for axis, offset in planes:
-            gap = float(np.abs(pattern(mirror_image(points, axis, offset)) - values).max())
-            if gap > 1e-9 * scale:
-                when = f" at t = {t:g}" if activity.time_dependent else ""
-                raise ParameterError(
-                    f"{name} is not symmetric about the mirror plane "
-                    f"{names[axis]} = {offset:g} that closes this cell (it differs by up to "
-                    f"{gap:.3g} on its image{when}), so the whole cell would carry another "
-                    "pattern; put the pattern's axis and centre on the planes, or simulate the "
-                    "whole cell")
-
-
 def furrow_plane(config: Config, centroid=(0.0, 0.0, 0.0)):
     """``(axis, center)`` of the furrow measures: the output settings, else the band's plane,
     else the z axis through ``centroid``."""
@@ -279,9 +244,8 @@ def initial_thickness(config: Config, material: Material, cell: CellKind, mesh) 
     than the radius (thin shell)."""
     T0 = config.material.initial_thickness
     g = config.geometry
-    spherical = cell.starts_spherical(g)
     if T0 is None:
-        if spherical:
+        if cell.starts_spherical(g):
             T0 = material.steady_thickness(g.radius)
         elif material.depolymerization > 0:
             T0 = material.polymerization / material.depolymerization
@@ -290,8 +254,7 @@ def initial_thickness(config: Config, material: Material, cell: CellKind, mesh) 
     thickness = at_points(T0, cell.points(mesh))
     if not np.all(np.isfinite(thickness)) or thickness.min() <= 0:
         raise ParameterError("material.initial_thickness must be positive everywhere")
-    if spherical:
-        check_thin_shell(float(thickness.max()), g.radius)
+    cell.check_initial_thickness(g, float(thickness.max()))
     return thickness
 
 

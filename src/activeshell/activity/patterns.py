@@ -18,7 +18,7 @@ from pydantic import Field, PrivateAttr, field_validator
 
 from activeshell.errors import ParameterError
 from activeshell.formula import Formula, checked_setting
-from activeshell.geometry.symmetry import turned_about_z
+from activeshell.geometry.symmetry import CellSymmetry
 from activeshell.settings import Settings
 
 Vector = tuple[float, float, float]
@@ -176,22 +176,35 @@ def sample_times(activity: ActivityPattern, t_end: float | None = None
     return (*(t for t in SYMMETRY_CHECK_TIMES if t < t_end), float(t_end))
 
 
-def axial_asymmetry(activity: ActivityPattern, points: np.ndarray, t_end: float | None = None
-                    ) -> tuple[float, np.ndarray, float]:
-    """The largest change of ``activity`` when ``points`` are turned about the z axis,
-    relative to its largest value, with where and when it is (times up to ``t_end``)."""
-    worst, where, when = 0.0, points[0], 0.0
+def check_symmetric(activity: ActivityPattern, points: np.ndarray, symmetry: CellSymmetry,
+                    t_end: float | None = None, name: str | None = None) -> None:
+    """``activity`` has the cell's ``symmetry`` on its ``points (n, 3)`` (at several times up
+    to ``t_end`` if it changes), else a one-line :class:`ParameterError` naming it (``name``;
+    default ``activity.formula`` or the pattern itself) and where it fails: an axisymmetric
+    cell cannot carry a pattern that changes about the z axis, and on a mirrored cell each
+    image carries the pattern of the simulated part, so a pattern that does not fit the
+    planes (an axis or centre off them) would silently become another one (two bands,
+    patches at the poles)."""
+    if not symmetry.reduced:
+        return
+    name = name or ("activity.formula" if isinstance(activity, FormulaActivity)
+                    else f"the activity {activity!r}")
     for t in sample_times(activity, t_end):
-        pattern = activity.at(t)
-        base = pattern(points)
-        scale = max(float(np.abs(base).max()), 1e-300)
-        for phi in (0.7, 1.9, 3.1, 4.4):
-            turned = turned_about_z(points, phi)
-            gap = np.abs(pattern(turned) - base) / scale
-            i = int(np.argmax(gap))
-            if gap[i] > worst:
-                worst, where, when = float(gap[i]), turned[i], t
-    return worst, where, when
+        found = symmetry.asymmetry(activity.at(t), points)
+        if found is None:
+            continue
+        where = tuple(float(v) for v in np.round(found.point, 4))
+        if found.axial:
+            raise ParameterError(
+                f"{name} must be symmetric about the z axis for shape = 'axisymmetric': it "
+                f"changes by {found.gap:.3g} of its largest value under a rotation about z, "
+                f"e.g. at (x, y, z) = {where}, t = {t:g}")
+        when = f" at t = {t:g}" if activity.time_dependent else ""
+        raise ParameterError(
+            f"{name} is not symmetric about {found.image()} that closes this cell (it "
+            f"differs by up to {found.gap:.3g} of its largest value on its image{when}), so "
+            "the whole cell would carry another pattern; put the pattern's axis and centre on "
+            "the planes, or simulate the whole cell")
 
 
 def make_activity(kind: str = "uniform", **settings) -> ActivityPattern:

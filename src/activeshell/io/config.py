@@ -40,7 +40,7 @@ from activeshell.enums import (
 )
 from activeshell.errors import ActiveShellError, ParameterError
 from activeshell.formula import checked_setting
-from activeshell.model.parameters import Material, Terms, check_thin_shell
+from activeshell.model.parameters import Material, Terms
 from activeshell.model.regulator import Regulator
 from activeshell.settings import Settings, problem
 from activeshell.solver.cells import cell_kind
@@ -210,9 +210,10 @@ class Config(_Section):
         T0 = self.material.initial_thickness
         g = self.geometry
         try:  # the rules live on the runtime objects; here they are worded with the file's keys
-            if isinstance(T0, float) and g.shape.spherical:
-                check_thin_shell(T0, g.radius, keys={"thickness": "material.initial_thickness",
-                                                     "radius": "geometry.radius"})
+            if isinstance(T0, float):  # the kind of cell says when the shell must be thinner
+                cell_kind(g.shape).check_initial_thickness(
+                    g, T0, keys={"thickness": "material.initial_thickness",
+                                 "radius": "geometry.radius"})
             self.time.check_turnover(self.material_parameters(), keys={
                 "dt": "time.dt", "depolymerization": MATERIAL_KEYS["depolymerization"]})
         except ParameterError as exc:

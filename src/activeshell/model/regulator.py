@@ -23,6 +23,7 @@ from scipy.special import lpmv
 
 from activeshell.errors import ParameterError
 from activeshell.formula import at_points, checked_setting
+from activeshell.geometry.symmetry import WHOLE_CELL, CellSymmetry
 from activeshell.settings import Settings
 
 
@@ -60,16 +61,16 @@ class Regulator(Settings):
             raise ValueError(f"must be >= 0 (a concentration), got {v}")
         return v
 
-    def initial_values(self, points: np.ndarray, axisymmetric: bool = False,
-                       planes: tuple[tuple[int, float], ...] = ()) -> np.ndarray:
+    def initial_values(self, points: np.ndarray, symmetry: CellSymmetry = WHOLE_CELL
+                       ) -> np.ndarray:
         """The nodal c at t = 0 on ``points (n, 3)``, checked finite and non-negative; a
-        smooth seed (``noise_degree``) keeps the symmetries of the cell: the axis z
-        (``axisymmetric``) and the mirror ``planes`` ``(axis, offset)``."""
+        smooth seed (``noise_degree``) keeps the ``symmetry`` of the cell (its kind's: the
+        z axis and the mirror planes)."""
         n = points.shape[0]
         values = at_points(self.initial, points)
         if self.noise > 0 and self.noise_degree > 0:
             values = values * (1.0 + self.noise * harmonic_noise(
-                points, self.noise_degree, self.seed, axisymmetric, planes))
+                points, self.noise_degree, self.seed, symmetry))
         elif self.noise > 0:
             values = values * (1.0 + self.noise * np.random.default_rng(self.seed).uniform(
                 -1.0, 1.0, n))
@@ -95,26 +96,26 @@ class Regulator(Settings):
         return pattern + self.overactivity * self.coupling_factor(c)
 
 
-def harmonic_noise(points: np.ndarray, degree: int, seed: int, axisymmetric: bool = False,
-                   planes: tuple[tuple[int, float], ...] = ()) -> np.ndarray:
+def harmonic_noise(points: np.ndarray, degree: int, seed: int,
+                   symmetry: CellSymmetry = WHOLE_CELL) -> np.ndarray:
     """A smooth random field ``u = Σ a_lm Y_lm`` of the direction of ``points`` from the
-    centre (the origin, moved onto the mirror ``planes``), over the real spherical harmonics
-    of degree 1 … ``degree`` normalised to a mean square of 1 on the sphere.
+    centre (the origin, moved onto the mirror planes of ``symmetry``), over the real spherical
+    harmonics of degree 1 … ``degree`` normalised to a mean square of 1 on the sphere.
 
     The coefficients are drawn in one fixed order from ``seed``, so every mesh and every kind
     of cell gets the same draw; a symmetric cell keeps only the harmonics that share its
-    symmetries — m = 0 about the z axis (``axisymmetric``), and for each mirror plane those
+    symmetries — m = 0 about the z axis (``symmetry.about_z``), and for each mirror plane those
     even under its reflection (each real harmonic is even or odd under x, y and z
     reflections) — and the kept coefficients are scaled to ``Σ a² = 1``: an RMS of exactly 1
     on the unit sphere (Parseval), and a mean of exactly 0 (no l = 0 term)."""
     center = np.zeros(3)
-    for axis, offset in planes:
+    for axis, offset in symmetry.planes:
         center[axis] = offset
     d = points - center
     r = np.linalg.norm(d, axis=1)
     cos_theta = np.clip(d[:, 2] / np.where(r > 0, r, 1.0), -1.0, 1.0)
     phi = np.arctan2(d[:, 1], d[:, 0])
-    mirrored = {axis for axis, _ in planes}
+    mirrored = {axis for axis, _ in symmetry.planes}
     rng = np.random.default_rng(seed)
     terms, weights = [], []
     for l in range(1, degree + 1):
@@ -124,7 +125,7 @@ def harmonic_noise(points: np.ndarray, degree: int, seed: int, axisymmetric: boo
                 parity = {0: (-1) ** m if kind == "cos" else -((-1) ** m),  # x -> -x
                           1: 1 if kind == "cos" else -1,                    # y -> -y
                           2: (-1) ** (l + m)}                               # z -> -z
-                if (axisymmetric and m > 0) or any(parity[ax] < 0 for ax in mirrored):
+                if (symmetry.about_z and m > 0) or any(parity[ax] < 0 for ax in mirrored):
                     continue
                 terms.append((l, m, kind))
                 weights.append(a)

@@ -20,11 +20,22 @@ resumed or remeshed run is unaffected.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from scipy.linalg import null_space
 
 from activeshell.geometry.obstacles import Obstacle
+
+
+class PointSpace(Protocol):
+    """How a solve's points and vectors sit in 3D (a kind's discretisation answers)."""
+
+    def in_space(self, points: np.ndarray) -> np.ndarray:
+        """Points ``(n, dim)`` of the solve as points ``(n, 3)``."""
+
+    def in_components(self, vectors: np.ndarray) -> np.ndarray:
+        """Vectors ``(n, 3)`` at those points in the solve's ``dim`` components."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,13 +70,13 @@ class ContactPoints:
     """The gap and its linearisation at the quadrature points of one solve's geometry.
 
     ``geo`` is the solve's point geometry (its weights are the integration weights); the gap
-    is taken at the anchor ``nodes`` interpolated to the points (on a meridian ``(r, z)`` is
-    the point ``(r, 0, z)`` of the obstacle, which must be symmetric about the z axis);
-    ``anchored_here``: the anchor is the solve's own surface, whose gaps are then not taken
-    twice."""
+    is taken at the anchor ``nodes`` interpolated to the points, which ``space`` (the kind's
+    discretisation) puts in 3D (on a meridian ``(r, z)`` is the point ``(r, 0, z)`` of the
+    obstacle, which must be symmetric about the z axis); ``anchored_here``: the anchor is the
+    solve's own surface, whose gaps are then not taken twice."""
 
     def __init__(self, contact: ContactStep, geo, nodes: np.ndarray, moved: float,
-                 anchored_here: bool = False) -> None:
+                 space: PointSpace, anchored_here: bool = False) -> None:
         self.stiffness = contact.stiffness
         self.moved = moved
         self.weights = geo.weights
@@ -73,10 +84,10 @@ class ContactPoints:
         ne, nq = geo.weights.shape
         self.shape = (ne, nq)
         anchor = geo.interpolate(nodes)                       # (ne, nq, dim)
-        anchor = _in_space(anchor.reshape(-1, dim))
+        anchor = space.in_space(anchor.reshape(-1, dim))
         gap = contact.obstacle.gap(anchor, contact.time)
         self.gap = gap.gap.reshape(ne, nq)
-        normal = _in_plane(gap.normal, dim).reshape(ne, nq, dim)
+        normal = space.in_components(gap.normal).reshape(ne, nq, dim)
         self.plates = contact.obstacle.n_parts == 2
         # ν·(t + w × x̂) of the rigid motions (t, w) at the anchor, where ν is taken: (n, 6)
         self._rigid = np.concatenate([gap.normal, np.cross(anchor, gap.normal)], axis=1)
@@ -88,7 +99,8 @@ class ContactPoints:
         if anchored_here:
             self.first_guess = self.gap < 0
         else:
-            where = contact.obstacle.gap(_in_space(geo.points.reshape(-1, dim)), contact.time)
+            where = contact.obstacle.gap(space.in_space(geo.points.reshape(-1, dim)),
+                                         contact.time)
             self.first_guess = where.gap.reshape(ne, nq) < 0
 
     def predicted(self, u_loc: np.ndarray) -> np.ndarray:
@@ -147,15 +159,3 @@ def free_rigid_modes(modes: np.ndarray, coefficients: np.ndarray,
     # the mode combinations y whose motion C y has no component in the held directions
     keep = null_space(held.T @ coefficients) if held.size else np.eye(modes.shape[1])
     return modes @ keep
-
-
-def _in_space(points: np.ndarray) -> np.ndarray:
-    """Points ``(n, 3)``: a meridian's ``(r, z)`` as ``(r, 0, z)``."""
-    if points.shape[1] == 3:
-        return points
-    return np.stack([points[:, 0], np.zeros(len(points)), points[:, 1]], axis=1)
-
-
-def _in_plane(vectors: np.ndarray, dim: int) -> np.ndarray:
-    """Vectors ``(n, 3)`` back in the solve's components: ``(v_r, v_z)`` on a meridian."""
-    return vectors if dim == 3 else vectors[:, [0, 2]]

@@ -8,8 +8,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from activeshell.geometry.meridian import Meridian
-from activeshell.geometry.mesh import SurfaceMesh
+from activeshell.geometry.surface import CellSurface
 
 
 @dataclass(frozen=True)
@@ -53,7 +52,7 @@ class State:
 
     step: int
     time: float
-    mesh: SurfaceMesh | Meridian
+    mesh: CellSurface
     thickness: np.ndarray
     dt: float
     remeshed: RemeshDiagnostics = field(default_factory=RemeshDiagnostics)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from activeshell.activity import GaussianBand
-from activeshell.activity.patterns import FormulaActivity, axial_asymmetry
+from activeshell.activity.patterns import FormulaActivity
 from activeshell.enums import Profile, VolumeMode
 from activeshell.errors import ParameterError
 from activeshell.fem.meridian_elements import (
@@ -24,10 +24,10 @@ from activeshell.geometry.meridian import (
     read_profile,
     revolved,
 )
-from activeshell.geometry.symmetry import SymmetryPlane
+from activeshell.geometry.symmetry import CellSymmetry, SymmetryPlane
 from activeshell.model.parameters import Material, Terms
 from activeshell.solver.cells.base import CellKind, FieldFrame, FurrowMeasures
-from activeshell.solver.discretisation.meridian import AxisymmetricSolver
+from activeshell.solver.discretisation.meridian import AxisymmetricSolver, in_space
 from activeshell.solver.remeshing.meridian import remesh_meridian
 from activeshell.solver.remeshing.request import RemeshOutcome, RemeshRequest
 
@@ -43,7 +43,6 @@ class AxisymmetricCell(CellKind):
     #: one sparse LU and Gauss points of its own; a curve has no MMG settings or mirror list
     ignored_settings = ("geometry.symmetry", "numerics.solver", "numerics.quadrature_degree",
                         "remeshing.hausd", "remeshing.hgrad")
-    axisymmetric = True
 
     # -- building -----------------------------------------------------------------------------
     def initial_mesh(self, geometry) -> Meridian:
@@ -92,21 +91,6 @@ class AxisymmetricCell(CellKind):
             raise ParameterError("an axisymmetric cell encloses a volume: choose a volume.mode "
                                  "other than 'none'")
 
-    def check_activity(self, activity, points: np.ndarray, t_end: float | None = None,
-                       key: str | None = None) -> None:
-        """The activity is symmetric about the z axis: sampled on the meridian's nodes, each
-        turned about the axis, at several times up to ``t_end`` if it changes (a band is
-        checked from its settings in :meth:`check_setup`). ``key`` names it in the message."""
-        gap, where, when = axial_asymmetry(activity, points, t_end)
-        if gap > 1e-9:
-            key = key or ("activity.formula" if isinstance(activity, FormulaActivity)
-                          else "activity.kind")
-            raise ParameterError(
-                f"{key} must be symmetric about the z axis for shape = 'axisymmetric': it "
-                f"changes by {gap:.3g} of its largest value under a rotation about z, e.g. at "
-                "(x, y, z) = "
-                f"{tuple(float(v) for v in np.round(where, 4))}, t = {when:g}")
-
     def starts_spherical(self, geometry) -> bool:
         return geometry.profile is Profile.SPHERE
 
@@ -150,11 +134,10 @@ class AxisymmetricCell(CellKind):
         return axi.axis_centroid(mesh)
 
     def points(self, mesh: Meridian) -> np.ndarray:
-        r, z = mesh.nodes.T
-        return np.stack([r, np.zeros(mesh.n_nodes), z], axis=1)
+        return in_space(mesh.nodes)
 
-    def mirror_planes(self, mesh: Meridian) -> tuple[tuple[int, float], ...]:
-        return ((2, 0.0),) if mesh.mirrored else ()
+    def symmetry(self, mesh: Meridian) -> CellSymmetry:
+        return CellSymmetry(about_z=True, planes=((2, 0.0),) if mesh.mirrored else ())
 
     def held_on_mirrors(self, mesh: Meridian, displacement: np.ndarray) -> np.ndarray:
         out = np.array(displacement, dtype=float, copy=True)

@@ -9,6 +9,7 @@ only the kinds themselves (:mod:`.triangulated`, :mod:`.axisymmetric`) know thei
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -16,8 +17,8 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from activeshell.enums import VolumeMode
-from activeshell.geometry.symmetry import SymmetryPlane
-from activeshell.model.parameters import Material, Terms
+from activeshell.geometry.symmetry import CellSymmetry, SymmetryPlane
+from activeshell.model.parameters import Material, Terms, check_thin_shell
 from activeshell.solver.remeshing.request import RemeshOutcome, RemeshRequest
 from activeshell.solver.solve.system import StepSolver
 
@@ -51,9 +52,6 @@ class CellKind(ABC):
 
     #: the configuration keys this kind does not use (a file that changes one is refused)
     ignored_settings: tuple[str, ...] = ()
-    #: the cell is a surface of revolution about the z axis (every field is axisymmetric)
-    axisymmetric: bool = False
-
     # -- building -----------------------------------------------------------------------------
     @abstractmethod
     def initial_mesh(self, geometry) -> Any:
@@ -71,11 +69,15 @@ class CellKind(ABC):
         """Refuse (:class:`~activeshell.errors.ParameterError`) a ``[geometry]`` this kind of
         cell cannot build."""
 
-    def check_activity(self, activity, points: np.ndarray,  # noqa: B027
-                       t_end: float | None = None, key: str | None = None) -> None:
-        """Refuse an activity (or a field given as a pattern, named ``key``) this kind cannot
-        carry, checked on the initial ``points`` at times up to ``t_end`` (:meth:`check_setup`
-        checks what the settings alone tell); nothing by default."""
+    def check_initial_thickness(self, geometry, thickness: float,
+                                keys: Mapping[str, str] | None = None) -> None:
+        """The thin-shell rule on the initial cell: a cell that starts as a sphere (or part of
+        one) of ``geometry.radius`` needs its largest initial ``thickness`` below that radius
+        (:func:`~activeshell.model.parameters.check_thin_shell`; ``keys`` names the
+        settings as a configuration file does). Other shapes are checked locally, T κ < 1,
+        by the solve."""
+        if self.starts_spherical(geometry):
+            check_thin_shell(thickness, geometry.radius, keys=keys)
 
     @abstractmethod
     def check_setup(self, geometry, activity, volume_mode: VolumeMode) -> None:
@@ -140,9 +142,10 @@ class CellKind(ABC):
         """The nodes as points ``(n_nodes, 3)`` in 3D (for formulas and patterns)."""
 
     @abstractmethod
-    def mirror_planes(self, mesh) -> tuple[tuple[int, float], ...]:
-        """The mirror planes ``x[axis] = offset`` (in 3D) that close the simulated part of the
-        cell (its images make the whole cell)."""
+    def symmetry(self, mesh) -> CellSymmetry:
+        """The symmetries every field of the cell has: about the z axis (an axisymmetric cell)
+        and about the mirror planes ``x[axis] = offset`` (in 3D) that close the simulated part
+        of the cell (its images make the whole cell)."""
 
     @abstractmethod
     def held_on_mirrors(self, mesh, displacement: np.ndarray) -> np.ndarray:

@@ -24,6 +24,7 @@ from activeshell.geometry.mesh import SurfaceMesh
 from activeshell.geometry.normals import nodal_area_ratio, nodal_normals
 from activeshell.geometry.perturb import perturb
 from activeshell.geometry.symmetry import (
+    CellSymmetry,
     SymmetryPlane,
     plane_rows,
     plane_tolerance,
@@ -130,8 +131,8 @@ class TriangulatedCell(CellKind):
     def points(self, mesh: SurfaceMesh) -> np.ndarray:
         return mesh.nodes
 
-    def mirror_planes(self, mesh: SurfaceMesh) -> tuple[tuple[int, float], ...]:
-        return tuple((p.axis, p.offset) for p in mesh.symmetry_planes)
+    def symmetry(self, mesh: SurfaceMesh) -> CellSymmetry:
+        return CellSymmetry(planes=tuple((p.axis, p.offset) for p in mesh.symmetry_planes))
 
     def held_on_mirrors(self, mesh: SurfaceMesh, displacement: np.ndarray) -> np.ndarray:
         out = np.array(displacement, dtype=float, copy=True)

@@ -37,6 +37,7 @@ from activeshell.enums import ThinCheck
 from activeshell.errors import ParameterError, SolverError
 from activeshell.fem.meridian_elements import MeridianGeometry, meridian_geometry, p2_chain
 from activeshell.geometry.meridian import Meridian
+from activeshell.geometry.symmetry import CellSymmetry
 from activeshell.model.axisymmetric_kinematics import (
     axisymmetric_kinematics,
     axisymmetric_tension_stiffness,
@@ -50,6 +51,16 @@ from activeshell.solver.solve.pipeline import solve_request
 from activeshell.solver.solve.request import SolveRequest
 from activeshell.solver.solve.result import StepResult
 from activeshell.solver.solve.system import Discretisation, System
+
+
+def in_space(points: np.ndarray) -> np.ndarray:
+    """Meridian points ``(n, 2)`` as ``(r, z)`` in 3D: ``(r, 0, z)``, in the plane y = 0."""
+    return np.stack([points[:, 0], np.zeros(len(points)), points[:, 1]], axis=1)
+
+
+def in_components(vectors: np.ndarray) -> np.ndarray:
+    """Vectors ``(n, 3)`` at points of the plane y = 0 as meridian components ``(v_r, v_z)``."""
+    return vectors[:, [0, 2]]
 
 
 class AxisymmetricSolver:
@@ -70,6 +81,9 @@ class AxisymmetricSolver:
     thin_check = ThinCheck.WARN
     #: the element Hessian of ∫ τ dA on the 6 velocity dofs of a meridian element
     tension_stiffness = staticmethod(axisymmetric_tension_stiffness)
+    #: the solve's points ``(r, z)`` in 3D, and 3D vectors back in ``(v_r, v_z)`` (the contact)
+    in_space = staticmethod(in_space)
+    in_components = staticmethod(in_components)
 
     def solve(self, request: SolveRequest) -> StepResult:
         """Solve ``(U, θ, P)`` on ``request.surface`` (a :class:`Meridian`) for the nodal
@@ -235,17 +249,13 @@ class _MeridianDiscretisation(Discretisation):
 
 
 def _activity(activity: Activity, meridian: Meridian) -> np.ndarray:
-    """Nodal activity; a pattern must be symmetric about the z axis, which is checked by
-    evaluating it on three meridian planes."""
+    """Nodal activity; a pattern is evaluated at ``(r, 0, z)`` and must be symmetric about the
+    z axis (checked on turns of the nodes about it)."""
     if not isinstance(activity, ActivityPattern):
         return nodal_field("activity", activity, meridian)
-    r, z = meridian.nodes.T
-    values = [nodal_field("activity", activity(np.stack([r * np.cos(a), r * np.sin(a), z],
-                                                          axis=1)), meridian)
-              for a in (0.0, 2.0, 4.0)]
-    scale = max(float(np.abs(values[0]).max()), 1e-300)
-    if max(float(np.abs(v - values[0]).max()) for v in values[1:]) > 1e-9 * scale:
+    points = in_space(meridian.nodes)
+    if CellSymmetry(about_z=True).asymmetry(activity, points) is not None:
         raise ParameterError(f"the activity {activity!r} is not symmetric about the z axis, "
                              "so it cannot act on an axisymmetric cell (a band needs axis "
                              "[0, 0, 1] and a centre on the axis)")
-    return values[0]
+    return nodal_field("activity", activity(points), meridian)

@@ -148,6 +148,16 @@ class ShellSolver:
     #: the element Hessian of ∫ τ dA on the 18 velocity dofs of a triangle
     tension_stiffness = staticmethod(tension_stiffness)
 
+    @staticmethod
+    def in_space(points: np.ndarray) -> np.ndarray:
+        """The solve's points ``(n, 3)`` are points in 3D already (for the contact)."""
+        return points
+
+    @staticmethod
+    def in_components(vectors: np.ndarray) -> np.ndarray:
+        """3D vectors ``(n, 3)`` are the solve's components already (for the contact)."""
+        return vectors
+
     def discretise(self, mesh: SurfaceMesh, thickness: Nodal, activity: Activity) -> _Surface:
         """Check the inputs; geometry, director frames, kinematics and point fields."""
         T_nodes = nodal_thickness(thickness, mesh)

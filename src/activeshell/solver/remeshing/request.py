@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
+from activeshell.geometry.surface import CellSurface
 from activeshell.solver.state import RemeshDiagnostics
 
 
@@ -29,7 +29,7 @@ class RemeshOutcome:
     """A remeshed cell, its thickness (and any other nodal field given) carried over, and the
     diagnostics of the transfer."""
 
-    mesh: Any
+    mesh: CellSurface
     thickness: np.ndarray
     volume_error: float
     cortex_error: float

@@ -48,7 +48,7 @@ def solve_on_active_set(d: Discretisation, kind: Discretiser, system: System,
     started from the points that penetrate where the solve stands."""
     with timed_phase(timings, "contact"):
         points = ContactPoints(request.contact, d.geo, request.anchor, request.implicit_dt,
-                               request.base_nodes is None)
+                               kind, request.base_nodes is None)
         active = points.first_guess
         penalised = ContactedSystem(system, d, kind, points)
     solves = 0

@@ -5,10 +5,10 @@ contact)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
+from activeshell.geometry.surface import CellSurface
 from activeshell.solver.contact import ContactStep
 from activeshell.solver.solve.inputs import Activity, Nodal
 
@@ -36,7 +36,7 @@ class SolveRequest:
     diagnostics stay those of the laws on the current surface.
     """
 
-    surface: Any
+    surface: CellSurface
     thickness: Nodal
     activity: Activity
     volume_rate: float | None = 0.0

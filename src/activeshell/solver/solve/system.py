@@ -18,8 +18,10 @@ from typing import Any, Protocol
 import numpy as np
 
 from activeshell.enums import ThinCheck
+from activeshell.geometry.surface import CellSurface
 from activeshell.model.operator import PointModel
 from activeshell.model.parameters import Material, Terms
+from activeshell.solver.contact import PointSpace
 from activeshell.solver.solve.inputs import Activity, Nodal
 from activeshell.solver.solve.request import SolveRequest
 from activeshell.solver.solve.result import Geometry, StepResult
@@ -37,7 +39,7 @@ class Discretisation:
     surface at other node positions, ``work`` reusable element-matrix buffers (or None).
     """
 
-    surface: Any  # a SurfaceMesh or a Meridian: nodes, multiplicity
+    surface: CellSurface
     geo: Geometry
     B: np.ndarray
     T: np.ndarray
@@ -87,7 +89,7 @@ class StepSolver(Protocol):
         """``(U, ω, P)`` and the diagnostics of one solve."""
 
 
-class Discretiser(StepSolver, Protocol):
+class Discretiser(StepSolver, PointSpace, Protocol):
     """A kind of surface: its discretisation, constraints and linear solve."""
 
     thin_check: ThinCheck
