@@ -13,7 +13,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "activeshell"
 
 #: lowest first; a module may import from its own layer and the layers before it
 LAYERS = [
-    {"errors", "enums", "formula", "settings"},
+    {"errors", "enums", "extras", "formula", "settings"},
     {"fem"},
     {"geometry"},
     {"model", "activity"},

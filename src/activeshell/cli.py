@@ -24,6 +24,7 @@ from pathlib import Path
 
 from activeshell.enums import Criterion, FigureFormat
 from activeshell.errors import ActiveShellError
+from activeshell.extras import require
 
 
 def _examples_dir() -> Path:
@@ -245,6 +246,7 @@ def _headless_vtk() -> None:
 
 
 def cmd_render(args) -> int:
+    require("render")
     _headless_vtk()  # before VTK loads
     from activeshell.analysis import render
     from activeshell.io.results import read_manifest
@@ -284,6 +286,7 @@ def cmd_render(args) -> int:
 
 
 def cmd_sweep(args) -> int:
+    require("sweep")
     from activeshell.sweep import bisect, sweep
 
     out = Path(args.out) if args.out else Path("sweeps") / Path(args.config).stem

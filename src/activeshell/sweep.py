@@ -23,6 +23,7 @@ import numpy as np
 from activeshell.analysis.sweep_plots import plot_bifurcation, plot_phase_diagram
 from activeshell.enums import Criterion, Outcome
 from activeshell.errors import ActiveShellError, RunDirectoryError
+from activeshell.extras import require
 from activeshell.io.atomic import atomic_write_text
 from activeshell.io.config import ConfigError, apply_override, parse_config, read_config_data
 from activeshell.io.lock import DirectoryLock
@@ -104,6 +105,7 @@ class Engine:
     workers: int = 2
 
     def __enter__(self):
+        require("sweep")
         from distributed import Client, LocalCluster
 
         if self.scheduler:
