@@ -51,12 +51,42 @@ class ActivityPattern(Settings):
 
 #: kind -> pattern class; a new pattern needs only its class and ``@register``
 ACTIVITY_KINDS: dict[str, type[ActivityPattern]] = {}
+#: what fixed the set of kinds (empty: kinds may still be registered)
+_KINDS_FIXED_BY: list[str] = []
 
 
 def register(cls: type[ActivityPattern]) -> type[ActivityPattern]:
-    """Make ``cls`` (whose ``kind`` field is a one-value Literal) an activity kind."""
-    ACTIVITY_KINDS[cls.model_fields["kind"].default] = cls
+    """Make ``cls`` (whose ``kind`` field is a one-value Literal) an activity kind.
+
+    A kind is registered once (a second class of the same kind is refused, rather than
+    replacing the first), and before :mod:`activeshell.io.config` builds the configuration's
+    ``[activity]`` section from the registered kinds when it is first imported: a kind
+    registered later could not be read from a file, so it is refused too."""
+    kind = cls.model_fields["kind"].default
+    if not isinstance(kind, str):
+        raise ParameterError(f"{cls.__qualname__} needs a kind: a field "
+                             "kind: Literal['name'] = 'name'")
+    known = ACTIVITY_KINDS.get(kind)
+    if known is cls:
+        return cls
+    if known is not None:
+        raise ParameterError(f"activity kind {kind!r} is registered already "
+                             f"({known.__module__}.{known.__qualname__}); give "
+                             f"{cls.__qualname__} a kind of its own")
+    if _KINDS_FIXED_BY:
+        raise ParameterError(
+            f"activity kind {kind!r} is registered after {_KINDS_FIXED_BY[0]} built the "
+            "[activity] section of the configuration file from the kinds known then, so no "
+            "file could use it: register it before that module is first imported")
+    ACTIVITY_KINDS[kind] = cls
     return cls
+
+
+def fix_kinds(by: str) -> dict[str, type[ActivityPattern]]:
+    """The registered kinds, from now on the only ones (``by`` names what built on them)."""
+    if not _KINDS_FIXED_BY:
+        _KINDS_FIXED_BY.append(by)
+    return dict(ACTIVITY_KINDS)
 
 
 @register

@@ -28,6 +28,7 @@ from pydantic import (
 )
 
 from activeshell.activity import ACTIVITY_KINDS, Uniform
+from activeshell.activity.patterns import fix_kinds
 from activeshell.enums import (
     Axis,
     Coupling,
@@ -138,9 +139,11 @@ def _activity_kind(value) -> str:
     return getattr(value, "kind", "uniform")
 
 
-#: the ``[activity]`` section: one of the registered patterns, told apart by ``kind``
+#: the ``[activity]`` section: one of the registered patterns, told apart by ``kind`` (the kinds
+#: are fixed here: one registered later is refused, since no file could name it)
 ActivityConfig = Annotated[
-    Union[tuple(Annotated[cls, Tag(kind)] for kind, cls in ACTIVITY_KINDS.items())],  # noqa: UP007
+    Union[tuple(Annotated[cls, Tag(kind)]  # noqa: UP007
+                for kind, cls in fix_kinds("activeshell.io.config").items())],
     Discriminator(_activity_kind)]
 
 
