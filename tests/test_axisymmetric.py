@@ -515,3 +515,53 @@ def test_quarter_sphere_neck_follows_the_axisymmetric_one_where_the_eighth_spher
         assert np.abs(gap - 1).max() < bound, key
     ratio = quarter["thickness_curvature_max"].max() / axi["thickness_curvature_max"].max()
     assert ratio < 1.2
+
+
+def _profile_run(sets: list[str]):
+    from activeshell.io.config import load_config
+    from activeshell.simulation import Simulation
+
+    return Simulation(load_config(AXI_CYTO, ["geometry.h=0.02", "output.progress=false",
+                                             "time.t_end=0.04", *sets]))
+
+
+@pytest.mark.parametrize("mirror", [False, True])
+def test_a_profile_file_gives_the_cell_it_holds(tmp_path, mirror):
+    # A spheroid (a, c) = (1, 0.8) written as 401 (r, z) points, read through geometry.profile
+    # = "file": the cell is that spheroid up to the polyline's chords (whose sagitta takes
+    # (Δθ)²/4 of the volume: measured -1.6e-5 whole and -4.0e-6 mirrored; asserted 5e-5), of
+    # length 2c and furrow radius a, and its first step is that of profile = "ellipsoid" with
+    # the same semi-axes on its own nodes (pressure measured 9.4e-6 and 2.4e-6 apart;
+    # asserted 5e-5)
+    a, c = 1.0, 0.8
+    theta = np.linspace(0.0, 0.5 * np.pi if mirror else np.pi, 401)
+    points = np.stack([a * np.sin(theta), c * np.cos(theta)], axis=1)
+    points[0, 0] = 0.0
+    points[-1, 1 if mirror else 0] = 0.0
+    path = tmp_path / "spheroid.txt"
+    np.savetxt(path, points, header="r z: a spheroid")
+    common = [f"geometry.mirror={str(mirror).lower()}"]
+    sim = _profile_run([*common, 'geometry.profile="file"', f'geometry.path="{path}"'])
+    state = sim.initial_state()
+    assert sim.cell.volume(state.mesh) == pytest.approx(4.0 / 3.0 * np.pi * a * a * c,
+                                                        rel=5e-5)
+    _, record = sim.stepper.step(state)
+    assert record.row.length == pytest.approx(2 * c, rel=1e-12)
+    assert record.row.furrow_radius == pytest.approx(a, rel=1e-12)
+    ellipsoid = _profile_run([*common, 'geometry.profile="ellipsoid"',
+                              f"geometry.semi_axes=[{a}, {a}, {c}]"])
+    _, reference = ellipsoid.stepper.step(ellipsoid.initial_state())
+    assert record.row.pressure == pytest.approx(reference.row.pressure, rel=5e-5)
+
+
+@pytest.mark.parametrize(("rows", "message"), [
+    ("0.1 1\n1 0\n0 -1\n", r"the profile must start on the axis \(r = 0\); it starts at r = 0.1"),
+    ("0 1\n1 0\n0.5 -1\n", r"the profile must end on the axis \(r = 0\)"),
+    ("0 1\n1 0 2\n0 -1\n", r"must hold two numbers \(r, z\) per line"),
+])
+def test_a_profile_file_that_is_not_a_meridian_is_one_line(tmp_path, rows, message):
+    path = tmp_path / "bad.txt"
+    path.write_text(rows)
+    with pytest.raises(ParameterError, match=message):
+        _profile_run(['geometry.profile="file"', f'geometry.path="{path}"',
+                      "geometry.mirror=false"]).initial_state()

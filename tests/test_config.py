@@ -215,3 +215,15 @@ def test_a_shell_as_thick_as_its_sphere_is_refused_at_load_time_on_every_kind(sh
         load_config("examples/cytokinesis_axisymmetric.toml",
                     [*shape, "material.initial_thickness=1.5"])
 
+
+def test_a_file_asks_a_3d_cell_for_quadrature_degree_5():
+    # numerics.quadrature_degree reaches the triangulated cell's solver: its solves stand on
+    # the 7 points of the degree-5 rule (6 at the default degree 4)
+    from activeshell.simulation import Simulation
+
+    sets = ["geometry.h=0.3", "time.t_end=0.04", "output.progress=false"]
+    for degree, points in ((4, 6), (5, 7)):
+        sim = Simulation(load_config("examples/cytokinesis_eighth.toml",
+                                     [*sets, f"numerics.quadrature_degree={degree}"]))
+        _, record = sim.stepper.step(sim.initial_state())
+        assert record.result.geometry.weights.shape[1] == points

@@ -11,7 +11,7 @@ from conftest import PAPER, eighth_mesh
 import activeshell as ash
 from activeshell.activity import GaussianBand
 from activeshell.analysis.liquid_drop import liquid_drop
-from activeshell.errors import ParameterError
+from activeshell.errors import ParameterError, SolverError
 from activeshell.geometry.meridian import ellipse_meridian
 from activeshell.geometry.meshfile import load_mesh
 from activeshell.geometry.obstacles import (
@@ -552,3 +552,22 @@ def test_a_relative_confinement_path_is_relative_to_the_configuration_file(tmp_p
     (tmp_path / "run.toml").write_text(text)
     config = load_config(tmp_path / "run.toml")
     assert config.confinement.path == str((tmp_path / "shell.vtu").resolve())
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_an_active_set_that_does_not_settle_within_the_limit_is_refused(kind, monkeypatch):
+    # The swelling towards the cavity above settles its active set in a known number of
+    # solves (the first from the points that penetrate where the solve stands: none; then the
+    # predicted ones); allowed one solve fewer, the same step is refused with the message
+    # that says what to do, rather than returning a solve on an unsettled set.
+    from activeshell.solver.solve import active_set
+
+    cell, solver, _ = _cell(kind, "rayleighian")
+    request = SolveRequest(cell, 0.02, 0.0, 0.3, implicit_dt=0.04,
+                           contact=ContactStep(SphereObstacle(ORIGIN, 1.0005), 1000.0, 0.04))
+    needed = solver.solve(request).contact.solves
+    assert needed >= 2
+    monkeypatch.setattr(active_set, "MAX_ACTIVE_SET_SOLVES", needed - 1)
+    with pytest.raises(SolverError, match=rf"the contact's active set did not settle in "
+                       rf"{needed - 1} solves: reduce time\.dt"):
+        solver.solve(request)

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from pictures import colour_map_ends, drawn, pixels, side_by_side
 
 import activeshell as ash
 from activeshell.analysis import render
@@ -208,5 +209,11 @@ def test_png_options_and_the_default_name(run_dir, capsys):
     assert main(["render", str(run_dir), "--field", "director", "--view", "top",
                  "--clim", "0,90", "--cmap", "plasma", "--frames", "2"]) == 0
     assert "frames at t = 0, 1" in capsys.readouterr().out
-    data = (run_dir / "render_director.png").read_bytes()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000
+    # two cells seen from the top above a colour bar in plasma: the bar spans the map, the
+    # cells cover a disk each (measured 61 % of each half with its title)
+    picture = pixels(run_dir / "render_director.png")
+    above = drawn(picture)[: int(0.8 * picture.shape[0])]
+    assert side_by_side(above) == 2
+    half = above.shape[1] // 2
+    assert all(0.3 < part.mean() < 0.8 for part in (above[:, :half], above[:, half:]))
+    assert min(colour_map_ends(picture, "plasma")) > 0

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import EXPLICIT_ADAPTIVE, interrupted_and_resumed
+from pictures import colour_map_ends, drawn, near, pixels, shapes, side_by_side
 
 from activeshell.cli import main
 from activeshell.io.atomic import atomic_write_text
@@ -131,9 +132,8 @@ def test_plot_and_render(tmp_path):
     assert _run_cli(out, ["time.t_end=0.2", "output.fields_every=2"]) == 0
     assert main(["plot", str(out)]) == 0
     assert main(["render", str(out), "--frames", "2"]) == 0
-    for name in ("timeseries.png", "render_thickness.png"):
-        data = (out / name).read_bytes()
-        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000
+    _check_time_series_figure(out / "timeseries.png")
+    _check_two_frame_render(out / "render_thickness.png", "viridis")
     assert main(["render", str(out), "--field", "nope"]) == 2
     assert main(["render", str(out), "--frames", "0"]) == 2
     assert main(["render", str(out), "--field", "velocity"]) == 0  # a vector: its magnitude
@@ -160,8 +160,30 @@ def test_plot_and_render(tmp_path):
     done = subprocess.run([sys.executable, "-c", check, str(out), str(tmp_path)],
                           capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
-    assert (tmp_path / "lib.png").stat().st_size > 5000
+    _check_time_series_figure(tmp_path / "lib.png")
 
+
+def _check_time_series_figure(path: Path) -> None:
+    """The six panels of ``activeshell plot``: lines and text on white (measured 7 % of the
+    picture drawn; asserted 2-30 %), and a first, blue, curve in each panel (>= 6 separate
+    shapes of matplotlib's C0, measured 9 with the legends)."""
+    picture = pixels(path)
+    assert tuple(picture[0, 0]) == (255, 255, 255)
+    assert 0.02 < drawn(picture).mean() < 0.3
+    assert shapes(near(picture, "C0")) >= 6
+
+
+def _check_two_frame_render(path: Path, cmap: str) -> None:
+    """Two cells side by side above a colour bar that spans ``cmap``: above the bar, two
+    separate drawings, each covering 30-80 % of its half (a disk and its title: measured 61 %),
+    and the bar's lowest and highest colours present."""
+    picture = pixels(path)
+    above = drawn(picture)[: int(0.8 * picture.shape[0])]
+    assert side_by_side(above) == 2
+    half = above.shape[1] // 2
+    assert all(0.3 < part.mean() < 0.8 for part in (above[:, :half], above[:, half:]))
+    low, high = colour_map_ends(picture, cmap)
+    assert low > 0 and high > 0
 
 @pytest.mark.parametrize("lo,hi", [(0.027, 0.0337), (0.0299, 0.0301), (0.0, 5.06),
                                    (1e-5, 3e-5), (12000.0, 12000.5), (-0.2, 0.3)])

@@ -7,6 +7,7 @@ import pytest
 
 from activeshell.activity import ACTIVITY_KINDS, make_activity
 from activeshell.enums import Outcome, RunStatus, StopReason
+from activeshell.errors import ParameterError
 from activeshell.io.config import (
     Config,
     MaterialConfig,
@@ -161,3 +162,30 @@ def test_a_division_criterion_at_or_above_the_initial_furrow_is_refused():
     with pytest.raises(ParameterError, match=r"furrow_radius_below = 1.2 is not below the "
                                              r"initial furrow radius 1\b"):
         sim.initial_state()
+
+
+#: the axisymmetric band at fixed steps, without the stops that would end it first
+LARGE_STEPS = ["geometry.h=0.05", "time.adaptive=false", "time.t_end=1.0",
+               "output.fields_every=0", "output.checkpoint_every=0", "output.progress=false",
+               "stop.furrow_radius_below=default", "stop.thickness_curvature_above=10"]
+
+
+@pytest.mark.parametrize(("sets", "message"), [
+    # the step doubling of 'extrapolated' (exponential thickness, every update positive):
+    # 2 T_half - T_full < 0 where the band compresses the cortex within the first step
+    (['time.scheme="extrapolated"', 'time.thickness_scheme="exponential"', "time.dt=0.2",
+      "activity.overactivity=100"], r"time step 0\.2 too large at t = 0: the extrapolated "),
+    # a BDF2 step after its extrapolated start: the two-step thickness is not positive
+    (["time.dt=0.25", "activity.overactivity=40"],
+     r"time step 0\.25 too large at t = 0\.75: the extrapolated "),
+])
+def test_a_step_whose_extrapolated_thickness_is_not_positive_is_refused(sets, message):
+    # a thickness the scheme cannot keep positive ends the run with a one-line message that
+    # says what to change (measured in a scan of Δt and δζ: 'extrapolated' at Δt = 0.2 runs
+    # through with δζ = 40 and 60 and fails at its first step with 100; BDF2 at Δt = 0.25
+    # fails at t = 0.75 with δζ = 40)
+    sim = Simulation(load_config("examples/cytokinesis_axisymmetric.toml",
+                                 [*LARGE_STEPS, *sets]))
+    with pytest.raises(ParameterError, match=message + r"thickness is not positive \(strong "
+                       r"compression\); reduce time\.dt"):
+        sim.run(None, progress=False)

@@ -3,6 +3,8 @@
 import math
 
 import pytest
+from matplotlib import colormaps
+from pictures import near, pixels, shapes
 
 from activeshell.cli import main
 from activeshell.io.sweep_table import read_table
@@ -48,7 +50,11 @@ def test_sweep_table_plot_and_failed_row(tiny, tmp_path):
     assert main(["sweep", str(tiny), "--param", "activity.overactivity=2,5,10,15,20,25",
                  "--out", str(out)]) == 0
     rows = read_table(out / "sweep.csv")
-    assert len(rows) == 6 and (out / "bifurcation.png").stat().st_size > 5000
+    assert len(rows) == 6
+    # one marker per run and outcome, and one in the legend: open at t_end (matplotlib's first
+    # colour, C0) twice, division completed (C1) four times
+    picture = pixels(out / "bifurcation.png")
+    assert (shapes(near(picture, "C0")), shapes(near(picture, "C1"))) == (3, 5)
     radius = [float(r["final_furrow_radius"]) for r in rows]
     divided = [r["divided"] == "true" for r in rows]
     assert divided == [False, False, True, True, True, True]
@@ -89,7 +95,9 @@ def test_sweep_exits_non_zero_and_says_why_when_runs_fail(tiny, tmp_path, capsys
     assert all(r["error"].startswith("ParameterError") for r in rows)
     # the failed members are drawn (red crosses), not left off an empty figure
     assert main(["plot", str(out), "--out", str(tmp_path / "failed.png")]) == 0
-    assert (tmp_path / "failed.png").stat().st_size > 5000
+    picture = pixels(tmp_path / "failed.png")
+    assert shapes(near(picture, "r", tolerance=60)) == 3   # two crosses and the legend's
+    assert shapes(near(picture, "C0")) == 0                  # no successful run to draw
 
 
 def test_bisection_finds_the_threshold(tiny, tmp_path, capsys):
@@ -110,7 +118,10 @@ def test_bisection_finds_the_threshold(tiny, tmp_path, capsys):
     assert bracket["key"] == "activity.overactivity" and bracket["criterion"] == "divided"
     # and the figure can be redrawn with the final value of another column
     assert main(["plot", str(out), "--quantity", "thickness_max"]) == 0
-    assert (out / "bifurcation_thickness_max.png").stat().st_size > 5000
+    # both outcomes drawn, open (C0) and divided (C1), each with its legend marker (near the
+    # threshold the bisection's markers overlap, so they are not counted one by one)
+    picture = pixels(out / "bifurcation_thickness_max.png")
+    assert min(shapes(near(picture, "C0")), shapes(near(picture, "C1"))) >= 2
     assert main(["plot", str(out), "--quantity", "thickness_maxx"]) == 2
     assert "no time-series column 'thickness_maxx'" in capsys.readouterr().err
 
@@ -160,7 +171,13 @@ def test_two_parameter_sweep_of_axisymmetric_runs_draws_a_phase_diagram(tmp_path
         args += ["--set", s]
     assert main(args) == 0
     rows = read_table(out / "sweep.csv")
-    assert (out / "phase_diagram.png").stat().st_size > 5000
+    # the final radius in colour (viridis, from its smallest to its largest value over the
+    # runs) on a marker per run, and the colour bar: each end of the map on the bar and on the
+    # run that reaches it (the legend's marker takes a run's colour: measured on the largest)
+    picture = pixels(out / "phase_diagram.png")
+    low, high = (shapes(near(picture, [255 * c for c in colormaps["viridis"](v)[:3]], 20))
+                 for v in (0.0, 1.0))
+    assert low == 2 and high >= 2
     radius = {(float(r["activity.overactivity"]), float(r["activity.width"])):
               float(r["final_furrow_radius"]) for r in rows}
     assert len(radius) == 4 and all(r["outcome"] == "open_at_t_end" for r in rows)
