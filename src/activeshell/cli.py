@@ -19,7 +19,6 @@ import shutil
 import signal
 import sys
 import warnings
-from importlib import resources
 from pathlib import Path
 
 from activeshell.enums import Criterion, FigureFormat
@@ -28,6 +27,8 @@ from activeshell.extras import require
 
 
 def _examples_dir() -> Path:
+    from importlib import resources
+
     return Path(str(resources.files("activeshell") / "examples"))
 
 
@@ -314,7 +315,7 @@ def cmd_sweep(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="activeshell",
                                      description="Thin viscous active shell simulations.")
-    parser.add_argument("--version", action="version", version=f"activeshell {_version()}")
+    parser.add_argument("--version", action=_Version)
     parser.add_argument("--debug", action="store_true",
                         help="show the full traceback of an error instead of one line")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -413,6 +414,19 @@ def _add_output_commands(sub) -> None:
     ex.add_argument("--force", action="store_true",
                     help="overwrite copies that differ from the bundled examples")
     ex.set_defaults(func=cmd_examples)
+
+
+class _Version(argparse.Action):
+    """``--version``: the installed version, looked up only when asked (``importlib.metadata``
+    takes longer to import than the rest of the command line's start)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help="show the installed version and exit") -> None:  # noqa: A002 - argparse's
+        super().__init__(option_strings, dest, nargs=0, default=default, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        print(f"activeshell {_version()}")
+        parser.exit()
 
 
 def _version() -> str:
