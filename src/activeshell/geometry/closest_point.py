@@ -14,7 +14,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from activeshell.fem.elements import p2_gradients, p2_values
 
@@ -58,6 +57,8 @@ def locate(mesh, points: np.ndarray, candidates: int = 16, nearest_nodes: int = 
     distance to the point. Only the candidates whose bound does not exceed the best upper
     bound are refined on the curved element, each once (about one per point instead of some
     forty); the others cannot win, so the result is that of refining every candidate."""
+    from scipy.spatial import cKDTree  # where it is used: scipy.spatial loads slowly
+
     points = np.asarray(points, dtype=float)
     x = mesh.nodes[mesh.triangles]                            # (ne, 6, 3)
     centroids = x[:, :3].mean(axis=1)

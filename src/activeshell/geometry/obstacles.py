@@ -14,15 +14,18 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from activeshell.fem.elements import p2_gradients
 from activeshell.formula import Formula
 from activeshell.geometry.closest_point import evaluate_p2, locate
 from activeshell.geometry.mesh import SurfaceMesh
 from activeshell.geometry.normals import nodal_normals
+
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
 
 
 @dataclass(frozen=True)
@@ -175,6 +178,8 @@ class MeshObstacle(Obstacle):
     _near: float = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        from scipy.spatial import cKDTree  # where it is used: scipy.spatial loads slowly
+
         object.__setattr__(self, "_tree", cKDTree(self.mesh.nodes))
         object.__setattr__(self, "_normals", nodal_normals(self.mesh))
         corners = self.mesh.nodes[self.mesh.triangles[:, :3]]

@@ -19,7 +19,6 @@ from typing import Literal
 
 import numpy as np
 from pydantic import Field, field_validator
-from scipy.special import lpmv
 
 from activeshell.errors import ParameterError
 from activeshell.formula import at_points, checked_setting
@@ -108,6 +107,8 @@ def harmonic_noise(points: np.ndarray, degree: int, seed: int,
     even under its reflection (each real harmonic is even or odd under x, y and z
     reflections) — and the kept coefficients are scaled to ``Σ a² = 1``: an RMS of exactly 1
     on the unit sphere (Parseval), and a mean of exactly 0 (no l = 0 term)."""
+    from scipy.special import lpmv  # where it is used: scipy.special loads slowly
+
     center = np.zeros(3)
     for axis, offset in symmetry.planes:
         center[axis] = offset

@@ -13,7 +13,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.integrate import quad
 
 from activeshell.enums import VolumeMode
 from activeshell.errors import ParameterError, SolverError
@@ -81,6 +80,8 @@ class _TimeFunction:
         return v
 
     def integral(self, t0: float, t1: float) -> float:
+        from scipy.integrate import quad  # where it is used: scipy.integrate loads slowly
+
         return quad(self, t0, t1, epsabs=1e-14, epsrel=1e-12)[0]
 
 

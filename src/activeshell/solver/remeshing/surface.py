@@ -16,7 +16,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from activeshell.errors import MeshError, ParameterError
 from activeshell.fem.element_geometry import element_geometry
@@ -78,6 +77,8 @@ def remesh(mesh: SurfaceMesh, fields: dict[str, np.ndarray], sizing: MmgSizing,
         corners, tri = _mmg_pass(mmgpy, corners, tri, sizing, sizes)
         corners = _snap_boundary(corners, tri, mesh)
     else:
+        from scipy.spatial import cKDTree  # where it is used: scipy.spatial loads slowly
+
         base = np.full(mesh.n_vertices, hsiz) if sizes is None else np.asarray(sizes, float)
         nearest_old = cKDTree(corners)
         for _ in range(sizing.cap_passes):
