@@ -35,10 +35,11 @@ def _startup() -> tuple[float, list[str]]:
 
 def test_the_command_line_starts_without_the_numerical_stack():
     # Measured in a fresh process, from the import of the command line to the end of --help
-    # (the interpreter's own start is not the package's): 0.03-0.05 s idle on 2 cores, where
-    # importing the numerical stack took 0.9 s. Bound 0.2 s on the best of three runs, four
-    # times the idle figure, as the machine may be shared; and none of HEAVY is loaded.
-    runs = [_startup() for _ in range(3)]
+    # (the interpreter's own start is not the package's): 0.05-0.11 s a run on 2 cores shared
+    # at a load of 8, where importing the numerical stack took over a second. Bound 0.2 s (the
+    # figure asked of the whole command) on the best of five runs, so that a busy machine does
+    # not fail it; and none of HEAVY is loaded in any run.
+    runs = [_startup() for _ in range(5)]
     assert all(loaded == [] for _, loaded in runs), runs
     assert min(seconds for seconds, _ in runs) <= 0.2, runs
 
