@@ -198,3 +198,35 @@ def test_every_width_exception_is_still_needed():
     for rel in WIDTH_ALLOWED:
         tree = ast.parse((PACKAGE / rel).read_text(encoding="utf-8"))
         assert list(_width_tests(tree)), f"{rel} has no array-width test left: drop it"
+
+
+#: the most parameters a function takes (``self`` and ``cls`` not counted): more is a request
+#: object waiting to be named (``SolveRequest``, ``RunConditions``, ``RenderStyle`` ...)
+MAX_PARAMETERS = 8
+
+
+def _long_signatures(tree: ast.AST):
+    """(line, name, count) of each function with more than MAX_PARAMETERS parameters."""
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            a = node.args
+            names = [p.arg for p in (*a.posonlyargs, *a.args, *a.kwonlyargs)]
+            names += [p.arg for p in (a.vararg, a.kwarg) if p is not None]
+            count = len([n for n in names if n not in ("self", "cls")])
+            if count > MAX_PARAMETERS:
+                yield node.lineno, node.name, count
+
+
+@pytest.mark.parametrize("path", MODULES, ids=[str(p.relative_to(PACKAGE)) for p in MODULES])
+def test_no_function_takes_more_than_eight_parameters(path):
+    found = list(_long_signatures(ast.parse(path.read_text(encoding="utf-8"))))
+    assert not found, f"{path.relative_to(PACKAGE)}: " + ", ".join(
+        f"line {line}: {name} takes {count}" for line, name, count in found)
+
+
+def test_the_signature_test_counts_what_it_should():
+    sample = ast.parse("def f(a, b, c, d, e, f, g, h): pass\n"          # 8: allowed
+                       "def g(self, a, b, c, d, e, f, g, h): pass\n"    # 8 and self: allowed
+                       "def h(a, b, c, d, e, f, g, *, h, i): pass\n"    # 9
+                       "def k(a, b, c, d, e, f, g, *rest, **more): pass\n")  # 9
+    assert [(line, count) for line, _, count in _long_signatures(sample)] == [(3, 9), (4, 9)]

@@ -105,7 +105,8 @@ def test_velocity_arrows_are_one_per_subsampled_node_along_the_velocity():
     blocks = np.asarray(arrows.points).reshape(len(idx), m, 3)
     assert np.allclose(blocks[:, tip] - nodes[idx], scale * velocity[idx], atol=1e-12)
     # in the picture: as many arrows as the subsample, along the reflected velocity
-    plotter = render.build_plotter([_frame(_eighth(), 1.0)], "velocity", arrows=150)
+    plotter = render.build_plotter([_frame(_eighth(), 1.0)], "velocity",
+                                   style=render.RenderStyle(arrows=150))
     try:
         drawn = plotter.renderers[0].actors["arrows"].mapper.dataset
     finally:
@@ -127,7 +128,8 @@ def _surface_ranges(plotter, columns: int) -> list[tuple[float, float]]:
 
 def test_the_colour_range_given_is_the_one_used_and_by_default_spans_the_frames():
     frames = [_frame(_eighth(), t) for t in (0.0, 1.0)]
-    plotter = render.build_plotter(frames, "thickness", clim=(0.01, 0.05))
+    plotter = render.build_plotter(frames, "thickness",
+                                   style=render.RenderStyle(clim=(0.01, 0.05)))
     try:
         assert _surface_ranges(plotter, 2) == [(0.01, 0.05)] * 2
         # the time label spelled out ("t" alone reads as a dagger in VTK's font)
@@ -185,9 +187,9 @@ def test_movie_has_one_picture_per_field_frame_and_one_colour_range(run_dir, tmp
     ranges = []
     draw = render._Scene.draw
 
-    def spy(self, column, cell, field, clim, *args):
-        ranges.append(clim)
-        return draw(self, column, cell, field, clim, *args)
+    def spy(self, column, cell, field, look):
+        ranges.append(look.clim)
+        return draw(self, column, cell, field, look)
 
     monkeypatch.setattr(render._Scene, "draw", spy)
     gif = tmp_path / "cell.gif"

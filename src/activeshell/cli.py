@@ -257,7 +257,7 @@ def cmd_render(args) -> int:
     render.check_view(args.view)
     render.check_cmap(args.cmap)
     clim = render.check_clim(args.clim) if args.clim is not None else None
-    style = {"clim": clim, "view": args.view, "cmap": args.cmap}
+    style = render.RenderStyle(clim=clim, view=args.view, cmap=args.cmap)
     files = sorted(Path(args.run_dir).glob("fields_*.h5"))
     if args.movie:
         given = [flag for flag, value in (("--frames", args.frames), ("--times", args.times),
@@ -267,7 +267,7 @@ def cmd_render(args) -> int:
                                    f"out {', '.join(given)} (options of the PNG)")
         render.check_movie_path(args.movie)
         try:
-            out = render.render_run_movie(args.run_dir, args.field, args.movie, **style)
+            out = render.render_run_movie(args.run_dir, args.field, args.movie, style)
         except (FileNotFoundError, KeyError, ValueError) as exc:
             raise ActiveShellError(str(exc).strip("'\"")) from None
         times = render.frame_times(files)
@@ -277,7 +277,7 @@ def cmd_render(args) -> int:
     if count < 1:
         raise ActiveShellError(f"--frames must be at least 1 (got {count})")
     try:
-        out = render.render_run(args.run_dir, args.field, count, args.out, args.times, **style)
+        out = render.render_run(args.run_dir, args.field, count, args.out, args.times, style)
     except (FileNotFoundError, KeyError, ValueError) as exc:
         raise ActiveShellError(str(exc).strip("'\"")) from None
     times = render.frame_times(files)

@@ -247,9 +247,9 @@ def bisect(config_path: str | Path, param: str, out: str | Path, sets: list[str]
                 f"{key} = {low} must end below the threshold and {high} above it for "
                 f"criterion '{criterion}' (outcomes: {ends[0]['outcome'] or ends[0]['error']}, "
                 f"{ends[1]['outcome'] or ends[1]['error']})")
+        search = _Search(engine, data, key, workers, out, above)
         while high - low > tol:
-            low, high = _bisection_round(engine, data, key, low, high, workers, out, rows,
-                                         above)
+            low, high = _bisection_round(search, low, high, rows)
     write_table(out / "sweep.csv", rows, [key])
     atomic_write_text(out / "bracket.json", json.dumps(
         {"key": key, "low": low, "high": high, "tol": tol, "criterion": str(criterion),
@@ -258,19 +258,36 @@ def bisect(config_path: str | Path, param: str, out: str | Path, sets: list[str]
     return low, high, rows
 
 
-def _bisection_round(engine: Engine, data: dict, key: str, low: float, high: float,
-                     workers: int, out: Path, rows: list[dict], above) -> tuple[float, float]:
-    """Run ``workers`` points inside (low, high); the narrower bracket. Appends the rows."""
-    points = np.linspace(low, high, workers + 2)[1:-1]
+@dataclass(frozen=True)
+class _Search:
+    """What every round of a bisection shares: the engine, the base configuration, the swept
+    key, the points per round (one per worker), the sweep folder and the outcomes that count
+    as above the threshold."""
+
+    engine: Engine
+    data: dict
+    key: str
+    workers: int
+    out: Path
+    above: tuple
+
+
+def _bisection_round(search: _Search, low: float, high: float, rows: list[dict]
+                     ) -> tuple[float, float]:
+    """Run ``search.workers`` points inside (low, high); the narrower bracket. Appends the
+    rows."""
+    key, out = search.key, search.out
+    points = np.linspace(low, high, search.workers + 2)[1:-1]
     start = len(rows)
-    jobs = [(data, {key: float(p)}, str(out / f"run_{start + i:03d}"))
+    jobs = [(search.data, {key: float(p)}, str(out / f"run_{start + i:03d}"))
             for i, p in enumerate(points)]
-    results = engine.map(jobs, [key])
+    results = search.engine.map(jobs, [key])
     rows += results
     for p, r in zip(points, results, strict=True):
         if r["error"]:
             raise ActiveShellError(f"run at {key} = {p} failed: {r['error']}")
-    done = [p for p, r in zip(points, results, strict=True) if r["outcome"] in above]
-    fail = [p for p, r in zip(points, results, strict=True) if r["outcome"] not in above]
+    done = [p for p, r in zip(points, results, strict=True) if r["outcome"] in search.above]
+    fail = [p for p, r in zip(points, results, strict=True)
+            if r["outcome"] not in search.above]
     high = min(done, default=high)
     return max([f for f in fail if f < high], default=low), high

@@ -14,6 +14,7 @@ from __future__ import annotations
 import difflib
 import importlib.util
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -37,6 +38,38 @@ VIEWS = {"side": ((1.0, 0.6, 0.0), (0.0, 0.0, 1.0)),       # at the equator's le
 MOVIE_FORMATS = (".gif", ".mp4")
 ARROWS = 250  # velocity arrows per cell (about half of them in view), by default
 _VIEW_ANGLE = 30.0  # the camera's (VTK's default) vertical view angle, degrees
+
+
+@dataclass(frozen=True)
+class RenderStyle:
+    """How a render looks: the colour range (default: the range over the frames drawn), the
+    camera (``view``, one of :data:`VIEWS`), the matplotlib colour map, and the number of
+    velocity arrows per cell."""
+
+    clim: Clim | None = None
+    view: str = "side"
+    cmap: str = "viridis"
+    arrows: int = ARROWS
+
+
+@dataclass(frozen=True)
+class _Look:
+    """What every frame of one picture or movie shares: the resolved colour range, the colour
+    map and camera, the cells' extent ``(centre, radius)`` and the arrows and their scale."""
+
+    clim: tuple[float, float]
+    cmap: str
+    view: str
+    extent: tuple[np.ndarray, float]
+    arrows: int
+    arrow_scale: float
+
+    @classmethod
+    def over(cls, summaries: list[dict], field: str, style: RenderStyle) -> _Look:
+        """The look shared by frames of these summaries (:func:`_summary`)."""
+        extent = _extent(summaries)
+        return cls(_colour_range(summaries, style.clim), style.cmap, style.view, extent,
+                   style.arrows, _arrow_scale(summaries, field, extent))
 
 
 def _flat_triangles(tri6: np.ndarray) -> np.ndarray:
@@ -298,9 +331,7 @@ class _Scene:
         self.plotter.add_light(pv.Light(light_type="headlight"))  # in every renderer
         self.surface, self.title = None, ""
 
-    def draw(self, column: int, cell: dict, field: str, clim: tuple[float, float],
-             cmap: str, view: str, extent: tuple[np.ndarray, float], arrows: int,
-             arrow_scale: float) -> None:
+    def draw(self, column: int, cell: dict, field: str, look: _Look) -> None:
         """One frame in the cell ``column`` (replacing what was drawn there)."""
         import pyvista as pv
 
@@ -313,18 +344,18 @@ class _Scene:
         mesh.point_data["values"] = values
         mesh.point_data["Normals"] = cell["normals"]
         mesh.point_data.active_normals_name = "Normals"
-        self.surface = plotter.add_mesh(mesh, scalars="values", clim=clim, cmap=cmap,
+        self.surface = plotter.add_mesh(mesh, scalars="values", clim=look.clim, cmap=look.cmap,
                                         show_scalar_bar=False, ambient=0.3, diffuse=0.7,
                                         specular=0.0)
         self.surface.prop.interpolation = "gouraud"  # shaded with the normals given
-        if field == "velocity" and arrows > 0 and arrow_scale > 0:
-            idx = arrow_nodes(cell["nodes"], arrows)
+        if field == "velocity" and look.arrows > 0 and look.arrow_scale > 0:
+            idx = arrow_nodes(cell["nodes"], look.arrows)
             plotter.add_mesh(arrow_glyphs(cell["nodes"][idx], cell["node"][field][idx],
-                                          arrow_scale), color="black", ambient=0.3,
+                                          look.arrow_scale), color="black", ambient=0.3,
                              diffuse=0.7, specular=0.0, name="arrows")
         plotter.add_text(f"time = {cell['time']:.3g}", position="upper_edge", font_size=12,
                          color="black", name="time")
-        _set_camera(plotter.renderer, *extent, view)
+        _set_camera(plotter.renderer, *look.extent, look.view)
 
     def colour_bar(self) -> None:
         """The colour bar of the surfaces drawn, alone in the bottom row: its title, the bar,
@@ -349,36 +380,33 @@ class _Scene:
 
 
 def build_plotter(frames: list[dict], field: str, window: tuple[int, int] | None = None,
-                  clim: Clim | None = None, *, view: str = "side", cmap: str = "viridis",
-                  arrows: int = ARROWS) -> pv.Plotter:
+                  style: RenderStyle | None = None) -> pv.Plotter:
     """The off-screen PyVista plotter :func:`render_frames` takes its screenshot of: the
     frames side by side (same camera and colour range), the colour bar below them."""
-    check_view(view)
-    check_cmap(cmap)
+    style = style or RenderStyle()
+    check_view(style.view)
+    check_cmap(style.cmap)
     cells = [whole_cell(fr) for fr in frames]
-    summaries = [_summary(c, field) for c in cells]
-    clim = _colour_range(summaries, clim)
-    extent = _extent(summaries)
-    scale = _arrow_scale(summaries, field, extent)
+    look = _Look.over([_summary(c, field) for c in cells], field, style)
     window = window or (min(max(400 * len(cells), 800), 2400), 560)
     scene = _Scene(len(cells), window)
     for i, cell in enumerate(cells):
-        scene.draw(i, cell, field, clim, cmap, view, extent, arrows, scale)
+        scene.draw(i, cell, field, look)
     scene.colour_bar()
     return scene.plotter
 
 
 def render_frames(frames: list[dict], field: str, out: str | Path,
-                  window: tuple[int, int] | None = None, clim: Clim | None = None, *,
-                  view: str = "side", cmap: str = "viridis", arrows: int = ARROWS) -> Path:
+                  window: tuple[int, int] | None = None, style: RenderStyle | None = None
+                  ) -> Path:
     """Render several frames side by side, coloured by a node field, into a PNG (what is
-    drawn: the module's docstring). ``clim`` defaults to the range over the frames; the
-    window to 400 pixels per frame (800 to 2400) by 560.
+    drawn: the module's docstring), in ``style`` (its colour range defaults to the range over
+    the frames); the window is 400 pixels per frame (800 to 2400) by 560 by default.
 
     The plotter is off screen; no global setting of PyVista or VTK is changed. Without a
     display VTK tries X first and warns (the command line sets VTK_DEFAULT_OPENGL_WINDOW to
     go to EGL directly)."""
-    plotter = build_plotter(frames, field, window, clim, view=view, cmap=cmap, arrows=arrows)
+    plotter = build_plotter(frames, field, window, style)
     out = Path(out)
     plotter.screenshot(str(out))
     plotter.close()
@@ -398,30 +426,28 @@ def _one_palette(images: list[np.ndarray]) -> np.ndarray:
                                 .convert("RGB")) for im in images])
 
 
-def render_movie(files: list[Path], field: str, out: str | Path, clim: Clim | None = None, *,
-                 view: str = "side", cmap: str = "viridis", arrows: int = ARROWS,
-                 fps: float = 5.0, window: tuple[int, int] = (640, 640)) -> Path:
+def render_movie(files: list[Path], field: str, out: str | Path,
+                 style: RenderStyle | None = None, *, fps: float = 5.0,
+                 window: tuple[int, int] = (640, 640)) -> Path:
     """An animation (GIF, or MP4 with imageio-ffmpeg) with one picture per field frame file,
     the whole cell under the same camera and colour range throughout (by default the range
     over all the frames). The frames are read twice (for the ranges, then to draw), so a
     long run is never held in memory at once; the pictures are."""
     import imageio.v3 as iio
 
+    style = style or RenderStyle()
     out = check_movie_path(out)
-    check_view(view)
-    check_cmap(cmap)
+    check_view(style.view)
+    check_cmap(style.cmap)
     if not files:
         raise FileNotFoundError("no field frames to animate")
-    summaries = [_summary(whole_cell(load_frame(f)), field) for f in files]
-    clim = _colour_range(summaries, clim)
-    extent = _extent(summaries)
-    scale = _arrow_scale(summaries, field, extent)
+    look = _Look.over([_summary(whole_cell(load_frame(f)), field) for f in files], field,
+                      style)
     scene = _Scene(1, window)
     images = []
     try:
         for path in files:
-            scene.draw(0, whole_cell(load_frame(path)), field, clim, cmap, view, extent,
-                       arrows, scale)
+            scene.draw(0, whole_cell(load_frame(path)), field, look)
             if not images:
                 scene.colour_bar()
             images.append(scene.image())
@@ -476,22 +502,20 @@ def _check_field(frame: dict, field: str) -> None:
 
 
 def render_run(run_dir: str | Path, field: str = "thickness", count: int = 4,
-               out: str | Path | None = None, times: list[float] | None = None, *,
-               clim: Clim | None = None, view: str = "side", cmap: str = "viridis",
-               arrows: int = ARROWS) -> Path:
+               out: str | Path | None = None, times: list[float] | None = None,
+               style: RenderStyle | None = None) -> Path:
     """Render ``count`` frames spread evenly in time over the run, or those nearest to
-    ``times``, into ``out`` (default RUN_DIR/render_<field>.png)."""
+    ``times``, into ``out`` (default RUN_DIR/render_<field>.png), in ``style``."""
     files = _frame_files(run_dir)
     frames = [load_frame(files[i]) for i in pick_frames(frame_times(files), count, times)]
     _check_field(frames[0], field)
     out = Path(out) if out else Path(run_dir) / f"render_{field}.png"
-    return render_frames(frames, field, out, clim=clim, view=view, cmap=cmap, arrows=arrows)
+    return render_frames(frames, field, out, style=style)
 
 
-def render_run_movie(run_dir: str | Path, field: str, out: str | Path, *,
-                     clim: Clim | None = None, view: str = "side", cmap: str = "viridis",
-                     arrows: int = ARROWS, fps: float = 5.0) -> Path:
-    """An animation of every field frame of a run (:func:`render_movie`)."""
+def render_run_movie(run_dir: str | Path, field: str, out: str | Path,
+                     style: RenderStyle | None = None, *, fps: float = 5.0) -> Path:
+    """An animation of every field frame of a run (:func:`render_movie`), in ``style``."""
     files = _frame_files(run_dir)
     _check_field(load_frame(files[0]), field)
-    return render_movie(files, field, out, clim, view=view, cmap=cmap, arrows=arrows, fps=fps)
+    return render_movie(files, field, out, style, fps=fps)
