@@ -52,6 +52,7 @@ class CellKind(ABC):
 
     #: the configuration keys this kind does not use (a file that changes one is refused)
     ignored_settings: tuple[str, ...] = ()
+
     # -- building -----------------------------------------------------------------------------
     @abstractmethod
     def initial_mesh(self, geometry) -> Any:
