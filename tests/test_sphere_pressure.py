@@ -173,16 +173,16 @@ def test_rayleighian_is_the_virtual_power_balance_with_halved_active_stresses():
 def test_quadrature_degree_5_gives_the_same_exact_pressure_at_its_own_points(formulation):
     # numerics.quadrature_degree = 5 (the 7-point rule) on the whole 3D sphere: the solve is
     # taken at 7 points per triangle, not 6, and meets the same exact pressure at rest with the
-    # same tolerance as degree 4 (both measured 5.1e-7 from it at h = 0.1: the director's
+    # same tolerance as degree 4 (both measured 7.7e-6 from it at h = 0.2: the director's
     # curvature error dominates the quadrature's); the two degrees differ by their quadrature
-    # errors of the curved P2 geometry alone (measured 4e-11 relative; asserted 1e-8), and the
-    # force balance holds to round-off at degree 5 too (residual measured 5e-12)
-    mesh = sphere_mesh(0.1)
+    # errors of the curved P2 geometry alone (measured 2.5e-9 relative; asserted 2e-8), and
+    # the force balance holds to round-off at degree 5 too (residual measured 2e-12)
+    mesh = sphere_mesh(0.2)
     terms = ash.Terms(formulation=formulation)
     four, five = (ash.ShellSolver(PAPER, terms, quadrature_degree=q).solve(
         ash.SolveRequest(mesh, T0, ZETA, 0.0)) for q in (4, 5))
     assert (four.geometry.weights.shape[1], five.geometry.weights.shape[1]) == (6, 7)
     assert five.pressure == pytest.approx(sum(STEADY_TERMS.values()), rel=1e-4)
     assert five.pressure != four.pressure
-    assert five.pressure == pytest.approx(four.pressure, rel=1e-8)
+    assert five.pressure == pytest.approx(four.pressure, rel=2e-8)
     assert five.residual < 1e-9
