@@ -230,14 +230,14 @@ def test_wall_time_adds_up_across_an_interrupt_and_a_resume(tmp_path):
 
 
 def test_plot_shows_only_meaningful_panels_and_names_the_run(tmp_path):
-    from activeshell.analysis.plots import _title, panels_for
+    from activeshell.analysis.plots import _run_config, _title, panels_for
     from activeshell.io.results import read_timeseries
 
     out = tmp_path / "hypo"
     assert _run(out) == 0
-    names = [p[0][0] for p in panels_for(out, read_timeseries(out))]
+    names = [p.columns[0] for p in panels_for(_run_config(out), read_timeseries(out))]
     assert "volume" in names and "furrow_radius" not in names  # a uniform activity: no furrow
-    title = _title(out)
+    title = _title(out, _run_config(out))
     assert title.startswith("hypo: completed (t_end)\nrayleighian, eighth_sphere h = 0.3")
     assert "ζ₀ = 1" in title
 
@@ -462,7 +462,7 @@ def test_a_band_off_the_equator_of_a_whole_meridian_is_fine(capsys):
 
 @pytest.mark.parametrize("mode,formula,message", [
     ("target", "4.18*(1 - t/3)", "gives a target volume 0 <= 0 at t = 3, within the run"),
-    ("rate", "1/(t-2)", "fails at t = 2"),
+    ("rate", "1/(t-2)", "is not finite at t = 2 (value inf)"),
     ("rate", "sqrt(1 - t)", "at t = 1.0"),
 ])
 def test_a_volume_formula_is_sampled_over_the_run_before_it_starts(tmp_path, capsys, mode,

@@ -2,7 +2,11 @@
 
 The text is parsed with :mod:`ast` and only numbers, the allowed variables, + - * / ** and a
 fixed set of functions are accepted; anything else is rejected with the offending token named.
-Nothing is passed to ``eval``.
+Nothing is passed to ``eval``. A formula is at most :data:`MAX_LENGTH` characters long and its
+operations nest at most :data:`MAX_DEPTH` deep (the parser and the evaluator recurse once per
+level), and the arithmetic is numpy's: a value too large for a float is refused by name where
+the formula has no variable in it, and is infinite (for the caller's finiteness checks)
+otherwise.
 """
 
 from __future__ import annotations
@@ -25,6 +29,20 @@ CONSTANTS = {"pi": np.pi, "e": np.e}
 _BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
            ast.Div: operator.truediv, ast.Pow: operator.pow}
 _UNARY = {ast.UAdd: operator.pos, ast.USub: operator.neg}
+#: the longest formula accepted, in characters (a fitted polynomial of a hundred terms fits)
+MAX_LENGTH = 2000
+#: the deepest nesting of operations accepted: a sum of n terms nests n - 1 deep
+MAX_DEPTH = 200
+#: the length of a formula's text quoted in a message
+QUOTED = 60
+
+
+def quoted(text: str, limit: int = QUOTED) -> str:
+    """``repr(text)``, cut to about ``limit`` characters with its length said when longer (a
+    message never echoes a 100 kB value whole)."""
+    if len(text) <= limit:
+        return repr(text)
+    return f"{text[:limit]!r}... ({len(text)} characters)"
 
 
 def checked_setting(text: str, variables: Sequence[str]) -> str:
@@ -56,25 +74,42 @@ class Formula:
             raise ParameterError(f"formula must be a non-empty string, got {text!r}")
         self.text = text
         self.variables = tuple(variables)
+        if len(text) > MAX_LENGTH:
+            raise ParameterError(f"formula {quoted(text)} is longer than {MAX_LENGTH} "
+                                 "characters")
         try:
             tree = ast.parse(text.strip(), mode="eval")
         except SyntaxError as exc:
-            raise ParameterError(f"formula {text!r} does not parse: {exc.msg} at column "
+            raise ParameterError(f"formula {quoted(text)} does not parse: {exc.msg} at column "
                                  f"{exc.offset}") from None
+        except (RecursionError, MemoryError):   # the parser's own stack, before our bound
+            raise self._too_deep() from None
+        if _depth(tree.body) > MAX_DEPTH:
+            raise self._too_deep()
         self._check(tree.body)
         self._tree = tree.body
+        self._check_constants(tree.body)
+
+    def _too_deep(self) -> ParameterError:
+        return ParameterError(f"formula {quoted(self.text)} has its operations nested deeper "
+                              f"than {MAX_DEPTH} (a sum of more than {MAX_DEPTH} terms?); "
+                              "write it shorter")
 
     def _bad(self, node: ast.AST, what: str) -> ParameterError:
         token = ast.get_source_segment(self.text.strip(), node) or type(node).__name__
         allowed = ", ".join(self.variables) or "none"
-        return ParameterError(f"formula {self.text!r}: {what} {token!r} is not allowed "
-                              f"(variables: {allowed}; functions: {', '.join(FUNCTIONS)}; "
-                              f"constants: pi, e)")
+        return ParameterError(f"formula {quoted(self.text)}: {what} {quoted(token)} is not "
+                              f"allowed (variables: {allowed}; functions: "
+                              f"{', '.join(FUNCTIONS)}; constants: pi, e)")
 
     def _check(self, node: ast.AST) -> None:
         if isinstance(node, ast.Constant):
             if isinstance(node.value, bool) or not isinstance(node.value, (int, float)):
                 raise self._bad(node, "constant")
+            if isinstance(node.value, float) and not np.isfinite(node.value):   # 1e400
+                raise ParameterError(f"formula {quoted(self.text)}: the number "
+                                     f"{quoted(ast.get_source_segment(self.text.strip(), node))}"
+                                     " is beyond the largest float (about 1.8e308)")
         elif isinstance(node, ast.Name):
             if node.id not in self.variables and node.id not in CONSTANTS:
                 raise self._bad(node, "name")
@@ -97,9 +132,34 @@ class Formula:
         else:
             raise self._bad(node, "expression")
 
+    def _check_constants(self, tree: ast.AST) -> None:
+        """Evaluate each largest part of the formula that holds no variable, once: a part
+        whose value is beyond the largest float (``10**400``, ``9**9**9**9``) is refused here,
+        with the formula and the part named, instead of turning into inf when it runs."""
+        stack = [tree]
+        while stack:
+            node = stack.pop()
+            if self._is_constant(node):
+                with np.errstate(over="raise", divide="ignore", invalid="ignore"):
+                    try:
+                        self._eval(node, {})
+                    except (FloatingPointError, OverflowError):
+                        part = ast.get_source_segment(self.text.strip(), node) or "a part"
+                        raise ParameterError(
+                            f"formula {quoted(self.text)} overflows: {quoted(part)} is beyond "
+                            "the largest float (about 1.8e308)") from None
+                continue
+            stack.extend(node.args if isinstance(node, ast.Call) else
+                         (c for c in ast.iter_child_nodes(node) if isinstance(c, ast.expr)))
+
+    def _is_constant(self, node: ast.AST) -> bool:
+        """Whether ``node`` holds no variable (only numbers, pi, e and functions of them)."""
+        return not any(isinstance(n, ast.Name) and n.id in self.variables
+                       for n in ast.walk(node))
+
     def _eval(self, node: ast.AST, env: dict):
         if isinstance(node, ast.Constant):
-            return float(node.value)
+            return np.float64(node.value)   # numpy's arithmetic: 10.0**400 is inf, not an error
         if isinstance(node, ast.Name):
             return env[node.id] if node.id in env else CONSTANTS[node.id]
         if isinstance(node, ast.BinOp):
@@ -117,10 +177,15 @@ class Formula:
     def __call__(self, **values) -> np.ndarray | float:
         missing = set(self.variables) - set(values)
         if missing:
-            raise ParameterError(f"formula {self.text!r} needs values for {sorted(missing)}")
+            raise ParameterError(f"formula {quoted(self.text)} needs values for "
+                                 f"{sorted(missing)}")
+        # scalars as numpy floats too, so that every operation follows numpy's rules: a value
+        # beyond the largest float is inf (its caller's finiteness check names the formula
+        # and where), as in an array, not an OverflowError from Python's float power
+        env = {k: np.float64(v) if isinstance(v, (int, float)) else v
+               for k, v in values.items()}
         with np.errstate(all="ignore"):
-            out = self._eval(self._tree, values)
-        return out
+            return self._eval(self._tree, env)
 
     def __eq__(self, other: object) -> bool:
         return (isinstance(other, Formula) and other.text == self.text
@@ -130,4 +195,16 @@ class Formula:
         return hash((self.text, self.variables))
 
     def __repr__(self) -> str:
-        return f"Formula({self.text!r})"
+        return f"Formula({quoted(self.text)})"
+
+
+def _depth(tree: ast.AST) -> int:
+    """How deep the operations of ``tree`` nest, counted without recursion (the tree may be
+    deeper than Python's stack)."""
+    deepest, stack = 0, [(tree, 0)]
+    while stack:
+        node, depth = stack.pop()
+        deepest = max(deepest, depth)
+        stack.extend((child, depth + 1) for child in ast.iter_child_nodes(node)
+                     if not isinstance(child, (ast.operator, ast.unaryop, ast.expr_context)))
+    return deepest

@@ -18,6 +18,7 @@ from typing import ClassVar, Literal
 from pydantic import BaseModel, ConfigDict, ValidationError, field_validator
 
 from activeshell.errors import ParameterError
+from activeshell.formula import QUOTED, quoted
 
 _BOUNDS = {"greater_than": (">", "gt"), "greater_than_equal": (">=", "ge"),
            "less_than": ("<", "lt"), "less_than_equal": ("<=", "le")}
@@ -89,16 +90,22 @@ def problem(err: dict) -> str:
     else:
         text = err["msg"].removeprefix("Value error, ").replace("Input should be", "must be")
     shown = any(s in text for s in ("(got", ", got ", "not the string"))
+    if isinstance(err.get("input"), str):   # a formula's own message quotes it already
+        shown = shown or quoted(err["input"]) in text
     if "input" in err and not isinstance(err["input"], dict) and not shown:
         text += f" (got {plain(err['input'])})"
     return text
 
 
 def plain(value) -> str:
-    """A value as the user wrote it (no numpy reprs such as np.int64(0))."""
+    """A value as the user wrote it (no numpy reprs such as np.int64(0)), cut short when it
+    is long (:func:`~activeshell.formula.quoted`: a message never echoes 100 kB)."""
     if hasattr(value, "item") and not isinstance(value, (list, tuple, dict, str)):
         value = value.item()
-    return repr(value)
+    if isinstance(value, str):
+        return quoted(value)
+    text = repr(value)
+    return text if len(text) <= QUOTED else f"{text[:QUOTED]}... ({len(text)} characters)"
 
 
 def accepts_str(annotation, items: bool = False) -> bool:

@@ -29,7 +29,7 @@ from activeshell.geometry.symmetry import CellSymmetry
 from activeshell.io.atomic import atomic_write_text
 from activeshell.io.config import Config, load_config, load_run_config
 from activeshell.io.results import read_manifest
-from activeshell.io.run import RunDirectory, load_checkpoint
+from activeshell.io.run import RunDirectory
 from activeshell.model.parameters import Material, check_bending_length
 from activeshell.observers import Callbacks, Progress, RowCollector, RunWriter, ThinShellWarning
 from activeshell.solver.cells import CellKind, cell_kind
@@ -275,15 +275,24 @@ def resume(path: str | Path, progress: bool | None = None, t_end: float | None =
         elif status in FINISHED:
             raise RunDirectoryError(f"{path} has finished (status {status!r}); nothing to "
                                     "resume")
-        ckpt = run_dir.latest_checkpoint()
         sim = Simulation(config)
-        state = sim.initial_state() if ckpt is None else load_checkpoint(ckpt, sim.cell)
+        ckpt, state, damaged = run_dir.newest_readable_checkpoint(sim.cell)
+        if damaged and ckpt is None:
+            raise RunDirectoryError(
+                f"every checkpoint of {path} is damaged: "
+                + "; ".join(f"{p.name} ({why})" for p, why in damaged)
+                + "; delete them to run it again from t = 0")
+        state = state or sim.initial_state()
     except BaseException:
         run_dir.release()
         raise
     if t_end is not None:   # only once the extended run is known to build
         atomic_write_text(run_dir.path / "config.toml", config.to_toml())
+    for damaged_path, _ in damaged:   # after the resume point, like the rows and frames
+        damaged_path.unlink(missing_ok=True)
     if announce is not None:
+        for damaged_path, why in damaged:
+            announce(f"{damaged_path.name} is damaged ({why}); resuming from {ckpt.name}")
         announce(f"resumed {path} from step {state.step}, t = {state.time:.6g}" if ckpt else
                  f"{path} has no checkpoint: it restarts from t = 0")
     run_dir.reopen(state.step)

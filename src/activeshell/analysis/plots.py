@@ -1,37 +1,76 @@
-"""Matplotlib figures of a run's time series (``activeshell plot RUN_DIR``)."""
+"""Matplotlib figures of a run's time series (``activeshell plot RUN_DIR``).
+
+The panels are chosen from what the run has: every run draws its volume, pressure, thickness,
+dissipations and power input; a run about a furrow (a band of over-activity, a regulator, a
+furrow stop rule) adds its furrow radius and turnover share; a regulator its concentration
+``c``; a confinement the force on its plates (or, for a shell, the whole contact force) and
+the contact area. The study's own panels come first. A panel is drawn only when the time
+series holds its columns with at least one finite value.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from activeshell.activity import GaussianBand
-from activeshell.enums import FigureFormat
+from activeshell.activity import GaussianBand, Uniform
+from activeshell.activity.patterns import FormulaActivity
+from activeshell.enums import ConfinementShape, FigureFormat
 from activeshell.errors import ActiveShellError
+from activeshell.formula import quoted
 from activeshell.io.config import Config, load_run_config
 from activeshell.io.results import TIMESERIES, read_manifest, read_timeseries
 
-#: (columns, axis label, legend labels) of the standard panels
-PANELS = [
-    (("volume",), "volume $V$", None),
-    (("pressure",), "pressure $P$", None),
-    (("thickness_mean", "thickness_min", "thickness_max"), "thickness $T$",
-     ("mean", "min", "max")),
-    (("D_stretch", "D_bend", "D_shear"), "dissipation", ("$D_s$", "$D_b$", "shear")),
-    (("bending_dissipation_share",), "$D_b/(D_s + D_b)$", None),
-    (("P_contractility", "P_turnover", "P_active_bending"), "power input",
-     ("contractility", "turnover", "active bending")),
-]
+
+@dataclass(frozen=True)
+class Panel:
+    """One panel: the columns drawn against time, the axis label, the legend labels, and
+    when it means something for a run (a test of its configuration; None: always, as long
+    as the columns are there)."""
+
+    columns: tuple[str, ...]
+    label: str
+    legend: tuple[str, ...] | None = None
+    applies: Callable[[Config], bool] | None = None
+
+
+def _about_a_furrow(cfg: Config) -> bool:
+    """A run whose furrow is its point: a band, a regulator (the ring it forms), or a stop
+    rule on the furrow."""
+    stop = cfg.stop
+    return (isinstance(cfg.activity, GaussianBand) or cfg.regulator is not None
+            or stop.furrow_radius_below is not None or stop.furrow_stall_rate is not None)
+
+
+#: the panels of a study, drawn first when they apply (in this order)
+STUDY_PANELS = (
+    Panel(("furrow_radius",), "furrow radius", None, _about_a_furrow),
+    Panel(("c_min", "c_mean", "c_max"), "regulator $c$", ("min", "mean", "max")),
+    Panel(("plate_force",), "force on each plate"),
+    Panel(("contact_force",), "contact force",
+          applies=lambda cfg: cfg.confinement is not None
+          and cfg.confinement.shape is not ConfinementShape.PLATES),
+    Panel(("contact_area",), "contact area"),
+)
+#: the panels of every run
+STANDARD_PANELS = (
+    Panel(("volume",), "volume $V$"),
+    Panel(("pressure",), "pressure $P$"),
+    Panel(("thickness_mean", "thickness_min", "thickness_max"), "thickness $T$",
+          ("mean", "min", "max")),
+    Panel(("D_stretch", "D_bend", "D_shear"), "dissipation", ("$D_s$", "$D_b$", "shear")),
+    Panel(("bending_dissipation_share",), "$D_b/(D_s + D_b)$"),
+    Panel(("P_contractility", "P_turnover", "P_active_bending"), "power input",
+          ("contractility", "turnover", "active bending")),
+    Panel(("turnover_power_share",), "$P_t/(P_t + P_c)$", None, _about_a_furrow),
+)
 #: series with at most this many rows are drawn with a marker at every row
 MARKED_ROWS = 40
 #: line styles of the curves of one panel, in order
 LINE_STYLES = ("-", "--", ":")
-#: panels that mean something only for a band of over-activity (a division)
-DIVISION_PANELS = [
-    (("furrow_radius",), "furrow radius", None),
-    (("turnover_power_share",), "$P_t/(P_t + P_c)$", None),
-]
 
 
 def _run_config(run_dir: Path) -> Config | None:
@@ -48,47 +87,66 @@ def _status(run_dir: Path) -> str:
         m = read_manifest(run_dir)
     except ActiveShellError:
         return "status unknown"
-    reason = m.get("stop_reason")
-    return f"{m.get('status', 'status unknown')}" + (f" ({reason})" if reason else "")
+    status, reason = m.get("status", "status unknown"), m.get("stop_reason")
+    return status + (f" ({reason})" if reason and reason != status else "")
 
 
-def _title(run_dir: Path) -> str:
+def describe_activity(cfg: Config) -> str:
+    """The activity in a few words: ζ0 (and the band), a formula, the regulator's δζ."""
+    act = cfg.activity
+    if isinstance(act, GaussianBand):
+        text = f"ζ₀ = {act.basal:g}, δζ = {act.overactivity:g}, w = {act.width:g}"
+    elif isinstance(act, Uniform):
+        text = f"ζ₀ = {act.basal:g}"
+    elif isinstance(act, FormulaActivity):
+        text = f"ζ = {quoted(act.formula, 40)}"
+    else:
+        text = f"activity {act.kind}"
+    if cfg.regulator is not None:
+        text += f", regulator δζ = {cfg.regulator.overactivity:g}"
+    return text
+
+
+def _title(run_dir: Path, cfg: Config | None) -> str:
     """The run's name, how it stands, and its key parameters, from its resolved config."""
-    cfg = _run_config(run_dir)
     if cfg is None:
         return f"{run_dir.name}: {_status(run_dir)}"
-    act = cfg.activity
     parts = [f"{cfg.model.formulation}", f"{cfg.geometry.shape} h = {cfg.geometry.h:g}",
-             f"ζ₀ = {act.basal:g}"]
-    if isinstance(act, GaussianBand):
-        parts += [f"δζ = {act.overactivity:g}", f"w = {act.width:g}"]
-    parts.append(f"volume {cfg.volume.mode}")
+             describe_activity(cfg), f"volume {cfg.volume.mode}"]
+    if cfg.confinement is not None:
+        parts.append(f"in {cfg.confinement.shape}")
     return f"{run_dir.name}: {_status(run_dir)}\n" + ", ".join(parts)
 
 
-def _is_band(run_dir: Path) -> bool:
-    """Whether the run's activity is a band of over-activity (a division)."""
-    cfg = _run_config(run_dir)
-    return cfg is not None and isinstance(cfg.activity, GaussianBand)
+def _has(data: dict[str, np.ndarray], columns: tuple[str, ...]) -> bool:
+    return all(k in data for k in columns) and any(np.isfinite(data[k]).any() for k in columns)
 
 
-def panels_for(run_dir: Path, data: dict[str, np.ndarray]) -> list[tuple]:
-    """The panels that mean something for this run (the furrow ones only for a band)."""
-    return [p for p in PANELS + (DIVISION_PANELS if _is_band(run_dir) else [])
-            if all(k in data for k in p[0])]
+def panels_for(cfg: Config | None, data: dict[str, np.ndarray]) -> list[Panel]:
+    """The panels that mean something for this run: its study's first, then the standard
+    ones; each only if the series has its columns (with a finite value) and, for a panel
+    that depends on the kind of study, the configuration says it applies (unreadable: no)."""
+    def wanted(panel: Panel) -> bool:
+        if not _has(data, panel.columns):
+            return False
+        return panel.applies is None or (cfg is not None and panel.applies(cfg))
+
+    return [p for p in (*STUDY_PANELS, *STANDARD_PANELS) if wanted(p)]
 
 
-def _draw_panel(ax, t: np.ndarray, data: dict, keys, label: str, legend) -> None:
-    """One panel: the columns ``keys`` against time; a conserved quantity is drawn as a flat
-    line at its value (no 1e-12 offset axis)."""
+def _draw_panel(ax, t: np.ndarray, data: dict, panel: Panel) -> None:
+    """One panel: its columns against time; a conserved quantity is drawn as a flat line at
+    its value (no 1e-12 offset axis)."""
     from matplotlib.ticker import ScalarFormatter
 
+    keys, legend = panel.columns, panel.legend
     marker = "o" if t.size <= MARKED_ROWS else None   # a short run shows its points
     for i, key in enumerate(keys):
         # overlapping curves (a uniform thickness has mean = min = max) stay apart by style
         ax.plot(t, data[key], label=legend[i] if legend else None, marker=marker,
                 markersize=4, ls=LINE_STYLES[i % len(LINE_STYLES)], lw=2.2 - 0.5 * i)
     values = np.concatenate([data[k] for k in keys])
+    values = values[np.isfinite(values)]
     span = float(np.ptp(values))
     if span <= 1e-9 * max(float(np.abs(values).max()), 1e-300):
         centre = float(values.mean())
@@ -97,45 +155,53 @@ def _draw_panel(ax, t: np.ndarray, data: dict, keys, label: str, legend) -> None
     formatter = ScalarFormatter(useOffset=False)
     formatter.set_powerlimits((-3, 4))
     ax.yaxis.set_major_formatter(formatter)
-    ax.set_ylabel(label)
+    ax.set_ylabel(panel.label)
     if legend:
         ax.legend()
     ax.grid(alpha=0.3)
 
 
-def plot_run(run_dir: str | Path, out: str | Path | None = None,
-             fmt: FigureFormat | str = FigureFormat.PNG) -> Path:
-    """Draw the standard panels of a run (default ``RUN_DIR/timeseries.<fmt>``; png, pdf or
-    svg). The furrow panels appear only for a band of over-activity; a conserved volume is
-    drawn flat with a readable axis."""
-    import matplotlib
-    from matplotlib.figure import Figure
-
+def check_format(fmt: FigureFormat | str) -> FigureFormat:
+    """``fmt`` as a :class:`FigureFormat` (png, pdf or svg), else a ValueError naming them."""
     try:
-        fmt = FigureFormat(fmt)
+        return FigureFormat(fmt)
     except ValueError:
         raise ValueError(f"unknown format {fmt!r}; choose one of {', '.join(FigureFormat)}"
                          ) from None
+
+
+def plot_run(run_dir: str | Path, out: str | Path | None = None,
+             fmt: FigureFormat | str = FigureFormat.PNG) -> Path:
+    """Draw the panels of a run (:func:`panels_for`) into ``out`` (default
+    ``RUN_DIR/timeseries.<fmt>``; png, pdf or svg)."""
+    import matplotlib
+    from matplotlib.figure import Figure
+
+    fmt = check_format(fmt)
     run_dir = Path(run_dir)
     data = read_timeseries(run_dir)
     if not len(data.get("time", ())):
         raise ValueError(f"{run_dir / TIMESERIES} has no rows")
     t = data["time"]
-    panels = panels_for(run_dir, data)
+    cfg = _run_config(run_dir)
+    panels = panels_for(cfg, data)
     ncols = 2
     nrows = (len(panels) + 1) // ncols
     # a Figure of its own (not pyplot): no backend is chosen and no figure is kept
     with matplotlib.rc_context({"font.size": 12, "axes.labelsize": 13, "legend.fontsize": 10}):
         fig = Figure(figsize=(11, 3.0 * nrows))
         axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False)
-        for ax, (keys, label, legend) in zip(axes.ravel(), panels, strict=False):
-            _draw_panel(ax, t, data, keys, label, legend)
+        for ax, panel in zip(axes.ravel(), panels, strict=False):
+            _draw_panel(ax, t, data, panel)
         for ax in axes.ravel()[len(panels):]:
             ax.set_visible(False)
         for ax in axes.ravel()[-ncols:]:
             ax.set_xlabel("time $t$")
-        fig.suptitle(_title(run_dir))
+        if len(panels) % ncols:   # the last row's single panel: its own time axis
+            axes.ravel()[len(panels) - 1].set_xlabel("time $t$")
+            axes.ravel()[len(panels) - 1].xaxis.set_tick_params(labelbottom=True)
+        fig.suptitle(_title(run_dir, cfg))
         fig.tight_layout()
         out = Path(out) if out else run_dir / f"timeseries.{fmt}"
-        fig.savefig(out, dpi=150, format=fmt)
+        fig.savefig(out, dpi=150, format=str(fmt))
     return out

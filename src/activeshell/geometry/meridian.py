@@ -29,7 +29,7 @@ class Meridian:
 
     nodes: np.ndarray
     mirrored: bool = False
-    #: validate the profile (the O(n²) self-crossing test is skipped for moved copies)
+    #: validate the profile (skipped for moved copies: the flow moves their nodes)
     check: bool = field(default=True, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -137,10 +137,29 @@ def _check_curve(nodes: np.ndarray, mirrored: bool) -> None:
 
 
 def _self_crossing(nodes: np.ndarray) -> bool:
-    """Whether two non-adjacent segments of the polyline through the nodes intersect."""
+    """Whether two non-adjacent segments of the polyline through the nodes cross (at a point
+    inside both). O(n log n) for a curve that does not crowd on itself: the segments are cut
+    into pieces no longer than their mean length (or their median, if longer: at most twice
+    as many pieces as segments), and only
+    the segments of two pieces whose midpoints lie within that length of each other (a
+    k-d tree's pairs: a crossing's pieces are such a pair) are tested exactly."""
+    from scipy.spatial import cKDTree
+
     a, b = nodes[:-1], nodes[1:]
-    n = a.shape[0]
-    i, j = np.triu_indices(n, k=2)
+    length = np.linalg.norm(b - a, axis=1)
+    if length.size < 3:
+        return False
+    piece = max(float(np.median(length)), float(length.mean()), 1e-300)
+    cuts = np.maximum(np.ceil(length / piece).astype(np.int64), 1)
+    owner = np.repeat(np.arange(length.size), cuts)           # the segment of each piece
+    first = np.concatenate([[0], np.cumsum(cuts)[:-1]])
+    middle = (np.arange(owner.size) - first[owner] + 0.5) / cuts[owner]
+    centres = a[owner] + middle[:, None] * (b - a)[owner]
+    pairs = cKDTree(centres).query_pairs(piece * (1 + 1e-9), output_type="ndarray")
+    i, j = np.sort(owner[pairs], axis=1).T if pairs.size else (np.zeros(0, int),) * 2
+    keep = j - i >= 2                                         # adjacent segments share a node
+    i, j = np.unique(np.stack([i[keep], j[keep]], axis=1), axis=0).T if keep.any() else \
+        (np.zeros(0, int),) * 2
     p, r = a[i], b[i] - a[i]
     q, s = a[j], b[j] - a[j]
     denom = r[:, 0] * s[:, 1] - r[:, 1] * s[:, 0]

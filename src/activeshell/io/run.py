@@ -197,6 +197,19 @@ class RunDirectory:
         found = sorted(self.checkpoints.glob("step_*.npz"))
         return found[-1] if found else None
 
+    def newest_readable_checkpoint(self, cell: CellKind
+                                   ) -> tuple[Path | None, State | None, list[tuple[Path, str]]]:
+        """The newest checkpoint that loads, its state, and the newer ones that did not (each
+        with why): a damaged file (cut short by a full disk, overwritten) is passed over for
+        the one before it. ``(None, None, damaged)`` when none loads (or there is none)."""
+        damaged = []
+        for path in sorted(self.checkpoints.glob("step_*.npz"), reverse=True):
+            try:
+                return path, load_checkpoint(path, cell), damaged
+            except Exception as exc:  # noqa: BLE001 - a damaged file fails in many ways
+                damaged.append((path, f"{type(exc).__name__}: {exc}".split("\n")[0][:120]))
+        return None, None, damaged
+
 
 def load_checkpoint(path: Path, cell: CellKind) -> State:
     """Rebuild the :class:`~activeshell.solver.state.State` saved in ``path`` by a run whose
