@@ -101,29 +101,76 @@ def test_sweep_exits_non_zero_and_says_why_when_runs_fail(tiny, tmp_path, capsys
 
 
 def test_bisection_finds_the_threshold(tiny, tmp_path, capsys):
+    # with a stall rate of 0.22 every run has a definite outcome: δζ <= 8 stalls, δζ >= 8.5
+    # divides (measured); so the bracket narrows to tol with no indeterminate run
     out = tmp_path / "bisect"
-    low, high, returned = bisect(tiny, "activity.overactivity=2:20", out, tol=0.5)
-    assert high - low <= 0.5
+    found = bisect(tiny, "activity.overactivity=2:20", out, ["stop.furrow_stall_rate=0.22"],
+                   tol=0.7)
+    assert found.complete and found.high - found.low <= 0.7 and not found.indeterminate
+    assert 8.0 <= found.low < found.high <= 8.7
     rows = read_table(out / "sweep.csv")
-    assert len(rows) == len(returned)
-    below = [float(r["activity.overactivity"]) for r in rows if r["divided"] == "false"]
+    assert len(rows) == len(found.rows) == 8
+    below = [float(r["activity.overactivity"]) for r in rows if r["outcome"] == "stalled"]
     above = [float(r["activity.overactivity"]) for r in rows if r["divided"] == "true"]
-    assert max(below) == pytest.approx(low) and min(above) == pytest.approx(high)
-    assert len(rows) <= 12
-    # the bracket is kept in a file of its own
+    assert len(below) + len(above) == len(rows)
+    assert max(below) == pytest.approx(found.low) and min(above) == pytest.approx(found.high)
+    # the bracket is kept in a file of its own, with how many runs said nothing
     import json
 
     bracket = json.loads((out / "bracket.json").read_text())
-    assert (bracket["low"], bracket["high"]) == (low, high)
+    assert (bracket["low"], bracket["high"]) == (found.low, found.high)
     assert bracket["key"] == "activity.overactivity" and bracket["criterion"] == "divided"
+    assert bracket["complete"] and bracket["indeterminate"] == 0 and bracket["runs"] == 8
     # and the figure can be redrawn with the final value of another column
     assert main(["plot", str(out), "--quantity", "thickness_max"]) == 0
-    # both outcomes drawn, open (C0) and divided (C1), each with its legend marker (near the
+    # both outcomes drawn, stalled (C0) and divided (C1), each with its legend marker (near the
     # threshold the bisection's markers overlap, so they are not counted one by one)
     picture = pixels(out / "bifurcation_thickness_max.png")
     assert min(shapes(near(picture, "C0")), shapes(near(picture, "C1"))) >= 2
     assert main(["plot", str(out), "--quantity", "thickness_maxx"]) == 2
     assert "no time-series column 'thickness_maxx'" in capsys.readouterr().err
+
+
+def test_a_run_open_at_t_end_narrows_nothing_and_stops_the_bisection(tiny, tmp_path, capsys):
+    # with a stall rate of 0.1, δζ = 2 stalls, 4 to 8 are still ingressing at t_end = 0.2
+    # and 14 and 20 divide (measured). The first round's run at δζ = 8 is open at t_end:
+    # it may still divide, so the bracket stays (2, 14] and the bisection stops, saying so
+    # (it used to count the open run as below and report a bracket above 8)
+    out = tmp_path / "open"
+    code = main(["sweep", str(tiny), "--bisect", "activity.overactivity=2:20", "--tol", "1",
+                 "--set", "stop.furrow_stall_rate=0.1", "--out", str(out)])
+    assert code == 1
+    captured = capsys.readouterr()
+    final = captured.out.strip().splitlines()[-1]
+    assert final == f"threshold between 2 and 14 (4 runs, 1 indeterminate) -> {out}"
+    error = captured.err.strip().splitlines()[-1]
+    assert error.startswith("activeshell: error: the bracket (2, 14] is wider than --tol 1 and "
+                            "indeterminate: run_002 (activity.overactivity = 8: open_at_t_end")
+    assert f"activeshell resume {out / 'run_002'} --set time.t_end=0.4" in error
+    import json
+
+    bracket = json.loads((out / "bracket.json").read_text())
+    assert (bracket["low"], bracket["high"], bracket["complete"]) == (2.0, 14.0, False)
+    assert bracket["indeterminate"] == 1
+    assert bracket["indeterminate_runs"][0]["value"] == 8.0
+
+
+def test_extended_runs_settle_what_open_ones_left_open(tiny, tmp_path):
+    # the same bisection with --extend-to 0.4: an open run goes on to t = 0.4, where δζ = 8
+    # and 6 divide and 4 stalls (measured), so the bracket narrows to (4, 6]
+    out = tmp_path / "extended"
+    found = bisect(tiny, "activity.overactivity=2:20", out, ["stop.furrow_stall_rate=0.1"],
+                   tol=2.0, extend_to=0.4)
+    assert found.complete and (found.low, found.high) == (4.0, 6.0)
+    assert not found.indeterminate
+    extended = [r for r in found.rows if r["extended_to"]]
+    assert sorted(r["activity.overactivity"] for r in extended) == [4.0, 6.0, 8.0]
+    assert all(0.2 <= r["final_time"] <= 0.4 and r["outcome"] in ("divided", "stalled")
+               for r in extended)
+    import tomllib
+
+    config = tomllib.loads((out / extended[0]["run"] / "config.toml").read_text())
+    assert config["time"]["t_end"] == 0.4   # the run directory says how far it went
 
 
 def test_sweep_on_an_existing_scheduler(tiny, tmp_path):
@@ -153,9 +200,12 @@ def test_thin_shell_limit_runs_and_the_stopped_early_bisection(tiny, tmp_path, c
     assert [r["outcome"] for r in rows] == ["open_at_t_end"] * 2 + ["thin_shell_limit"] * 2
     assert [r["divided"] for r in rows] == ["false"] * 4
     assert all(float(r["final_time"]) < 0.2 for r in rows[2:])
-    low, high, _ = bisect(tiny, "activity.overactivity=2:20", tmp_path / "b", sets[1::2], 1.0,
-                          criterion="stopped_early")
-    assert 5.0 <= low < high <= 8.0 and high - low <= 1.0
+    found = bisect(tiny, "activity.overactivity=2:20", tmp_path / "b", sets[1::2], 1.0,
+                   criterion="stopped_early")
+    # under stopped_early a run that reaches t_end is below by definition: none is
+    # indeterminate
+    assert 5.0 <= found.low < found.high <= 8.0 and found.complete
+    assert not found.indeterminate
 
 
 def test_two_parameter_sweep_of_axisymmetric_runs_draws_a_phase_diagram(tmp_path):
@@ -183,3 +233,56 @@ def test_two_parameter_sweep_of_axisymmetric_runs_draws_a_phase_diagram(tmp_path
     assert len(radius) == 4 and all(r["outcome"] == "open_at_t_end" for r in rows)
     assert radius[(20, 0.1)] < radius[(5, 0.1)] and radius[(20, 0.2)] < radius[(5, 0.2)]
     assert radius[(20, 0.2)] < radius[(20, 0.1)]
+
+
+def test_a_sweep_and_a_run_keep_to_their_own_kind_of_directory(tiny, tmp_path, capsys):
+    # a sweep into a run directory would bury its runs inside a run; a run into a sweep
+    # directory would mix a time series into a sweep's table: both refused, nothing written
+    run = tmp_path / "run"
+    assert main(["run", str(tiny), "--out", str(run), "--quiet", "--set", "time.t_end=0.02"]) == 0
+    before = sorted(p.name for p in run.iterdir())
+    assert main(["sweep", str(tiny), "--param", "activity.overactivity=2,5", "--out",
+                 str(run)]) == 2
+    assert f"{run} is a run directory; write the sweep elsewhere" in capsys.readouterr().err
+    assert sorted(p.name for p in run.iterdir()) == before
+    swept = tmp_path / "swept"
+    assert main(["sweep", str(tiny), "--param", "activity.overactivity=2", "--out", str(swept),
+                 "--set", "time.t_end=0.02"]) == 0
+    before = sorted(p.name for p in swept.iterdir())
+    capsys.readouterr()
+    assert main(["run", str(tiny), "--out", str(swept), "--quiet", "--overwrite"]) == 2
+    assert f"{swept} is a sweep directory" in capsys.readouterr().err
+    assert sorted(p.name for p in swept.iterdir()) == before
+
+
+def test_warnings_of_a_sweep_s_runs_are_one_line_each(tmp_path, capsys):
+    # the axisymmetric cytokinesis reaches T·κ = 1 near t = 8.5 (its warning), then stops at
+    # the thin-shell limit; from a Dask worker the warning came as a raw UserWarning with
+    # its source line
+    out = tmp_path / "warned"
+    args = ["sweep", "examples/cytokinesis_axisymmetric.toml", "--param",
+            "activity.overactivity=20", "--out", str(out)]
+    for s in ("geometry.h=0.03", "output.fields_every=0", "output.checkpoint_every=0"):
+        args += ["--set", s]
+    assert main(args) == 0
+    captured = capsys.readouterr()
+    text = captured.out + captured.err
+    assert "UserWarning" not in text and "warnings.warn" not in text
+    warned = [line for line in text.splitlines() if "warning:" in line]
+    assert len(warned) == 1 and warned[0].startswith("  run_000: warning: T·κ = "), warned
+
+
+def test_an_interrupted_sweep_says_how_to_run_it_again(tiny, tmp_path, capsys, monkeypatch):
+    import activeshell.sweep
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(activeshell.sweep, "sweep", interrupted)
+    out = tmp_path / "cut"
+    assert main(["sweep", str(tiny), "--param", "activity.overactivity=2", "--out",
+                 str(out)]) == 130
+    err = capsys.readouterr().err
+    assert err.strip() == (f"activeshell: interrupted; the sweep into {out} did not finish; "
+                           "the same command runs it again (it replaces the runs it finds "
+                           "there)")

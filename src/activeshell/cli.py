@@ -98,7 +98,7 @@ def cmd_run(args) -> int:
                   "with --set; 'activeshell check' estimates these")
         else:
             print(f"estimated wall time at the file's mesh: {estimate}")
-    args.run_dir = out  # named by the interrupt message
+    args.interrupt_hint = f"continue the run with 'activeshell resume {out}'"
     metadata = {"command": ["activeshell", *args.argv], "overrides": list(args.set)}
     summary = sim.run(out, progress=False if args.quiet else None, overwrite=args.overwrite,
                       metadata=metadata)
@@ -112,6 +112,7 @@ def cmd_resume(args) -> int:
     from activeshell.simulation import FINISHED, resume
 
     t_end = _extension(args.set)
+    args.interrupt_hint = f"continue the run with 'activeshell resume {args.run_dir}'"
     status = read_manifest(args.run_dir).get("status")
     if status in FINISHED and t_end is None:
         print(f"{args.run_dir} has already finished (status {status!r}); nothing to resume "
@@ -296,12 +297,19 @@ def cmd_sweep(args) -> int:
     if args.bisect and args.param:
         raise ActiveShellError("--param and --bisect do not go together: a bisection varies "
                                "one setting; fix the others with --set")
+    # a sweep is not resumed: its runs are made again by the same command
+    args.interrupt_hint = (f"the sweep into {out} did not finish; the same command runs it "
+                           "again (it replaces the runs it finds there)")
     if args.bisect:
-        low, high, rows = bisect(args.config, args.bisect, out, args.set, args.tol,
-                                 args.scheduler, args.workers, args.criterion)
-        print(f"threshold between {low:g} and {high:g} ({len(rows)} runs) -> {out}")
+        bracket = bisect(args.config, args.bisect, out, args.set, args.tol, args.scheduler,
+                         args.workers, args.criterion, args.extend_to)
+        print(f"{bracket.summary()} -> {out}")
+        if not bracket.complete:
+            print(f"activeshell: error: {bracket.why_incomplete(out)}", file=sys.stderr)
+            return 1
         return 0
-    rows = sweep(args.config, args.param, out, args.set, args.scheduler, args.workers)
+    rows = sweep(args.config, args.param, out, args.set, args.scheduler, args.workers,
+                 extend_to=args.extend_to)
     failed = [r for r in rows if r["error"]]
     print(f"{len(rows)} runs ({len(failed)} failed) -> {out / 'sweep.csv'}")
     if failed:
@@ -371,6 +379,9 @@ def _add_sweep_command(sub) -> None:
     sw.add_argument("--out", help="sweep directory (default sweeps/<config name>)")
     sw.add_argument("--scheduler", help="address of an existing Dask scheduler")
     sw.add_argument("--workers", type=int, default=2, help="local workers (default 2)")
+    sw.add_argument("--extend-to", type=float, metavar="T_END",
+                    help="a run whose furrow is still open at its t_end (for a bisection: an "
+                    "indeterminate outcome) goes on to this later t_end, once")
     sw.set_defaults(func=cmd_sweep)
 
 
@@ -473,9 +484,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"activeshell: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        where = getattr(args, "run_dir", None)
-        hint = f"'activeshell resume {where}'" if where else "'activeshell resume RUN_DIR'"
-        print(f"activeshell: interrupted; continue the run with {hint}", file=sys.stderr)
+        hint = getattr(args, "interrupt_hint", None)
+        print("activeshell: interrupted" + (f"; {hint}" if hint else ""), file=sys.stderr)
         return 130
 
 

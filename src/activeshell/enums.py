@@ -254,3 +254,12 @@ class Criterion(StrEnum):
         if self is Criterion.DIVIDED:
             return (Outcome.DIVIDED,)
         return (Outcome.DIVIDED, Outcome.THIN_SHELL_LIMIT, Outcome.STEP_AT_MINIMUM)
+
+    @property
+    def indeterminate(self) -> tuple[Outcome, ...]:
+        """The outcomes that say nothing about the side of the threshold: a furrow still open
+        at t_end may close later, so it is neither below nor above division. (Stopping early
+        is about t_end itself: a run that reaches it has not stopped early.)"""
+        if self is Criterion.DIVIDED:
+            return (Outcome.OPEN_AT_T_END,)
+        return ()

@@ -14,6 +14,7 @@ import numpy as np
 from activeshell.fem.elements import P2_FROM_VTK, P2_TO_VTK
 from activeshell.geometry.symmetry import plane_rows
 from activeshell.io.atomic import atomic_write, atomic_write_text
+from activeshell.io.rounding import round_time
 
 
 def read_frame(path: str | Path) -> dict:
@@ -101,7 +102,7 @@ class FieldWriter:
                     "      </Attribute>")
             grids.append(
                 f'    <Grid Name="step{step}" GridType="Uniform">\n'
-                f'      <Time Value="{time!r}"/>\n'
+                f'      <Time Value="{round_time(time)!r}"/>\n'
                 f'      <Topology TopologyType="Triangle_6" NumberOfElements="{n_cells}">\n'
                 f'        <DataItem Dimensions="{n_cells} 6" NumberType="Int" Precision="8" '
                 f'Format="HDF">{name}:/topology</DataItem>\n      </Topology>\n'

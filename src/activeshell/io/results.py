@@ -25,6 +25,8 @@ from activeshell.io.fields import read_frame
 
 #: the time series of a run directory (one row per step, the columns of ``StepRow``)
 TIMESERIES = "timeseries.csv"
+#: the columns of times, written round (:func:`activeshell.io.rounding.round_time`)
+TIME_COLUMNS = ("time", "dt")
 
 
 @dataclass(frozen=True, eq=False)

@@ -27,7 +27,8 @@ from activeshell.errors import RunDirectoryError
 from activeshell.io.atomic import atomic_write, atomic_write_text
 from activeshell.io.fields import FieldWriter
 from activeshell.io.lock import DirectoryLock
-from activeshell.io.results import TIMESERIES, read_manifest, read_timeseries
+from activeshell.io.results import TIME_COLUMNS, TIMESERIES, read_manifest, read_timeseries
+from activeshell.io.rounding import round_time
 from activeshell.solver.cells import CellKind
 from activeshell.solver.state import History, RemeshDiagnostics, State
 
@@ -77,6 +78,9 @@ class RunDirectory:
             raise
 
     def _prepare(self, config_toml: str, overwrite: bool, metadata: dict | None) -> None:
+        if is_sweep_directory(self.path):
+            raise RunDirectoryError(f"{self.path} is a sweep directory (it holds a sweep's "
+                                    "table or runs); write the run elsewhere")
         if (self.path / "manifest.json").exists():
             old = read_manifest(self.path)
             reusable = old.get("status") == RunStatus.FAILED and not old.get("steps")
@@ -149,8 +153,9 @@ class RunDirectory:
         if header:
             writer.writeheader()
         for row in rows:
-            writer.writerow({k: (str(int(row[k])) if k == "step" else repr(float(row[k])))
-                             for k in self.columns})
+            writer.writerow({k: (str(int(row[k])) if k == "step" else
+                                 repr(round_time(row[k])) if k in TIME_COLUMNS else
+                                 repr(float(row[k]))) for k in self.columns})
         return buf.getvalue()
 
     def write_manifest(self) -> None:
@@ -209,6 +214,16 @@ class RunDirectory:
             except Exception as exc:  # noqa: BLE001 - a damaged file fails in many ways
                 damaged.append((path, f"{type(exc).__name__}: {exc}".split("\n")[0][:120]))
         return None, None, damaged
+
+
+#: what a sweep directory holds (besides its runs, ``run_*/manifest.json``)
+SWEEP_FILES = ("sweep.csv", "bracket.json")
+
+
+def is_sweep_directory(path: Path) -> bool:
+    """Whether ``path`` holds a sweep: its table, its bracket, or runs in ``run_*``."""
+    return (any((path / name).exists() for name in SWEEP_FILES)
+            or any(path.glob("run_*/manifest.json")))
 
 
 def load_checkpoint(path: Path, cell: CellKind) -> State:
