@@ -2,9 +2,11 @@
 stands (``activeshell info``), as lines of text.
 
 ``check`` builds everything a run builds (the configuration with its cross-checks, the mesh,
-the initial state) and takes one step, timed, to estimate the run's cost: steps from the
-first step's size, wall time from its seconds. That is a rough figure (the step size follows
-the flow, and remeshing is not counted), and the lines say so.
+the initial state) and solves once at t = 0, timed, to estimate the run's cost: steps from
+the first step's size, wall time from the solve's seconds times the solves a step of the
+scheme takes (three for step doubling and the extrapolation, one otherwise). That is a rough
+figure (the step size follows the flow, and remeshing is not counted), and the lines say so.
+It costs the mesh and one solve, not a few steps (a 3D step is seconds).
 """
 
 from __future__ import annotations
@@ -14,13 +16,17 @@ from pathlib import Path
 
 import numpy as np
 
-from activeshell.enums import StopReason
+from activeshell.enums import RunStatus, StopReason
 from activeshell.io.config import Config
+from activeshell.io.lock import DirectoryLock
 from activeshell.io.results import TIMESERIES, read_manifest, read_timeseries
 from activeshell.simulation import Simulation
+from activeshell.solver.record import measure
+from activeshell.solver.schemes import DoublingStep
+from activeshell.solver.state import State
 
-#: steps timed after the first by ``check``
-SAMPLE_STEPS = 4
+#: the solves one step of each step controller takes
+SOLVES_PER_STEP = {DoublingStep: 3}
 
 
 def describe_config(config: Config) -> list[str]:
@@ -32,10 +38,12 @@ def describe_config(config: Config) -> list[str]:
     mesh, cell = state.mesh, sim.cell
     lines = [f"cell: {config.geometry.shape} ({mesh!r}), {cell.n_dofs(mesh)} dofs, built in "
              f"{built:.1f} s"]
-    zeta = np.broadcast_to(sim.activity(cell.points(mesh)), state.thickness.shape)
+    zeta = initial_activity(sim, state)
     where = cell.points(mesh)[int(np.argmax(zeta))]
-    lines.append(f"activity on the cell: {zeta.min():.4g} to {zeta.max():.4g}, largest at "
-                 f"({where[0]:.3g}, {where[1]:.3g}, {where[2]:.3g})")
+    lines.append(f"activity on the cell at t = 0: {zeta.min():.4g} to {zeta.max():.4g}, "
+                 f"largest at ({where[0]:.3g}, {where[1]:.3g}, {where[2]:.3g})"
+                 + (" (the pattern and the regulator's δζ g(c))" if state.regulator is not None
+                    else ""))
     width = getattr(config.activity, "width", None)
     if width is not None:
         lines.append(f"band width {width:g} over element size h = {config.geometry.h:g}: "
@@ -53,22 +61,34 @@ def describe_config(config: Config) -> list[str]:
     return lines
 
 
-def _estimate(sim, state, t_end: float, steps: int = SAMPLE_STEPS) -> list[str]:
-    """Cost from a few steps after the first (which also sizes the step, and is slower)."""
-    times = []
-    for _ in range(steps + 1):
-        t0 = time.perf_counter()
-        following, record = sim.stepper.step(state)
-        times.append(time.perf_counter() - t0)
-        if record.stop is not None:
-            return [f"the run would end at step {state.step}, t = {state.time:.4g}: "
-                    f"{record.stop.description}"]
-        state = following
-    per_step = float(np.mean(times[1:]))
-    n = int(np.ceil(max(t_end - state.time, 0.0) / state.dt)) + len(times)
-    return [f"first steps: dt = {state.dt:.3g}, {per_step:.3g} s a step; to t_end = {t_end:g} "
-            f"about {n} steps, {_duration(n * per_step)} (rough, from the first steps: the step "
-            "size follows the flow, and remeshing is not counted)"]
+def initial_activity(sim: Simulation, state: State) -> np.ndarray:
+    """ζ at the nodes at t = 0, as the first solve takes it: the pattern at t = 0 and, with a
+    regulator, ``ζ_pattern + δζ g(c)`` of its initial concentration."""
+    points = sim.cell.points(state.mesh)
+    zeta = np.broadcast_to(sim.activity.at(0.0)(points), state.thickness.shape)
+    if sim.stepper.regulator is not None:
+        zeta = sim.stepper.regulator.regulator.activity(zeta, state.regulator)
+    return np.asarray(zeta)
+
+
+def _estimate(sim: Simulation, state: State, t_end: float) -> list[str]:
+    """Cost from one solve at t = 0, without its symbolic analysis (done once per mesh)."""
+    stepper = sim.stepper
+    dt = sim.control.step_size(state.time, state.dt)
+    t0 = time.perf_counter()
+    snap = stepper.snapshot(state, dt)
+    seconds = time.perf_counter() - t0 - snap.result.timings.get("analyse", 0.0)
+    row = measure(snap, sim.cell, stepper.furrow_plane, seconds, stepper.regulator)
+    reason = stepper.stop.reason(row, sim.solver.terms.dissipative_limit)
+    if reason is not None:
+        return [f"the run would end at once, at t = {state.time:g}: {reason.description}"]
+    if sim.control.adaptive:
+        dt = stepper.controller.next_dt(stepper, snap, dt)
+    per_step = seconds * SOLVES_PER_STEP.get(type(stepper.controller), 1)
+    n = int(np.ceil(max(t_end - state.time, 0.0) / dt))
+    return [f"first step: dt = {dt:.3g}, about {per_step:.3g} s a step; to t_end = {t_end:g} "
+            f"about {n} steps, {_duration(n * per_step)} (rough, from one solve at t = 0: "
+            "the step size follows the flow, and remeshing is not counted)"]
 
 
 def describe_run(path: str | Path) -> list[str]:
@@ -83,6 +103,11 @@ def describe_run(path: str | Path) -> list[str]:
             lines[-1] += f" ({StopReason(reason).description})"
         except ValueError:
             lines[-1] += f" ({reason})"
+    if status == RunStatus.RUNNING:
+        holder = DirectoryLock(path).holder()
+        lines[-1] += (f" (written by {holder})" if holder else
+                      ", but no process holds its lock: it was killed without closing "
+                      f"(SIGKILL, a lost node); 'activeshell resume {path}' continues it")
     if m.get("error"):
         lines.append(f"error: {m['error']}")
     series = read_timeseries(path / TIMESERIES) if (path / TIMESERIES).exists() else {}

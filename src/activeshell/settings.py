@@ -51,11 +51,11 @@ class Settings(BaseModel):
         """Strict types: ``dt = "0.05"`` is a string, not a number (TOML says so)."""
         annotation = cls.model_fields[info.field_name].annotation
         if isinstance(value, str) and not accepts_str(annotation):
-            raise ValueError(f"must be a number, not the string {value!r} (write it without "
+            raise ValueError(f"must be a number, not the string {quoted(value)} (write it without "
                              "quotes)")
         if isinstance(value, (list, tuple)) and any(isinstance(v, str) for v in value) and \
                 not accepts_str(annotation, items=True):
-            raise ValueError(f"must be a list of numbers, got {list(value)!r} (write the "
+            raise ValueError(f"must be a list of numbers, got {plain(list(value))} (write the "
                              "numbers without quotes)")
         return value
 

@@ -262,8 +262,9 @@ def resume(path: str | Path, progress: bool | None = None, t_end: float | None =
            announce: Callable[[str], None] | None = None) -> RunSummary:
     """Continue a run from its newest checkpoint (the time series is cut back to it).
 
-    ``t_end`` extends a run that reached its end time (status ``completed``) to a later one;
-    the new end time is written into its config.toml and the manifest's resume history.
+    ``t_end`` extends a run that reached its end time (status ``completed``), or one that has
+    not ended (interrupted, killed), to a later one; the new end time is written into its
+    config.toml and the manifest's resume history.
     ``announce`` gets one line saying where the run continues from."""
     status = read_manifest(path).get("status")
     run_dir = RunDirectory(path)
@@ -302,12 +303,14 @@ def resume(path: str | Path, progress: bool | None = None, t_end: float | None =
 
 
 def _extended(config: Config, status: str | None, t_end: float, path) -> Config:
-    """``config`` with a later ``t_end``, for a run that reached its own."""
+    """``config`` with a later ``t_end``, for a run that reached its own (``completed``) or
+    has not ended (interrupted, killed, failed: it continues to the later end)."""
     old = config.time.t_end
-    if status != RunStatus.COMPLETED:
+    if status != RunStatus.COMPLETED and status in FINISHED:
         raise RunDirectoryError(
-            f"{path} ended with status {status!r}, not at its t_end, so a later t_end would "
-            "not change how it ends; only a completed run can be extended")
+            f"{path} ended with status {status!r} before its t_end, so a later t_end would "
+            "not change how it ended; only a run that reached its t_end, or has not ended, "
+            "can be extended")
     if not t_end > old:
         raise RunDirectoryError(f"time.t_end = {t_end:g} does not extend {path}: it already "
                                 f"ran to t = {old:g}")

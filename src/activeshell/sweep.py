@@ -25,6 +25,7 @@ from activeshell.analysis.sweep_plots import plot_bifurcation, plot_phase_diagra
 from activeshell.enums import Criterion, Outcome
 from activeshell.errors import ActiveShellError, RunDirectoryError
 from activeshell.extras import require
+from activeshell.formula import quoted
 from activeshell.io.atomic import atomic_write_text
 from activeshell.io.config import ConfigError, apply_override, parse_config, read_config_data
 from activeshell.io.lock import DirectoryLock
@@ -37,7 +38,7 @@ def parse_values(spec: str) -> tuple[str, list[float]]:
     """``"activity.overactivity=2,5,10"`` or ``"...=2:20:7"`` (start:stop:count, inclusive)."""
     key, sep, raw = spec.partition("=")
     if not sep or "." not in key:
-        raise ConfigError(f"--param {spec!r} must look like section.key=v1,v2,... or "
+        raise ConfigError(f"--param {quoted(spec)} must look like section.key=v1,v2,... or "
                           "section.key=start:stop:count")
     try:
         if ":" in raw:
@@ -46,9 +47,9 @@ def parse_values(spec: str) -> tuple[str, list[float]]:
         else:
             values = [float(v) for v in raw.split(",") if v.strip()]
     except ValueError:
-        raise ConfigError(f"--param {spec!r}: values must be numbers") from None
+        raise ConfigError(f"--param {quoted(spec)}: values must be numbers") from None
     if not values:
-        raise ConfigError(f"--param {spec!r} has no values")
+        raise ConfigError(f"--param {quoted(spec)} has no values")
     return key.strip(), values
 
 
@@ -347,9 +348,9 @@ def bisect(config_path: str | Path, param: str, out: str | Path, sets: list[str]
     try:
         low, high = (float(v) for v in raw.split(":"))
     except ValueError:
-        raise ConfigError(f"--bisect {param!r} must look like section.key=low:high") from None
+        raise ConfigError(f"--bisect {quoted(param)} must look like section.key=low:high") from None
     if not low < high:
-        raise ConfigError(f"--bisect {param!r}: the range must go from low to high "
+        raise ConfigError(f"--bisect {quoted(param)}: the range must go from low to high "
                           f"({low:g} is not below {high:g})")
     if not tol > 0:
         raise ConfigError(f"--tol must be positive (got {tol:g})")

@@ -132,6 +132,13 @@ def _check_curve(nodes: np.ndarray, mirrored: bool) -> None:
                              f"r = {nodes[-1, 0]:g} (or set the mirror at z = 0)")
     if np.any(nodes[1:-1, 0] <= tol):
         raise ParameterError("the profile touches or crosses the axis between its ends")
+    r, z = nodes[:, 0], nodes[:, 1]
+    swept = np.pi * (r[:-1] ** 2 + r[:-1] * r[1:] + r[1:] ** 2) / 3 * -np.diff(z)   # frusta
+    if swept.sum() <= 0:
+        raise ParameterError(
+            f"the profile runs upwards (from z = {z[0]:.4g} to z = {z[-1]:.4g}), so the cell "
+            "it bounds has a negative volume: give its points from the north pole (top) down, "
+            "or reverse their order")
     if _self_crossing(nodes):
         raise ParameterError("the profile crosses itself")
 

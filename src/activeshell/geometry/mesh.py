@@ -145,9 +145,9 @@ def from_p2(nodes: np.ndarray, triangles: np.ndarray,
 
     mesh = SurfaceMesh(new_nodes, new_tri, n_vertices, edges, element_edges, edge_elements,
                        tuple(symmetry_planes))
+    _check_boundary(mesh, closed)  # first: a surface cut short also splits into sheets
     _check_vertex_fans(mesh)
     _check_connected(mesh)
-    _check_boundary(mesh, closed)
     _check_nondegenerate(mesh)
     return orient_outward(mesh)
 
@@ -194,7 +194,7 @@ def _check_manifold(edges, element_edges, edge_elements, info) -> None:
         bad = np.flatnonzero(counts > 2)
         raise MeshError(
             f"non-manifold surface: {bad.size} edge(s) are shared by more than two triangles "
-            f"(first: corners {tuple(edges[bad[0]])}, {counts[bad[0]]} triangles)")
+            f"(first: corners {edges[bad[0]].tolist()}, {counts[bad[0]]} triangles)")
     # an interior edge must be traversed once in each direction by its two triangles
     sums = np.bincount(inverse, weights=directions, minlength=edges.shape[0])
     inconsistent = np.flatnonzero((counts == 2) & (sums != 1))
@@ -202,7 +202,7 @@ def _check_manifold(edges, element_edges, edge_elements, info) -> None:
         raise MeshError(
             f"inconsistently oriented surface: {inconsistent.size} edge(s) are traversed in the "
             f"same direction by both of their triangles (first: corners "
-            f"{tuple(edges[inconsistent[0]])}); reorder the triangles' corners consistently")
+            f"{edges[inconsistent[0]].tolist()}); reorder the triangles' corners consistently")
 
 
 def _check_vertex_fans(mesh: SurfaceMesh) -> None:
@@ -264,7 +264,8 @@ def _check_boundary(mesh: SurfaceMesh, closed: bool | None) -> None:
         raise MeshError(
             f"open surface: {int(np.sum(~on_plane))} boundary edge(s) do not lie on a symmetry "
             f"plane (first edge midpoint at {np.round(nodes[~on_plane][0], 6).tolist()}); a closed "
-            "surface was expected. Close the surface or declare the symmetry planes.")
+            "surface was expected (is the file cut short, or the surface holed?). Close the "
+            "surface or declare the symmetry planes.")
 
 
 def _check_nondegenerate(mesh: SurfaceMesh) -> None:

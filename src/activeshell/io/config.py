@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import copy
 import difflib
+import re
 import tomllib
 from pathlib import Path
 from typing import Annotated, Literal, Union, get_args
@@ -40,7 +41,7 @@ from activeshell.enums import (
     VolumeMode,
 )
 from activeshell.errors import ActiveShellError, ParameterError
-from activeshell.formula import checked_setting
+from activeshell.formula import checked_setting, quoted
 from activeshell.model.parameters import Material, Terms
 from activeshell.model.regulator import Regulator
 from activeshell.settings import Settings, problem
@@ -305,25 +306,54 @@ MATERIAL_KEYS = _file_keys(Material, ("material", "numerics"))
 TERMS_KEYS = _file_keys(Terms, ("model", "numerics"), skip=Terms.switch_names())
 
 
+#: a step of pydantic's error location that names a branch of a union or a validator, not
+#: a key (``confinement.gap.float``: the number branch of ``float | str``)
+_BRANCH = re.compile(r"(float|int|str|bool|none|(list|tuple|dict|literal|union|function-\w+|"
+                     r"is-instance|chain|lax-or-strict|json-or-python)\[.*\])")
+
+
 def _format_errors(exc: ValidationError) -> str:
     lines = []
-    for err in exc.errors():
-        parts = [str(p) for p in err["loc"] if not str(p).startswith("function-after")]
-        kind = None
+    for loc, errs in _by_key(exc.errors()).items():
+        for err in _relevant(errs):
+            parts = loc.split(".") if loc else []
+            kind = err.get("_kind")
+            if err["type"] == "union_tag_invalid":
+                lines.append(f"{loc}.kind: {_unknown_kind(err['ctx']['tag'])}")
+                continue
+            if err["type"] == "extra_forbidden" and kind is not None and len(parts) == 2:
+                msg = _not_a_setting_of(kind, parts[1])
+            elif err["type"] == "extra_forbidden":
+                msg = ("unknown section" if len(parts) == 1 else "unknown key") + _suggest(parts)
+            else:
+                msg = problem(err)  # the words of a ParameterError from Python
+            lines.append(f"{quoted(loc, 80)[1:-1] if loc else 'config'}: {msg}")
+    return "\n".join(dict.fromkeys(lines))
+
+
+def _by_key(errors: list[dict]) -> dict[str, list[dict]]:
+    """The errors grouped by the key they are about: pydantic's location without the union
+    branches and validators it tried (``gap.float``, ``gap.str`` are both ``gap``) and without
+    the activity's kind tag (which is noted on the error)."""
+    groups: dict[str, list[dict]] = {}
+    for err in errors:
+        parts = [str(p) for p in err["loc"] if not _BRANCH.fullmatch(str(p))]
+        branches = [str(p) for p in err["loc"] if _BRANCH.fullmatch(str(p))]
+        err = {**err, "_branch": branches[-1] if branches else None}
         if parts[:1] == ["activity"] and len(parts) > 1 and parts[1] in ACTIVITY_KINDS:
-            kind = parts.pop(1)  # the tag of the activity union, not a key the user wrote
-        loc = ".".join(parts)
-        if err["type"] == "union_tag_invalid":
-            lines.append(f"{loc}.kind: {_unknown_kind(err['ctx']['tag'])}")
-            continue
-        if err["type"] == "extra_forbidden" and kind is not None and len(parts) == 2:
-            msg = _not_a_setting_of(kind, parts[1])
-        elif err["type"] == "extra_forbidden":
-            msg = ("unknown section" if len(parts) == 1 else "unknown key") + _suggest(parts)
-        else:
-            msg = problem(err)  # the words of a ParameterError from Python
-        lines.append(f"{loc or 'config'}: {msg}")
-    return "\n".join(lines)
+            err["_kind"] = parts.pop(1)  # the tag of the activity union, not a key the user wrote
+        groups.setdefault(".".join(parts), []).append(err)
+    return groups
+
+
+def _relevant(errs: list[dict]) -> list[dict]:
+    """Of the errors of one key from the branches of a union (a number or a formula), those
+    that speak to what was given: the string branch's for a string, the others otherwise."""
+    if len({e["_branch"] for e in errs}) < 2:
+        return errs
+    given_str = isinstance(errs[0].get("input"), str)
+    kept = [e for e in errs if (e["_branch"] == "str") == given_str]
+    return kept or errs
 
 
 def _not_a_setting_of(kind: str, key: str) -> str:
@@ -340,7 +370,7 @@ def _not_a_setting_of(kind: str, key: str) -> str:
 def _unknown_kind(kind: str) -> str:
     close = difflib.get_close_matches(kind, ACTIVITY_KINDS, n=1)
     hint = f"; did you mean {close[0]!r}?" if close else ""
-    return f"unknown activity kind {kind!r} (known: {', '.join(ACTIVITY_KINDS)}){hint}"
+    return f"unknown activity kind {quoted(kind)} (known: {', '.join(ACTIVITY_KINDS)}){hint}"
 
 
 def _suggest(parts: list[str]) -> str:
@@ -360,7 +390,13 @@ def parse_config(data: dict, source: str = "config") -> Config:
     try:
         return Config.model_validate(data)
     except ValidationError as exc:
-        raise ConfigError(f"invalid configuration ({source}):\n{_format_errors(exc)}") from None
+        raise ConfigError(f"invalid configuration ({_shortened(source)}):\n"
+                          f"{_format_errors(exc)}") from None
+
+
+def _shortened(text: str, limit: int = 160) -> str:
+    """``text`` cut to ``limit`` characters, its length said (a 100 kB --set is not echoed)."""
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
 
 
 def read_config_data(path: str | Path, overrides: list[str] | None = None) -> dict:
@@ -441,10 +477,11 @@ def apply_override(data: dict, item: str) -> None:
     key, sep, raw = item.partition("=")
     parts = key.strip().split(".")
     if not sep or len(parts) != 2 or not all(parts):
-        raise ConfigError(f"override {item!r} must look like section.key=value")
+        raise ConfigError(f"override {quoted(item)} must look like section.key=value")
     if raw.strip() == "default":
         if parts[1] not in _section_keys(parts[0]):
-            raise ConfigError(f"override {item!r}: {key.strip()} is not a setting"
+            raise ConfigError(f"override {quoted(item)}: {quoted(key.strip())[1:-1]} is not a "
+                              "setting"
                               + _suggest(parts))
         section = data.get(parts[0])
         if isinstance(section, dict):
@@ -455,11 +492,11 @@ def apply_override(data: dict, item: str) -> None:
     except tomllib.TOMLDecodeError:
         value = raw.strip()
         if "," in value and _all_numbers(value.split(",")):
-            raise ConfigError(f"--set {item!r}: write a list in TOML brackets, "
+            raise ConfigError(f"--set {quoted(item)}: write a list in TOML brackets, "
                               f"{key.strip()}=[{value}]") from None
     section = data.setdefault(parts[0], {})
     if not isinstance(section, dict):
-        raise ConfigError(f"override {item!r}: {parts[0]!r} is not a section")
+        raise ConfigError(f"override {quoted(item)}: {quoted(parts[0])} is not a section")
     section[parts[1]] = value
 
 

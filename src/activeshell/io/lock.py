@@ -61,6 +61,22 @@ class DirectoryLock:
         f.flush()
         self._file = f
 
+    def holder(self) -> str | None:
+        """Who holds the lock now (``process 123 on host (since ...)``), or None if no live
+        process does; the lock file is left as it is. Where locks do not exist, None."""
+        if self._file is not None:
+            return _holder(json.dumps({"pid": os.getpid(), "host": platform.node(),
+                                       "since": "now"}))
+        if fcntl is None or not self.path.exists():
+            return None
+        with self.path.open("r") as f:
+            try:
+                fcntl.flock(f.fileno(), fcntl.LOCK_SH | fcntl.LOCK_NB)
+            except OSError:
+                return _holder(f.read())
+            fcntl.flock(f.fileno(), fcntl.LOCK_UN)
+        return None
+
     def release(self) -> None:
         """Let the lock go (the file stays; an unlocked file means nothing)."""
         if self._file is None:
