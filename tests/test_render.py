@@ -121,9 +121,8 @@ def test_velocity_arrows_are_one_per_subsampled_node_along_the_velocity():
 
 
 def _surface_ranges(plotter, columns: int) -> list[tuple[float, float]]:
-    return [tuple(plotter.renderers[i].actors[name].mapper.scalar_range)
-            for i in range(columns) for name in plotter.renderers[i].actors
-            if name not in ("arrows", "time")]
+    return [tuple(plotter.renderers[i].actors["surface"].mapper.scalar_range)
+            for i in range(columns)]
 
 
 def test_the_colour_range_given_is_the_one_used_and_by_default_spans_the_frames():
@@ -163,7 +162,7 @@ def _one_error_line(capsys) -> str:
     (["--movie", "cell.avi"], "must be .gif or .mp4"),
     (["--movie", "cell"], "must be .gif or .mp4"),
     (["--movie", "cell.gif", "--frames", "2"], "leave out --frames"),
-    (["--field", "nope"], "no node field 'nope'"),
+    (["--field", "nope"], "no field 'nope'; node fields: director, thickness, velocity"),
 ])
 def test_render_mistakes_are_one_line_and_exit_2(run_dir, tmp_path, capsys, args, says,
                                                   monkeypatch):

@@ -206,11 +206,19 @@ def cmd_plot(args) -> int:
     from activeshell.analysis.plots import plot_run
     from activeshell.io.results import TIMESERIES, read_manifest
 
+    fmt = args.format
+    suffix = Path(args.out).suffix.lstrip(".").lower() if args.out else ""
+    if suffix in {f.value for f in FigureFormat}:
+        if fmt is not None and fmt != suffix:
+            raise ActiveShellError(f"--out {args.out} is a .{suffix} file but --format is "
+                                   f"{fmt}; give one or make them agree")
+        fmt = suffix
+    fmt = fmt or FigureFormat.PNG.value
     if (Path(args.run_dir) / "sweep.csv").exists():
         from activeshell.analysis.sweep_plots import plot_sweep
 
         _check_output(args.out)
-        print(f"wrote {plot_sweep(args.run_dir, args.quantity, args.out)}")
+        print(f"wrote {plot_sweep(args.run_dir, args.quantity, args.out, fmt)}")
         return 0
     if args.quantity != "furrow_radius":
         raise ActiveShellError("--quantity is for a sweep directory; a run's plot shows its "
@@ -220,14 +228,7 @@ def cmd_plot(args) -> int:
         raise ActiveShellError(f"{args.run_dir} has no {TIMESERIES} (status {status!r}): the run "
                                "recorded no step, so there is nothing to plot")
     _check_output(args.out)
-    fmt = args.format
-    suffix = Path(args.out).suffix.lstrip(".").lower() if args.out else ""
-    if suffix in {f.value for f in FigureFormat}:
-        if fmt is not None and fmt != suffix:
-            raise ActiveShellError(f"--out {args.out} is a .{suffix} file but --format is "
-                                   f"{fmt}; give one or make them agree")
-        fmt = suffix
-    print(f"wrote {plot_run(args.run_dir, args.out, fmt or FigureFormat.PNG.value)}")
+    print(f"wrote {plot_run(args.run_dir, args.out, fmt)}")
     return 0
 
 
@@ -255,6 +256,8 @@ def cmd_render(args) -> int:
 
     read_manifest(args.run_dir)
     _check_output(args.out)
+    if args.out is not None:
+        render.check_picture_path(args.out)
     render.check_view(args.view)
     render.check_cmap(args.cmap)
     clim = render.check_clim(args.clim) if args.clim is not None else None
@@ -391,22 +394,28 @@ def _add_output_commands(sub) -> None:
     plot.add_argument("--quantity", default="furrow_radius",
                       help="for a sweep: the time-series column whose final value is plotted "
                       "(default furrow_radius)")
-    plot.add_argument("--out", help="figure file (default RUN_DIR/timeseries.<format>)")
+    plot.add_argument("--out", help="figure file (default RUN_DIR/timeseries.<format>, or "
+                      "SWEEP_DIR/bifurcation_<quantity>.<format>)")
     plot.add_argument("--format", choices=[f.value for f in FigureFormat],
-                      help="figure format: png (default), or pdf and svg (vector graphics); "
-                      "taken from --out's extension when it has one")
+                      help="figure format, for a run and a sweep: png (default), or pdf and "
+                      "svg (vector graphics); taken from --out's extension when it has one")
     plot.set_defaults(func=cmd_plot)
     ren = sub.add_parser("render", help="off-screen render of field frames to PNG, or an "
                          "animation of them (--movie)")
     ren.add_argument("run_dir")
     ren.add_argument("--field", default="thickness",
-                     help="node field to colour by (velocity: by its magnitude, with arrows; "
-                     "director: its angle from the surface normal in degrees)")
+                     help="the field to colour by: a node field (thickness, the default; "
+                     "activity, mean_curvature, divergence; c, a regulator's concentration; "
+                     "velocity, by its magnitude with arrows; director, its angle from the "
+                     "surface normal in degrees) or a cell field (contact_pressure with a "
+                     "confinement; the dissipation and power densities D_stretch, D_bend, "
+                     "P_contractility, ...); a mistake lists the run's fields")
     ren.add_argument("--frames", type=int, default=None,
                      help="number of frames side by side, evenly spaced in time (default 4)")
     ren.add_argument("--times", type=_float_list, default=None,
                      help="comma-separated times: render the frames nearest to them")
-    ren.add_argument("--out", help="PNG file (default RUN_DIR/render_<field>.png)")
+    ren.add_argument("--out", help="picture file, .png (default RUN_DIR/render_<field>.png), "
+                     ".jpg, .tif or .bmp")
     ren.add_argument("--view", default="side",
                      help="camera: side (at the equator's level, default), oblique (from "
                      "about 30 degrees above) or top (down the z axis)")

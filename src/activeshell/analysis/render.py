@@ -2,11 +2,16 @@
 
 P2 triangles are split into four flat ones for display; reduced domains are mirrored across
 their symmetry planes so the whole cell is shown (the images' coincident nodes on the planes
-are merged, so shading and normals have no seam). A scalar field colours the surface; the
-velocity colours it by its magnitude and is drawn as arrows on a few hundred nodes; the
-director is shown as its angle from the displayed surface's normal, in degrees. One headlight
-at the camera and no specular highlight, so equal values look alike wherever they face the
-camera; the colour bar has its own row below the cells.
+are merged, so shading and normals have no seam). A scalar node field colours the surface
+smoothly, a cell field (the contact pressure, the dissipation densities) one colour per
+triangle; the velocity colours it by its magnitude and is drawn as arrows on a few hundred
+nodes, each black or white to stand out from the colour under it; the director is shown as
+its angle from the displayed surface's normal, in degrees. A run's confinement (plates, a
+sphere, an ellipsoid, a mesh-file shell: its far half) is drawn as translucent grey surfaces.
+One headlight at the camera and no specular highlight, so equal values look alike wherever
+they face the camera; the background contrasts with the colour map's low end and the cell's
+outline is drawn, so a cell at that end stays a shape; the camera holds the cell, its arrows
+and its confinement below the frame's label; the colour bar has its own row below the cells.
 """
 
 from __future__ import annotations
@@ -20,9 +25,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from activeshell.analysis.obstacle_surfaces import obstacle_surfaces
 from activeshell.errors import ParameterError
 from activeshell.geometry.mirror import coincident_nodes, reflect_copies
+from activeshell.geometry.obstacles import Obstacle
 from activeshell.geometry.symmetry import planes_from_rows
+from activeshell.io.config import load_run_config
 from activeshell.io.fields import read_frame as load_frame
 
 if TYPE_CHECKING:
@@ -36,40 +44,15 @@ VIEWS = {"side": ((1.0, 0.6, 0.0), (0.0, 0.0, 1.0)),       # at the equator's le
          "oblique": ((1.0, 0.6, 0.75), (0.0, 0.0, 1.0)),   # from about 30 degrees above it
          "top": ((0.0, 0.0, 1.0), (0.0, 1.0, 0.0))}        # down the z axis
 MOVIE_FORMATS = (".gif", ".mp4")
+#: the picture formats a render writes (VTK's screenshot: raster images only)
+PICTURE_FORMATS = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp")
 ARROWS = 250  # velocity arrows per cell (about half of them in view), by default
 _VIEW_ANGLE = 30.0  # the camera's (VTK's default) vertical view angle, degrees
-
-
-@dataclass(frozen=True)
-class RenderStyle:
-    """How a render looks: the colour range (default: the range over the frames drawn), the
-    camera (``view``, one of :data:`VIEWS`), the matplotlib colour map, and the number of
-    velocity arrows per cell."""
-
-    clim: Clim | None = None
-    view: str = "side"
-    cmap: str = "viridis"
-    arrows: int = ARROWS
-
-
-@dataclass(frozen=True)
-class _Look:
-    """What every frame of one picture or movie shares: the resolved colour range, the colour
-    map and camera, the cells' extent ``(centre, radius)`` and the arrows and their scale."""
-
-    clim: tuple[float, float]
-    cmap: str
-    view: str
-    extent: tuple[np.ndarray, float]
-    arrows: int
-    arrow_scale: float
-
-    @classmethod
-    def over(cls, summaries: list[dict], field: str, style: RenderStyle) -> _Look:
-        """The look shared by frames of these summaries (:func:`_summary`)."""
-        extent = _extent(summaries)
-        return cls(_colour_range(summaries, style.clim), style.cmap, style.view, extent,
-                   style.arrows, _arrow_scale(summaries, field, extent))
+#: how a confinement is drawn: a light grey, mostly see-through
+OBSTACLE_COLOUR, OBSTACLE_OPACITY = "#8c8c8c", 0.22
+#: an arrow is white over colours darker than this relative luminance, else black: below it
+#: white contrasts more than black (the contrast ratio (L1 + 0.05) / (L2 + 0.05) of WCAG 2)
+DARK = 0.179
 
 
 def _flat_triangles(tri6: np.ndarray) -> np.ndarray:
@@ -126,6 +109,16 @@ def _has_ffmpeg() -> bool:
     return importlib.util.find_spec("imageio_ffmpeg") is not None
 
 
+def check_picture_path(path: str | Path) -> Path:
+    """``path`` if it names a picture format a render writes (a raster image)."""
+    path = Path(path)
+    if path.suffix.lower() not in PICTURE_FORMATS:
+        raise ParameterError(f"--out {path}: a render is a picture, so the extension must be "
+                             f"one of {', '.join(PICTURE_FORMATS)}, not "
+                             f"{path.suffix or 'none'!r} (vector figures: plot --format pdf)")
+    return path
+
+
 def check_movie_path(path: str | Path) -> Path:
     """``path`` if its extension is a movie format this can write (``.gif``; ``.mp4`` with
     imageio-ffmpeg installed) and its folder exists."""
@@ -157,8 +150,12 @@ def whole_cell(frame: dict) -> dict:
     for name, values in frame["node"].items():
         values = np.asarray(values)[source]
         fields[name] = signs * values if values.ndim == 2 and values.shape[1] == 3 else values
+    # a cell field: one value per P2 triangle, the same on its images and its four flat parts
+    copies = len(tri6) // max(len(frame["triangles"]), 1)
+    cells = {name: np.tile(np.tile(np.asarray(values), copies), 4)
+             for name, values in frame.get("cell", {}).items()}
     return {"nodes": nodes, "triangles": triangles, "normals": point_normals(nodes, triangles),
-            "time": frame["time"], "node": fields}
+            "time": frame["time"], "node": fields, "cell": cells}
 
 
 def point_normals(nodes: np.ndarray, triangles: np.ndarray) -> np.ndarray:
@@ -185,9 +182,18 @@ def director_angle(director: np.ndarray, normals: np.ndarray) -> np.ndarray:
     return np.degrees(np.arctan2(across, along))
 
 
+def on_cells(cell: dict, field: str) -> bool:
+    """Whether ``field`` is a cell field of the frame (one value per triangle)."""
+    return field not in cell["node"] and field in cell.get("cell", {})
+
+
 def display_values(cell: dict, field: str) -> tuple[np.ndarray, str]:
-    """The value per node a field is coloured by, and the colour bar's title: the director's
-    angle from the normal, the magnitude of another vector, a scalar itself."""
+    """The value per node (or, for a cell field, per flat triangle) a field is coloured by,
+    and the colour bar's title: the director's angle from the normal, the magnitude of
+    another vector, a scalar itself."""
+    if on_cells(cell, field):
+        values = np.asarray(cell["cell"][field])
+        return (np.linalg.norm(values, axis=1) if values.ndim == 2 else values), field
     values = np.asarray(cell["node"][field])
     if field == "director":
         return director_angle(values, cell["normals"]), "director angle from normal (degrees)"
@@ -261,25 +267,47 @@ def arrow_glyphs(points: np.ndarray, vectors: np.ndarray, scale: float) -> pv.Po
 
 # -- the scene
 
-def _summary(cell: dict, field: str) -> dict:
-    """What the camera, colour range and arrow length need to know of a frame."""
-    lo, hi = cell["nodes"].min(axis=0), cell["nodes"].max(axis=0)
+def _vectors(cell: dict, field: str) -> np.ndarray | None:
+    """The node vectors of ``field`` (None for a scalar or a cell field)."""
+    if on_cells(cell, field):
+        return None
+    values = np.asarray(cell["node"][field])
+    return values if values.ndim == 2 else None
+
+
+def _cell_radius(nodes: np.ndarray) -> float:
+    """The radius of the sphere about the centre of the box around ``nodes`` that holds them."""
+    centre = (nodes.min(axis=0) + nodes.max(axis=0)) / 2
+    return float(np.linalg.norm(nodes - centre, axis=1).max())
+
+
+def _summary(cell: dict, field: str, obstacle: Obstacle | None = None) -> dict:
+    """What the camera, colour range and arrow length need to know of a frame: a sphere
+    around the cell and its confinement (drawn at the frame's time), the cell's own radius,
+    the value range and, for a vector, its fastest node."""
+    nodes = cell["nodes"]
+    radius = _cell_radius(nodes)
+    surfaces = [] if obstacle is None else obstacle_surfaces(obstacle, cell["time"], radius)
+    points = np.concatenate([nodes, *(np.asarray(s.points) for s in surfaces)])
+    lo, hi = points.min(axis=0), points.max(axis=0)
     values = display_values(cell, field)[0]
-    vectors = np.asarray(cell["node"][field])
-    return {"lo": lo, "hi": hi, "centre": (lo + hi) / 2,
-            "radius": float(np.linalg.norm(cell["nodes"] - (lo + hi) / 2, axis=1).max()),
+    vectors = _vectors(cell, field)
+    return {"lo": lo, "hi": hi, "centre": (lo + hi) / 2, "cell_radius": radius,
+            "radius": float(np.linalg.norm(points - (lo + hi) / 2, axis=1).max()),
             "range": (float(values.min()), float(values.max())),
-            "fastest": float(np.linalg.norm(vectors, axis=1).max()) if vectors.ndim == 2
+            "fastest": float(np.linalg.norm(vectors, axis=1).max()) if vectors is not None
             else 0.0}
 
 
-def _extent(summaries: list[dict]) -> tuple[np.ndarray, float]:
-    """Centre and radius of a sphere holding every frame's cell."""
+def _extent(summaries: list[dict], arrow_scale: float = 0.0) -> tuple[np.ndarray, float]:
+    """Centre and radius of a sphere holding every frame's cell, its confinement and the
+    tips of its arrows (``arrow_scale`` per unit velocity: at most the fastest node's length
+    beyond the frame's sphere), so that none reaches the label above the frame."""
     lo = np.min([s["lo"] for s in summaries], axis=0)
     hi = np.max([s["hi"] for s in summaries], axis=0)
     centre = (lo + hi) / 2
     return centre, max(float(np.linalg.norm(s["centre"] - centre)) + s["radius"]
-                       for s in summaries)
+                       + arrow_scale * s["fastest"] for s in summaries)
 
 
 def _colour_range(summaries: list[dict], clim: Clim | None) -> tuple[float, float]:
@@ -295,17 +323,42 @@ def _colour_range(summaries: list[dict], clim: Clim | None) -> tuple[float, floa
     return lo, hi
 
 
-def _arrow_scale(summaries: list[dict], field: str, extent: tuple[np.ndarray, float]) -> float:
+def _arrow_scale(summaries: list[dict], field: str) -> float:
     """Arrow length per unit velocity: the fastest node's arrow is 0.25 of the cell's radius."""
     fastest = max(s["fastest"] for s in summaries)
-    return 0.25 * extent[1] / fastest if field == "velocity" and fastest > 0 else 0.0
+    radius = max(s["cell_radius"] for s in summaries)
+    return 0.25 * radius / fastest if field == "velocity" and fastest > 0 else 0.0
 
 
-def _set_camera(renderer, centre: np.ndarray, radius: float, view: str) -> None:
+def _luminance(rgb: np.ndarray) -> np.ndarray:
+    """Relative luminance of sRGB colours ``(..., 3)`` in [0, 1] (Rec. 709 weights of the
+    linearised channels)."""
+    linear = np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
+    return linear @ np.array([0.2126, 0.7152, 0.0722])
+
+
+def arrow_colours(values: np.ndarray, clim: tuple[float, float], cmap: str) -> np.ndarray:
+    """Black or white ``(k, 3)`` for arrows on surface colours of ``values``: white where the
+    colour map is dark there (magma's low end), black where it is light."""
+    import matplotlib
+
+    lo, hi = clim
+    colours = matplotlib.colormaps[cmap](np.clip((values - lo) / (hi - lo), 0.0, 1.0))[:, :3]
+    dark = _luminance(colours) < DARK
+    return np.where(dark[:, None], 1.0, 0.0) * np.ones(3)
+
+
+#: the share of a frame's height the sphere around the scene fills, with a label of one line
+#: (the time) or two (the time and a vector's largest length) above it
+FILL = {1: 0.8, 2: 0.72}
+
+
+def _set_camera(renderer, centre: np.ndarray, radius: float, view: str,
+                fill: float = FILL[1]) -> None:
     """The same camera for every frame: looking at ``centre`` from ``view``, the sphere of
-    ``radius`` filling about 80 % of the height (room for the time above)."""
+    ``radius`` filling ``fill`` of the height (room for the label above)."""
     direction, up = (np.asarray(v, dtype=float) for v in VIEWS[view])
-    distance = radius / math.sin(math.radians(_VIEW_ANGLE / 2)) / 0.8
+    distance = radius / math.sin(math.radians(_VIEW_ANGLE / 2)) / fill
     camera = renderer.camera
     camera.focal_point = tuple(centre)
     camera.position = tuple(centre + distance * direction / np.linalg.norm(direction))
@@ -314,20 +367,62 @@ def _set_camera(renderer, centre: np.ndarray, radius: float, view: str) -> None:
     renderer.reset_camera_clipping_range()
 
 
+@dataclass(frozen=True)
+class RenderStyle:
+    """How a render looks: the colour range (default: the range over the frames drawn), the
+    camera (``view``, one of :data:`VIEWS`), the matplotlib colour map, and the number of
+    velocity arrows per cell."""
+
+    clim: Clim | None = None
+    view: str = "side"
+    cmap: str = "viridis"
+    arrows: int = ARROWS
+
+
+@dataclass(frozen=True)
+class _Look:
+    """What every frame of one picture or movie shares: the resolved colour range, the colour
+    map and camera, the extent ``(centre, radius)`` the camera holds (the cells, their
+    confinement and their arrows' tips), the arrows and their length per unit velocity, and
+    the confinement drawn with the cells."""
+
+    clim: tuple[float, float]
+    cmap: str
+    view: str
+    extent: tuple[np.ndarray, float]
+    arrows: int
+    arrow_scale: float
+    obstacle: Obstacle | None = None
+
+    @classmethod
+    def over(cls, summaries: list[dict], field: str, style: RenderStyle,
+             obstacle: Obstacle | None = None) -> _Look:
+        """The look shared by frames of these summaries (:func:`_summary`)."""
+        scale = _arrow_scale(summaries, field)
+        return cls(_colour_range(summaries, style.clim), style.cmap, style.view,
+                   _extent(summaries, scale), style.arrows, scale, obstacle)
+
+
 class _Scene:
     """A plotter with ``columns`` cells in a row above one row holding the colour bar, lit by
     one headlight."""
 
     BAR = 90  # pixels of the colour bar's row
 
-    def __init__(self, columns: int, window: tuple[int, int]) -> None:
+    def __init__(self, columns: int, window: tuple[int, int], cmap: str = "viridis") -> None:
+        import matplotlib
         import pyvista as pv
 
         self.plotter = pv.Plotter(off_screen=True, shape=(2, columns), border=False,
                                   row_weights=[max(window[1] - self.BAR, self.BAR), self.BAR],
                                   groups=[(1, np.s_[:])], window_size=list(window),
                                   lighting="none")
-        self.plotter.set_background("white")
+        # the background contrasts with the colour map's low end: white behind a dark low end
+        # (viridis, magma), dark behind a light one (Greys, YlOrRd), so the lowest values show
+        low = np.asarray(matplotlib.colormaps[cmap](0.0)[:3])
+        self.background, self.ink = (("white", "black") if _luminance(low) < DARK
+                                     else ("#262626", "white"))
+        self.plotter.set_background(self.background)
         self.plotter.add_light(pv.Light(light_type="headlight"))  # in every renderer
         self.surface, self.title = None, ""
 
@@ -335,27 +430,52 @@ class _Scene:
         """One frame in the cell ``column`` (replacing what was drawn there)."""
         import pyvista as pv
 
+        clim, cmap, obstacle = look.clim, look.cmap, look.obstacle
+
         plotter = self.plotter
         plotter.subplot(0, column)
         plotter.renderer.clear_actors()
         values, self.title = display_values(cell, field)
         faces = np.column_stack([np.full(len(cell["triangles"]), 3), cell["triangles"]])
         mesh = pv.PolyData(cell["nodes"], faces.ravel())
-        mesh.point_data["values"] = values
+        if on_cells(cell, field):
+            mesh.cell_data["values"] = values
+        else:
+            mesh.point_data["values"] = values
         mesh.point_data["Normals"] = cell["normals"]
         mesh.point_data.active_normals_name = "Normals"
-        self.surface = plotter.add_mesh(mesh, scalars="values", clim=look.clim, cmap=look.cmap,
-                                        show_scalar_bar=False, ambient=0.3, diffuse=0.7,
-                                        specular=0.0)
+        self.surface = plotter.add_mesh(
+            mesh, scalars="values", clim=clim, cmap=cmap, show_scalar_bar=False, ambient=0.3,
+            diffuse=0.7, specular=0.0, name="surface",
+            preference="cell" if on_cells(cell, field) else "point",
+            silhouette={"color": "#606060", "line_width": 1.5})
         self.surface.prop.interpolation = "gouraud"  # shaded with the normals given
+        vectors = _vectors(cell, field)
+        label = f"time = {cell['time']:.3g}"
+        if vectors is not None:   # a frame at the dark end says how small it is
+            label += f"\n{field} up to {float(np.linalg.norm(vectors, axis=1).max()):.2g}"
         if field == "velocity" and look.arrows > 0 and look.arrow_scale > 0:
             idx = arrow_nodes(cell["nodes"], look.arrows)
-            plotter.add_mesh(arrow_glyphs(cell["nodes"][idx], cell["node"][field][idx],
-                                          look.arrow_scale), color="black", ambient=0.3,
-                             diffuse=0.7, specular=0.0, name="arrows")
-        plotter.add_text(f"time = {cell['time']:.3g}", position="upper_edge", font_size=12,
-                         color="black", name="time")
-        _set_camera(plotter.renderer, *look.extent, look.view)
+            glyphs = arrow_glyphs(cell["nodes"][idx], vectors[idx], look.arrow_scale)
+            per_arrow = glyphs.n_points // max(len(idx), 1)
+            glyphs.point_data["colours"] = np.repeat(arrow_colours(values[idx], clim, cmap),
+                                                     per_arrow, axis=0)
+            plotter.add_mesh(glyphs, scalars="colours", rgb=True, ambient=0.3, diffuse=0.7,
+                             specular=0.0, name="arrows")
+        if obstacle is not None:
+            radius = _cell_radius(cell["nodes"])
+            # a closed shell shows its far half only (its near half would veil the cell, and
+            # flicker where the cell touches it); a plate shows whole
+            closed = obstacle.n_parts == 1
+            for i, shell in enumerate(obstacle_surfaces(obstacle, cell["time"], radius)):
+                if closed:   # outward faces, so that the near ones are those culled
+                    shell = shell.compute_normals(auto_orient_normals=True)
+                plotter.add_mesh(shell, color=OBSTACLE_COLOUR, opacity=OBSTACLE_OPACITY,
+                                 ambient=0.3, diffuse=0.7, specular=0.0, name=f"obstacle_{i}",
+                                 culling="front" if closed else None)
+        plotter.add_text(label, position="upper_edge", font_size=12, color=self.ink,
+                         name="time")
+        _set_camera(plotter.renderer, *look.extent, look.view, FILL[label.count("\n") + 1])
 
     def colour_bar(self) -> None:
         """The colour bar of the surfaces drawn, alone in the bottom row: its title, the bar,
@@ -365,11 +485,11 @@ class _Scene:
         width = min(0.7, 600 / self.plotter.window_size[0])
         bar = self.plotter.add_scalar_bar(title=" ", mapper=self.surface.mapper,
                                           vertical=False, n_labels=5,
-                                          fmt=_label_format(lo, hi), color="black",
+                                          fmt=_label_format(lo, hi), color=self.ink,
                                           label_font_size=14, position_x=(1 - width) / 2,
                                           position_y=0.08, width=width, height=0.6)
         bar.SetTextPositionToPrecedeScalarBar()
-        self.plotter.add_text(self.title, position="upper_edge", font_size=9, color="black")
+        self.plotter.add_text(self.title, position="upper_edge", font_size=9, color=self.ink)
 
     def image(self) -> np.ndarray:
         """The picture as RGB bytes ``(height, width, 3)``."""
@@ -380,16 +500,17 @@ class _Scene:
 
 
 def build_plotter(frames: list[dict], field: str, window: tuple[int, int] | None = None,
-                  style: RenderStyle | None = None) -> pv.Plotter:
+                  style: RenderStyle | None = None, obstacle: Obstacle | None = None
+                  ) -> pv.Plotter:
     """The off-screen PyVista plotter :func:`render_frames` takes its screenshot of: the
     frames side by side (same camera and colour range), the colour bar below them."""
     style = style or RenderStyle()
     check_view(style.view)
     check_cmap(style.cmap)
     cells = [whole_cell(fr) for fr in frames]
-    look = _Look.over([_summary(c, field) for c in cells], field, style)
+    look = _Look.over([_summary(c, field, obstacle) for c in cells], field, style, obstacle)
     window = window or (min(max(400 * len(cells), 800), 2400), 560)
-    scene = _Scene(len(cells), window)
+    scene = _Scene(len(cells), window, style.cmap)
     for i, cell in enumerate(cells):
         scene.draw(i, cell, field, look)
     scene.colour_bar()
@@ -397,16 +518,17 @@ def build_plotter(frames: list[dict], field: str, window: tuple[int, int] | None
 
 
 def render_frames(frames: list[dict], field: str, out: str | Path,
-                  window: tuple[int, int] | None = None, style: RenderStyle | None = None
-                  ) -> Path:
-    """Render several frames side by side, coloured by a node field, into a PNG (what is
-    drawn: the module's docstring), in ``style`` (its colour range defaults to the range over
-    the frames); the window is 400 pixels per frame (800 to 2400) by 560 by default.
+                  window: tuple[int, int] | None = None, style: RenderStyle | None = None,
+                  obstacle: Obstacle | None = None) -> Path:
+    """Render several frames side by side, coloured by a node or cell field, into a PNG
+    (what is drawn: the module's docstring), in ``style`` (its colour range defaults to the
+    range over the frames), with ``obstacle`` (a run's confinement) drawn translucent; the
+    window is 400 pixels per frame (800 to 2400) by 560 by default.
 
     The plotter is off screen; no global setting of PyVista or VTK is changed. Without a
     display VTK tries X first and warns (the command line sets VTK_DEFAULT_OPENGL_WINDOW to
     go to EGL directly)."""
-    plotter = build_plotter(frames, field, window, style)
+    plotter = build_plotter(frames, field, window, style, obstacle)
     out = Path(out)
     plotter.screenshot(str(out))
     plotter.close()
@@ -428,11 +550,12 @@ def _one_palette(images: list[np.ndarray]) -> np.ndarray:
 
 def render_movie(files: list[Path], field: str, out: str | Path,
                  style: RenderStyle | None = None, *, fps: float = 5.0,
-                 window: tuple[int, int] = (640, 640)) -> Path:
+                 window: tuple[int, int] = (640, 640), obstacle: Obstacle | None = None
+                 ) -> Path:
     """An animation (GIF, or MP4 with imageio-ffmpeg) with one picture per field frame file,
-    the whole cell under the same camera and colour range throughout (by default the range
-    over all the frames). The frames are read twice (for the ranges, then to draw), so a
-    long run is never held in memory at once; the pictures are."""
+    the whole cell (and ``obstacle``) under the same camera and colour range throughout (by
+    default the range over all the frames). The frames are read twice (for the ranges, then
+    to draw), so a long run is never held in memory at once; the pictures are."""
     import imageio.v3 as iio
 
     style = style or RenderStyle()
@@ -441,9 +564,9 @@ def render_movie(files: list[Path], field: str, out: str | Path,
     check_cmap(style.cmap)
     if not files:
         raise FileNotFoundError("no field frames to animate")
-    look = _Look.over([_summary(whole_cell(load_frame(f)), field) for f in files], field,
-                      style)
-    scene = _Scene(1, window)
+    look = _Look.over([_summary(whole_cell(load_frame(f)), field, obstacle) for f in files],
+                      field, style, obstacle)
+    scene = _Scene(1, window, style.cmap)
     images = []
     try:
         for path in files:
@@ -497,25 +620,38 @@ def _frame_files(run_dir: str | Path) -> list[Path]:
 
 
 def _check_field(frame: dict, field: str) -> None:
-    if field not in frame["node"]:
-        raise KeyError(f"no node field {field!r}; available: {sorted(frame['node'])}")
+    if field not in frame["node"] and field not in frame.get("cell", {}):
+        raise KeyError(f"no field {field!r}; node fields: {', '.join(sorted(frame['node']))}; "
+                       f"cell fields: {', '.join(sorted(frame.get('cell', {}))) or 'none'}")
+
+
+def run_obstacle(run_dir: str | Path) -> Obstacle | None:
+    """The confinement of a run (its resolved configuration's ``[confinement]``), None
+    without one (or without a config.toml: frames written by hand)."""
+    path = Path(run_dir) / "config.toml"
+    if not path.exists():
+        return None
+    config = load_run_config(path)
+    return None if config.confinement is None else config.confinement.obstacle()
 
 
 def render_run(run_dir: str | Path, field: str = "thickness", count: int = 4,
                out: str | Path | None = None, times: list[float] | None = None,
                style: RenderStyle | None = None) -> Path:
     """Render ``count`` frames spread evenly in time over the run, or those nearest to
-    ``times``, into ``out`` (default RUN_DIR/render_<field>.png), in ``style``."""
+    ``times``, into ``out`` (default RUN_DIR/render_<field>.png), in ``style``, with the
+    run's confinement."""
     files = _frame_files(run_dir)
     frames = [load_frame(files[i]) for i in pick_frames(frame_times(files), count, times)]
     _check_field(frames[0], field)
     out = Path(out) if out else Path(run_dir) / f"render_{field}.png"
-    return render_frames(frames, field, out, style=style)
+    return render_frames(frames, field, out, style=style, obstacle=run_obstacle(run_dir))
 
 
 def render_run_movie(run_dir: str | Path, field: str, out: str | Path,
                      style: RenderStyle | None = None, *, fps: float = 5.0) -> Path:
-    """An animation of every field frame of a run (:func:`render_movie`), in ``style``."""
+    """An animation of every field frame of a run (:func:`render_movie`), in ``style``, with
+    the run's confinement."""
     files = _frame_files(run_dir)
     _check_field(load_frame(files[0]), field)
-    return render_movie(files, field, out, style, fps=fps)
+    return render_movie(files, field, out, style, fps=fps, obstacle=run_obstacle(run_dir))

@@ -7,16 +7,20 @@ from pathlib import Path
 
 import numpy as np
 
-from activeshell.enums import Outcome
+from activeshell.analysis.plots import check_format
+from activeshell.enums import FigureFormat, Outcome
 from activeshell.io.config import ConfigError, read_config_data
 from activeshell.io.results import TIMESERIES, read_timeseries
 from activeshell.io.sweep_table import read_table
 
 
 def plot_sweep(sweep_dir: str | Path, quantity: str = "furrow_radius",
-               out: str | Path | None = None) -> Path:
-    """Redraw a finished sweep's figure from its sweep.csv (bifurcation.png over one swept
-    key, phase_diagram.png over two), with the final value of any time-series column."""
+               out: str | Path | None = None, fmt: FigureFormat | str = FigureFormat.PNG
+               ) -> Path:
+    """Redraw a finished sweep's figure from its sweep.csv (bifurcation over one swept key,
+    phase_diagram over two), with the final value of any time-series column, as png, pdf or
+    svg (default ``SWEEP_DIR/<figure>_<quantity>.<fmt>``)."""
+    fmt = check_format(fmt)
     sweep_dir = Path(sweep_dir)
     rows = read_table(sweep_dir / "sweep.csv")
     columns = list(rows[0]) if rows else ["run"]
@@ -32,11 +36,11 @@ def plot_sweep(sweep_dir: str | Path, quantity: str = "furrow_radius",
                    if (Path(r["run_dir"]) / "config.toml").exists()), None)
     data = read_config_data(config) if config else {}
     name = "bifurcation" if len(keys) == 1 else "phase_diagram"
-    path = Path(out) if out else sweep_dir / f"{name}_{quantity}.png"
+    path = Path(out) if out else sweep_dir / f"{name}_{quantity}.{fmt}"
     if len(keys) == 1:
-        plot_bifurcation(path, rows, keys[0], data, quantity)
+        plot_bifurcation(path, rows, keys[0], data, quantity, fmt)
     else:
-        plot_phase_diagram(path, rows, keys, data, quantity)
+        plot_phase_diagram(path, rows, keys, data, quantity, fmt)
     return path
 
 
@@ -58,11 +62,19 @@ def final_values(rows: list[dict], quantity: str = "furrow_radius") -> np.ndarra
     return np.array(out)
 
 
+#: sweep figures are talk-sized: 8 by 5.6 inches at 200 dots per inch, 1600 pixels wide
+TALK_DPI = 200
+TALK_STYLE = {"font.size": 14, "axes.labelsize": 16, "legend.fontsize": 12,
+              "xtick.labelsize": 13, "ytick.labelsize": 13, "lines.markersize": 9}
+
+
 def plot_bifurcation(path: Path, rows: list[dict], key: str, data: dict,
-                     quantity: str = "furrow_radius") -> None:
+                     quantity: str = "furrow_radius",
+                     fmt: FigureFormat | str = FigureFormat.PNG) -> None:
     """The final ``quantity`` (the furrow radius by default) against the parameter (divided
     by ζ0 for the over-activity), one marker per outcome; failed runs as red crosses on the
-    axis."""
+    axis. Talk-sized (1600 pixels wide as a png; pdf and svg are vector graphics)."""
+    import matplotlib
     from matplotlib.figure import Figure
 
     label, scale = _axis_label(key, data)
@@ -70,24 +82,25 @@ def plot_bifurcation(path: Path, rows: list[dict], key: str, data: dict,
     x = np.array([r[key] for r in ok]) / scale
     y = final_values(ok, quantity)
     outcome = np.array([r["outcome"] for r in ok])
-    fig = Figure(figsize=(5, 3.5))  # not pyplot: no backend chosen, no figure kept
-    ax = fig.subplots()
-    for name, marker, text in OUTCOME_MARKERS:
-        sel = outcome == name
-        if sel.any():
-            ax.plot(x[sel], y[sel], marker, label=text)
-    failed = [r for r in rows if r["error"]]
-    if failed:
-        floor = float(np.nanmin(y)) if np.isfinite(y).any() else 0.0
-        ax.plot([r[key] / scale for r in failed], [floor] * len(failed), "x", color="r",
-                label=f"failed ({len(failed)})")
-    ax.set_xlabel(label)
-    ax.set_ylabel(f"final {quantity.replace('_', ' ')}")
-    if rows:
-        ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    with matplotlib.rc_context(TALK_STYLE):
+        fig = Figure(figsize=(8, 5.6))  # not pyplot: no backend chosen, no figure kept
+        ax = fig.subplots()
+        for name, marker, text in OUTCOME_MARKERS:
+            sel = outcome == name
+            if sel.any():
+                ax.plot(x[sel], y[sel], marker, label=text)
+        failed = [r for r in rows if r["error"]]
+        if failed:
+            floor = float(np.nanmin(y)) if np.isfinite(y).any() else 0.0
+            ax.plot([r[key] / scale for r in failed], [floor] * len(failed), "x", color="r",
+                    label=f"failed ({len(failed)})")
+        ax.set_xlabel(label)
+        ax.set_ylabel(f"final {quantity.replace('_', ' ')}")
+        if rows:
+            ax.legend()
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(path, dpi=TALK_DPI, format=str(check_format(fmt)))
 
 
 OUTCOME_MARKERS = ((Outcome.OPEN_AT_T_END, "o", "furrow open at t_end"),
@@ -106,8 +119,11 @@ def _axis_label(key: str, data: dict) -> tuple[str, float]:
 
 
 def plot_phase_diagram(path: Path, rows: list[dict], keys: list[str], data: dict,
-                       quantity: str = "furrow_radius") -> None:
-    """The final ``quantity`` over two parameters (colour), each run's outcome (marker)."""
+                       quantity: str = "furrow_radius",
+                       fmt: FigureFormat | str = FigureFormat.PNG) -> None:
+    """The final ``quantity`` over two parameters (colour), each run's outcome (marker).
+    Talk-sized, as :func:`plot_bifurcation`."""
+    import matplotlib
     from matplotlib.figure import Figure
 
     (xlabel, xs), (ylabel, ys) = (_axis_label(k, data) for k in keys)
@@ -116,23 +132,25 @@ def plot_phase_diagram(path: Path, rows: list[dict], keys: list[str], data: dict
     y = np.array([r[keys[1]] for r in ok]) / ys
     radius = final_values(ok, quantity)
     outcome = np.array([r["outcome"] for r in ok])
-    fig = Figure(figsize=(5.5, 4.2))
-    ax = fig.subplots()
-    for name, marker, label in OUTCOME_MARKERS:
-        sel = outcome == name
-        if sel.any():
-            shown = ax.scatter(x[sel], y[sel], c=radius[sel], marker=marker, s=70,
-                               vmin=np.nanmin(radius), vmax=np.nanmax(radius),
-                               cmap="viridis", edgecolors="k", linewidths=0.4, label=label)
-    failed = [r for r in rows if r["error"]]
-    if failed:
-        ax.scatter([r[keys[0]] / xs for r in failed], [r[keys[1]] / ys for r in failed],
-                   marker="x", c="r", label="failed")
-    if ok:
-        fig.colorbar(shown, ax=ax, label=f"final {quantity.replace('_', ' ')}")
-        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2,
-                  frameon=False)
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    with matplotlib.rc_context(TALK_STYLE):
+        fig = Figure(figsize=(8, 6.4))
+        ax = fig.subplots()
+        for name, marker, label in OUTCOME_MARKERS:
+            sel = outcome == name
+            if sel.any():
+                shown = ax.scatter(x[sel], y[sel], c=radius[sel], marker=marker, s=140,
+                                   vmin=np.nanmin(radius), vmax=np.nanmax(radius),
+                                   cmap="viridis", edgecolors="k", linewidths=0.6,
+                                   label=label)
+        failed = [r for r in rows if r["error"]]
+        if failed:
+            ax.scatter([r[keys[0]] / xs for r in failed], [r[keys[1]] / ys for r in failed],
+                       marker="x", c="r", s=140, label="failed")
+        if ok:
+            fig.colorbar(shown, ax=ax, label=f"final {quantity.replace('_', ' ')}")
+            ax.legend(fontsize=11, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2,
+                      frameon=False)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+        fig.tight_layout()
+        fig.savefig(path, dpi=TALK_DPI, format=str(check_format(fmt)))
