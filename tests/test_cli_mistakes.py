@@ -264,6 +264,10 @@ def test_debug_shows_the_traceback(tmp_path):
     (["--bisect", "activity.overactivity=2:20", "--tol", "0"], r"--tol must be positive"),
     (["--bisect", "activity.overactivity=2:20", "--param", "geometry.h=0.1,0.2"],
      r"--param and --bisect do not go together"),
+    (["--bisect", "activity.overactivity=2:20", "--extend-to", "10"],
+     r"--extend-to 10 does not extend the runs: their time.t_end is 16"),
+    (["--bisect", "activity.overactivity=2:20", "--extend-to", "40", "--criterion",
+      "stopped_early"], r"--extend-to does nothing under --criterion stopped_early"),
 ])
 def test_sweep_arguments_are_checked_before_any_run(tmp_path, capsys, args, message):
     # each mistake is refused with one line and exit code 2, and no sweep directory is made

@@ -12,6 +12,7 @@ import pytest
 from PIL import Image
 
 import activeshell as ash
+from activeshell.analysis import obstacle_surfaces as render_obstacles
 from activeshell.analysis import render
 from activeshell.analysis.plots import _run_config, panels_for
 from activeshell.cli import main
@@ -118,6 +119,29 @@ def test_render_draws_a_sphere_shell_around_the_cell():
         assert np.allclose(np.linalg.norm(points, axis=1), 1.2, atol=1e-6)
     finally:
         plotter.close()
+
+
+def test_render_draws_an_ellipsoid_and_a_mesh_file_shell(tmp_path):
+    import meshio
+
+    from activeshell.geometry.obstacles import EllipsoidObstacle, MeshObstacle
+
+    egg = EllipsoidObstacle(np.array([0.0, 0.0, 0.1]), np.array([0.9, 0.9, 1.5]))
+    (shell,) = render_obstacles.obstacle_surfaces(egg, 0.0, 1.0)
+    rel = (np.asarray(shell.points) - egg.center) / egg.semi_axes
+    assert np.allclose(np.linalg.norm(rel, axis=1), 1.0, atol=1e-6)
+    # a closed surface read from a file, about its centre: its triangles as they are
+    sphere = ash.sphere(radius=1.3, h=0.4)
+    path = tmp_path / "shell.vtk"
+    meshio.write(path, meshio.Mesh(sphere.nodes, [("triangle6", sphere.triangles[:, [
+        0, 1, 2, 5, 3, 4]])]))
+    from activeshell.geometry.meshfile import load_mesh
+
+    cast = MeshObstacle(np.array([0.0, 0.0, 0.2]), load_mesh(path))
+    (drawn,) = render_obstacles.obstacle_surfaces(cast, 0.0, 1.0)
+    assert drawn.n_cells == 4 * sphere.n_elements
+    assert np.allclose(np.linalg.norm(np.asarray(drawn.points) - cast.center, axis=1), 1.3,
+                       atol=1e-6)
 
 
 def test_render_colours_a_cell_field_by_triangle(tmp_path):

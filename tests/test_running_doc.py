@@ -1,9 +1,9 @@
 """Every code block of docs/running.md runs: the shell commands through the command line (in
 a fresh folder holding the bundled examples, in the page's order, each must exit 0), with
 coarse meshes and short end times added after the page's own settings so that the suite stays
-fast; the Python blocks as written, as one session. The bisection block runs as written, among the slow tests:
-the bracket it prints must hold δζ_c = 17.47 (docs/paper.md §3.1), or say it is
-indeterminate."""
+fast; the Python blocks as written, as one session. The bisection block runs as written,
+among the slow tests: the bracket it prints must hold δζ_c = 17.47 (docs/paper.md §3.1), or
+say it is indeterminate."""
 
 import json
 import re
@@ -17,7 +17,8 @@ from activeshell.cli import main
 ROOT = Path(__file__).resolve().parents[1]
 PAGE = ROOT / "docs" / "running.md"
 #: settings added to a command on each configuration (after the page's own: the last wins)
-COARSE = {"hypo_osmotic_eighth": ["geometry.h=0.3", "time.t_end=0.3"],
+COARSE = {"hypo_osmotic_eighth": ["geometry.h=0.3", "time.t_end=0.5", "time.dt=0.25",
+                                  "output.fields_every=8"],
           "cytokinesis_division_axisymmetric": ["geometry.h=0.05", "time.t_end=0.5"],
           "cytokinesis_axisymmetric": ["geometry.h=0.05", "time.t_end=0.5"]}
 #: the threshold of division of the shipped division example (docs/paper.md §3.1)

@@ -352,8 +352,12 @@ def bisect(config_path: str | Path, param: str, out: str | Path, sets: list[str]
     if not low < high:
         raise ConfigError(f"--bisect {quoted(param)}: the range must go from low to high "
                           f"({low:g} is not below {high:g})")
-    if not tol > 0:
-        raise ConfigError(f"--tol must be positive (got {tol:g})")
+    if not tol > 1e-9 * max(abs(low), abs(high)):   # a bracket cannot narrow below that
+        raise ConfigError(f"--tol must be positive and above 1e-9 of the range's ends "
+                          f"(got {tol:g})")
+    if extend_to is not None and not criterion.indeterminate:
+        raise ConfigError(f"--extend-to does nothing under --criterion {criterion}: a run that "
+                          "reaches t_end has not stopped early, which is an answer")
     extension = _extension(extend_to, data, criterion.indeterminate)
     out = Path(out)
     ends_jobs = [(data, {key: low}, str(out / "run_000"), extension),
