@@ -21,6 +21,8 @@ from activeshell.geometry.obstacles import PlatesObstacle, SphereObstacle
 from activeshell.geometry.symmetry import plane_rows
 from activeshell.io.results import read_timeseries
 
+#: the oblique camera of the pictures below
+OBLIQUE = render.RenderStyle(view="oblique")
 #: short axisymmetric runs of each study (about a second each)
 SHORT = ["geometry.h=0.04", "time.t_end=0.6", "output.fields_every=3",
          "output.checkpoint_every=0"]
@@ -99,8 +101,8 @@ def test_render_draws_the_plates_at_their_gap_and_translucent(tmp_path):
     finally:
         plotter.close()
     # in the picture: light grey where the plates are seen against the white background
-    bare = _light_grey(_picture(render.build_plotter(frames, "thickness", view="oblique")))
-    held = _light_grey(_picture(render.build_plotter(frames, "thickness", view="oblique",
+    bare = _light_grey(_picture(render.build_plotter(frames, "thickness", style=OBLIQUE)))
+    held = _light_grey(_picture(render.build_plotter(frames, "thickness", style=OBLIQUE,
                                                      obstacle=plates)))
     assert held.mean() > 0.05 and held.sum() > 20 * bare.sum()
 
@@ -165,8 +167,9 @@ def test_arrows_stay_below_the_label():
     # a fast swelling (arrows a quarter of the radius beyond the surface) and a still frame:
     # the camera holds the arrows' tips, so no arrow is drawn in the rows of the label
     frames = _sphere_frames(times=(0.0, 1.0), speed=lambda t: 0.5 * t)
-    with_arrows = _picture(render.build_plotter(frames, "velocity", view="oblique"))
-    without = _picture(render.build_plotter(frames, "velocity", view="oblique", arrows=0))
+    with_arrows = _picture(render.build_plotter(frames, "velocity", style=OBLIQUE))
+    without = _picture(render.build_plotter(
+        frames, "velocity", style=render.RenderStyle(view="oblique", arrows=0)))
     drawn = _off_background(without).any(axis=1)
     label_end = int(np.argmin(drawn[int(np.argmax(drawn)):])) + int(np.argmax(drawn))
     arrows = (with_arrows != without).any(axis=2).any(axis=1)
@@ -186,7 +189,8 @@ def test_arrows_stand_out_from_the_colour_under_them():
 def test_the_background_contrasts_with_the_low_end_of_the_colour_map(cmap, background):
     # a frame at the low end of the range (zero velocity) still shows as a shape
     frames = _sphere_frames(times=(0.0, 1.0), speed=lambda t: 0.2 * t)
-    image = _picture(render.build_plotter(frames, "velocity", cmap=cmap))
+    image = _picture(render.build_plotter(frames, "velocity",
+                                                  style=render.RenderStyle(cmap=cmap)))
     assert tuple(image[2, 2]) == background
     still = image[:, : image.shape[1] // 2]   # the frame at t = 0
     assert _off_background(still[40:-render._Scene.BAR], background).mean() > 0.05

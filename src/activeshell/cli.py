@@ -292,7 +292,7 @@ def cmd_render(args) -> int:
 
 def cmd_sweep(args) -> int:
     require("sweep")
-    from activeshell.sweep import bisect, sweep
+    from activeshell.sweep import Engine, bisect, sweep
 
     out = Path(args.out) if args.out else Path("sweeps") / Path(args.config).stem
     if args.scheduler is None and args.workers < 1:
@@ -304,8 +304,8 @@ def cmd_sweep(args) -> int:
     args.interrupt_hint = (f"the sweep into {out} did not finish; the same command runs it "
                            "again (it replaces the runs it finds there)")
     if args.bisect:
-        bracket = bisect(args.config, args.bisect, out, args.set, args.tol, args.scheduler,
-                         args.workers, args.criterion, args.extend_to)
+        bracket = bisect(args.config, args.bisect, out, args.set, args.tol, args.criterion,
+                         args.extend_to, Engine(args.scheduler, args.workers))
         print(f"{bracket.summary()} -> {out}")
         if not bracket.complete:
             print(f"activeshell: error: {bracket.why_incomplete(out)}", file=sys.stderr)

@@ -324,15 +324,15 @@ def _extension(extend_to: float | None, data: dict,
 
 
 def bisect(config_path: str | Path, param: str, out: str | Path, sets: list[str] = (),
-           tol: float = 0.5, scheduler: str | None = None, workers: int = 2,
-           criterion: Criterion | str = Criterion.DIVIDED,
-           extend_to: float | None = None) -> Bracket:
+           tol: float = 0.5, criterion: Criterion | str = Criterion.DIVIDED,
+           extend_to: float | None = None, engine: Engine | None = None) -> Bracket:
     """Locate the value of ``param`` (given as ``key=low:high``) above which division completes
     (``criterion="divided"``) or the run stops before t_end (``"stopped_early"``: it divides or
     reaches the thin-shell limit).
 
-    Each round evaluates ``workers`` interior points in parallel and keeps the bracket between
-    the last value below and the first value above. A run whose outcome is indeterminate (a
+    ``engine`` is the Dask cluster to use (default: a local one of two workers); each round
+    evaluates one interior point per worker in parallel and keeps the bracket between the
+    last value below and the first value above. A run whose outcome is indeterminate (a
     furrow still open at t_end, under ``divided``) narrows nothing: with ``extend_to`` it is
     resumed once to that later t_end first; if it is still indeterminate and inside the
     bracket, the bisection stops there (the returned bracket is then not ``complete``).
@@ -364,7 +364,8 @@ def bisect(config_path: str | Path, param: str, out: str | Path, sets: list[str]
                  (data, {key: high}, str(out / "run_001"), extension)]
     _check_variants(ends_jobs)
     rows: list[dict] = []
-    with claimed(out, set()), Engine(scheduler, workers) as engine:
+    engine = engine or Engine()
+    with claimed(out, set()), engine:
         ends = engine.map(ends_jobs, [key])
         rows += ends
         sides = [_side(r, criterion) if not r["error"] else "failed" for r in ends]
@@ -378,19 +379,19 @@ def bisect(config_path: str | Path, param: str, out: str | Path, sets: list[str]
                 f"criterion '{criterion}' (outcomes: {said})")
         bracket = Bracket(key, low, high, tol, rows, [], criterion)
         while not bracket.complete and not bracket.inside:
-            _bisection_round(engine, data, bracket, workers, out, extension)
+            _bisection_round(engine, data, bracket, out, extension)
     write_table(out / "sweep.csv", rows, [key])
     atomic_write_text(out / "bracket.json", bracket.to_json())
     plot_bifurcation(out / "bifurcation.png", rows, key, data)
     return bracket
 
 
-def _bisection_round(engine: Engine, data: dict, bracket: Bracket, workers: int, out: Path,
+def _bisection_round(engine: Engine, data: dict, bracket: Bracket, out: Path,
                      extension: Extension | None) -> None:
-    """Run ``workers`` points inside the bracket and narrow it by their definite outcomes;
+    """Run one point per worker inside the bracket and narrow it by their definite outcomes;
     the rows and the indeterminate ones are added to ``bracket``."""
     key, rows = bracket.key, bracket.rows
-    points = np.linspace(bracket.low, bracket.high, workers + 2)[1:-1].tolist()
+    points = np.linspace(bracket.low, bracket.high, engine.workers + 2)[1:-1].tolist()
     start = len(rows)
     jobs = [(data, {key: p}, str(out / f"run_{start + i:03d}"), extension)
             for i, p in enumerate(points)]
