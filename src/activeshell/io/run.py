@@ -36,7 +36,7 @@ from activeshell.solver.state import History, RemeshDiagnostics, State
 RUN_FILES = ("manifest.json", "config.toml", TIMESERIES, "fields.xdmf", "fields_*.h5",
              "checkpoints/step_*.npz")
 
-PACKAGES = ("activeshell", "numpy", "scipy", "gmsh", "meshio", "h5py", "pydantic", "pypardiso",
+PACKAGES = ("activeshell", "numpy", "scipy", "gmsh", "meshio", "h5py", "pydantic", "numba",
             "mkl", "tqdm")
 
 

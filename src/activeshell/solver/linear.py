@@ -1,24 +1,28 @@
 """Sparse direct solvers behind one small interface, chosen automatically.
 
-* ``pardiso``: Intel MKL PARDISO through pypardiso — SPD (Cholesky-like, upper triangle) or
-  general LU; the symbolic analysis (ordering) is kept while the sparsity pattern is unchanged
-  and only the numerical factorisation is redone.
+* ``pardiso``: Intel MKL PARDISO through its C interface (:mod:`.mkl_pardiso`) — SPD
+  (Cholesky-like, upper triangle) or general LU; the symbolic analysis (ordering) is kept while
+  the sparsity pattern is unchanged and only the numerical factorisation is redone.
 * ``scipy``: SuperLU from scipy, portable fallback where MKL is not available (slower).
 """
 
 from __future__ import annotations
 
 import functools
-import importlib.metadata
-import os
 import time
-from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
 
 from activeshell.enums import LinearSolverName
 from activeshell.errors import SolverError
+from activeshell.solver.mkl_pardiso import (
+    NONSYMMETRIC,
+    SPD,
+    MklUnavailableError,
+    Pardiso,
+    mkl_library,
+)
 
 
 class LinearSolver:
@@ -41,55 +45,37 @@ class LinearSolver:
 
 
 class PardisoSolver(LinearSolver):
-    """MKL PARDISO; mtype 2 (real SPD) or 11 (real non-symmetric)."""
+    """MKL PARDISO (:mod:`activeshell.solver.mkl_pardiso`): mtype 2 (real SPD, upper triangle)
+    or 11 (real non-symmetric), the analysis kept while the pattern is unchanged, with at most
+    ``refinement_steps`` steps of iterative refinement (none by default: on these systems the
+    direct solve's residual is already at round-off, and each step costs a solve)."""
 
     name = LinearSolverName.PARDISO
     wants_upper = True
 
-    def __init__(self) -> None:
+    def __init__(self, refinement_steps: int = 0) -> None:
         super().__init__()
-        self._pardiso = _pypardiso_solver()
-        self._pattern_key: tuple | None = None  # (symmetric, indptr, indices) analysed
-        self._A: sp.csr_matrix | None = None
+        self.refinement_steps = refinement_steps
+        self._handles: dict[bool, Pardiso] = {}
 
     def factor(self, A: sp.csr_matrix, symmetric: bool) -> None:
-        A = A if A.dtype == np.float64 else A.astype(np.float64)
-        p = self._pardiso
         self.timings = {}
+        handle = self._handles.get(symmetric)
+        if handle is None:
+            handle = self._handles[symmetric] = Pardiso(SPD if symmetric else NONSYMMETRIC,
+                                                         self.refinement_steps)
         t0 = time.perf_counter()
-        if not self._same_pattern(A, symmetric):
-            if self._pattern_key is not None:
-                p.free_memory(everything=True)
-            p.set_matrix_type(2 if symmetric else 11)
-            p.set_phase(11)
-            p._check_A(A)
-            p._call_pardiso(A, np.zeros((A.shape[0], 1)))
-            self._pattern_key = (symmetric, A.indptr.copy(), A.indices.copy())
+        if not handle.same_pattern(A):
+            handle.analyse(A)
             self.timings["analyse"] = time.perf_counter() - t0
             t0 = time.perf_counter()
-        p.set_phase(22)
-        try:
-            p._call_pardiso(A, np.zeros((A.shape[0], 1)))
-        except Exception as exc:
-            self._pattern_key = None
-            raise SolverError(f"PARDISO factorisation failed ({exc}); the system is singular "
-                              "or, in SPD mode, not positive definite") from exc
-        self._A = A
+        handle.factor(A)
+        self._active = handle
         self.timings["factor"] = time.perf_counter() - t0
-
-    def _same_pattern(self, A: sp.csr_matrix, symmetric: bool) -> bool:
-        if self._pattern_key is None:
-            return False
-        sym, indptr, indices = self._pattern_key
-        return (sym == symmetric and np.array_equal(indptr, A.indptr)
-                and np.array_equal(indices, A.indices))
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         t0 = time.perf_counter()
-        p = self._pardiso
-        p.set_phase(33)
-        b = np.asfortranarray(rhs, dtype=np.float64)
-        x = p._call_pardiso(self._A, b)
+        x = self._active.solve(rhs)
         self.timings["solve"] = time.perf_counter() - t0
         return x
 
@@ -121,43 +107,19 @@ SOLVERS = {LinearSolverName.PARDISO: PardisoSolver, LinearSolverName.SCIPY: Scip
 
 
 @functools.cache
-def mkl_runtime() -> str | None:
-    """Path of MKL's runtime library, from the files the ``mkl`` package installed.
-
-    Without it pypardiso searches every folder under ``sys.prefix/lib`` for the library each
-    time a solver is made (1.2 s in an environment with the test dependencies, three times per
-    run); with it, pypardiso loads the path given by ``PYPARDISO_MKL_RT``.
-    """
+def pardiso_unavailable() -> str | None:
+    """Why MKL PARDISO cannot be used here (None: it can): its runtime library is missing or
+    does not load."""
     try:
-        files = importlib.metadata.files("mkl") or []
-    except importlib.metadata.PackageNotFoundError:
-        return None
-    for file in files:
-        if file.name.startswith("libmkl_rt") or file.name.startswith("mkl_rt"):
-            path = Path(file.locate()).resolve()
-            if path.is_file():
-                return str(path)
+        mkl_library()
+    except MklUnavailableError as exc:
+        return str(exc)
     return None
 
 
-def _pypardiso_solver():
-    """A new pypardiso solver, told where MKL's runtime library is (:func:`mkl_runtime`)
-    before pypardiso is imported: importing it makes a solver of its own."""
-    runtime = mkl_runtime()
-    if runtime is not None and not os.environ.get("PYPARDISO_MKL_RT"):
-        os.environ["PYPARDISO_MKL_RT"] = runtime
-    import pypardiso
-
-    return pypardiso.PyPardisoSolver()
-
-
-@functools.cache
 def pardiso_available() -> bool:
-    try:
-        _pypardiso_solver()
-    except Exception:
-        return False
-    return True
+    """MKL PARDISO can be used (:func:`pardiso_unavailable` says why not)."""
+    return pardiso_unavailable() is None
 
 
 def make_solver(name: LinearSolverName | str = LinearSolverName.AUTO) -> LinearSolver:

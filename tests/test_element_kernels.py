@@ -1,0 +1,147 @@
+"""The compiled element kernels (:mod:`activeshell.model.element_kernels`) against the numpy
+path they replace, to round-off.
+
+Both compute the same sums of the same products in a different order, so they agree to a
+few ulps of the largest entry: each array is asserted to 1e-12 of its own largest magnitude
+(the issue's bound; measured 1e-15 to 3e-14), and each integrated dissipation or power to
+1e-12 of the integral of its density's magnitude (an integral that cancels to near zero has
+no relative accuracy of its own). Cases: an ellipsoid, an eighth sphere remeshed with a
+furrow band of fine elements and squeezed into a neck, under both formulations (and both
+couplings of virtual power) and both term sets, with the elastic bending and a cross-
+curvature cap, with and without the implicit tension and a two-step base.
+"""
+
+import numpy as np
+import pytest
+
+import activeshell as ash
+from activeshell.fem.element_geometry import element_geometry
+from activeshell.geometry.normals import edge_frames, nodal_normals
+from activeshell.geometry.remesh import furrow_sizes, remesh
+from activeshell.model.diagnostics import dissipation_and_power
+from activeshell.model.element_pass import CompiledLaws, compiled_point_geometry
+from activeshell.model.kinematics import build_kinematics
+from activeshell.model.operator import (
+    ACTIVE_TERMS,
+    element_loads,
+    element_matrices,
+    point_model,
+)
+from activeshell.model.point_laws import ACTIVE_ORDER
+from activeshell.model.tension_stiffness import (
+    isotropic_tension,
+    passive_isotropic_tension,
+    tension_stiffness,
+)
+from activeshell.solver.saddle import volume_flux
+
+ROUND_OFF = 1e-12
+
+
+def _neck_cell():
+    """An eighth sphere squeezed into a neck at the equator and remeshed with MMG, the
+    elements capped at 0.03 within 0.1 of the furrow plane: a non-uniform mesh with strong
+    curvature, as a dividing cell has."""
+    mesh = ash.eighth_sphere(1.0, 0.12)
+    x = mesh.nodes
+    squeeze = 1.0 - 0.45 * np.exp(-(x[:, 2] / 0.25) ** 2)
+    squeezed = mesh.with_nodes(x * np.stack([squeeze, squeeze, np.ones_like(squeeze)], 1))
+    cap = lambda p: furrow_sizes(p, (0.0, 0.0, 1.0), (0.0, 0.0, 0.0), 0.1, 0.03)  # noqa: E731
+    return remesh(squeezed, {"thickness": np.full(squeezed.n_nodes, 0.02)}, hausd=0.002,
+                  hsiz=0.12, size_cap=cap).mesh
+
+
+CELLS = {"ellipsoid": lambda: ash.ellipsoid((1.2, 1.0, 0.8), 0.12), "neck": _neck_cell}
+TERMS = {
+    "rayleighian-complete": {},
+    "rayleighian-paper_code": {"term_set": "paper_code"},
+    "virtual_power-paper-complete": {"formulation": "virtual_power"},
+    "virtual_power-symmetric-paper_code": {"formulation": "virtual_power",
+                                           "coupling": "symmetric", "term_set": "paper_code"},
+    "rayleighian-capped": {"cross_curvature_limit": 0.3},
+}
+
+
+@pytest.fixture(scope="module", params=sorted(CELLS))
+def cell(request):
+    mesh = CELLS[request.param]()
+    rng = np.random.default_rng(7)
+    nodal = {"T": 0.02 * (1.0 + 0.5 * rng.random(mesh.n_nodes)),
+             "zeta": 1.0 + 20.0 * rng.random(mesh.n_nodes),
+             "passive": 0.2 * rng.standard_normal(mesh.n_nodes)}
+    d_edges = nodal_normals(mesh)[mesh.n_vertices:]
+    frames = edge_frames(mesh, d_edges)
+    geo = element_geometry(mesh, 4)
+    kin = build_kinematics(geo, mesh, d_edges, frames)
+    return mesh, nodal, d_edges, frames, geo, kin
+
+
+def _rel(a, b):
+    return float(np.abs(a - b).max() / np.abs(b).max())
+
+
+def test_the_compiled_laws_cover_the_active_terms_in_their_order():
+    assert ACTIVE_ORDER == tuple(ACTIVE_TERMS)
+
+
+def test_the_compiled_point_geometry_is_the_numpy_one(cell):
+    mesh, _, d_edges, _, geo, kin = cell
+    cgeo, ckin = compiled_point_geometry(mesh, d_edges, 4)
+    for name in ("points", "frames", "normals", "weights", "dp2", "dcr"):
+        assert _rel(getattr(cgeo, name), getattr(geo, name)) < ROUND_OFF, name
+    assert _rel(ckin.director, kin.director) < ROUND_OFF
+    assert _rel(ckin.curvature, kin.curvature) < ROUND_OFF
+    np.testing.assert_array_equal(cgeo.p2, geo.p2)
+    np.testing.assert_array_equal(cgeo.triangles, mesh.triangles)
+
+
+@pytest.mark.parametrize("implicit", [False, True], ids=["explicit", "implicit-two-step"])
+@pytest.mark.parametrize("terms_name", sorted(TERMS))
+def test_the_compiled_element_system_is_the_numpy_one(cell, terms_name, implicit):
+    mesh, nodal, d_edges, frames, geo, kin = cell
+    material = ash.Material(bending_rigidity=1e-4)
+    terms = ash.Terms(**TERMS[terms_name])
+    T, zeta, passive = (geo.interpolate(nodal[k]) for k in ("T", "zeta", "passive"))
+    pm = point_model(T, zeta, kin.curvature, material, terms)
+    K_ref = element_matrices(kin.B, geo.weights, pm.stiffness).copy()
+    f_ref = element_loads(kin.B, geo.weights, pm.sigma_active)
+    dt, offset = 0.0, None
+    if implicit:
+        dt = 0.04
+        offset = 1e-3 * np.random.default_rng(3).standard_normal((mesh.n_elements, 18))
+        K_tau = tension_stiffness(geo, isotropic_tension(pm.active, passive))
+        K_ref[:, :18, :18] += dt * K_tau
+        f_ref[:, :18] -= np.einsum("eij,ej->ei", K_tau, offset)
+    cgeo, ckin = compiled_point_geometry(mesh, d_edges, 4)
+    laws = CompiledLaws(material, terms)
+    K, f, g = laws.system(cgeo, ckin, mesh, frames, T, zeta, dt,
+                          passive if implicit else None, offset)
+    assert _rel(K, K_ref) < ROUND_OFF
+    assert _rel(f, f_ref) < ROUND_OFF
+    assert _rel(g, volume_flux(geo, 24)) < ROUND_OFF
+    if implicit:   # the tension stiffness alone, as the difference of the two systems
+        K0, _, _ = laws.system(cgeo, ckin, mesh, frames, T, zeta, 0.0, None, None)
+        assert _rel((K - K0)[:, :18, :18] / dt, K_tau) < 1e-10   # a difference of sums
+
+
+@pytest.mark.parametrize("terms_name", sorted(TERMS))
+def test_the_compiled_diagnostics_are_the_numpy_ones(cell, terms_name):
+    mesh, nodal, d_edges, frames, geo, kin = cell
+    material = ash.Material(bending_rigidity=1e-4)
+    terms = ash.Terms(**TERMS[terms_name])
+    T, zeta = geo.interpolate(nodal["T"]), geo.interpolate(nodal["zeta"])
+    x_loc = np.random.default_rng(5).standard_normal((mesh.n_elements, 24))
+    pm = point_model(T, zeta, kin.curvature, material, terms)
+    E_ref = np.matmul(kin.B, x_loc[:, None, :, None])[..., 0]
+    totals_ref, densities_ref = dissipation_and_power(E_ref, pm, geo)
+    cgeo, ckin = compiled_point_geometry(mesh, d_edges, 4)
+    E, totals, densities, tau = CompiledLaws(material, terms).diagnostics(
+        cgeo, ckin, mesh, frames, T, zeta, x_loc)
+    assert _rel(E, E_ref) < ROUND_OFF
+    assert _rel(tau, passive_isotropic_tension(pm.stiffness, E_ref)) < ROUND_OFF
+    assert set(totals) == set(totals_ref)
+    areas = geo.weights.sum(axis=1)
+    for name, value in totals_ref.items():
+        scale = float(np.abs(densities_ref[name]) @ areas)
+        assert abs(totals[name] - value) <= ROUND_OFF * scale, name
+        assert _rel(densities[name], densities_ref[name]) < ROUND_OFF, name
