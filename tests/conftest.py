@@ -5,9 +5,10 @@ import functools
 import os
 
 if "PYTEST_XDIST_WORKER" in os.environ:
-    # one process per core (pytest -n): each keeps to one BLAS / MKL thread, so the workers do
-    # not oversubscribe the cores (set before numpy and MKL load)
-    for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+    # one process per core (pytest -n): each keeps to one BLAS / MKL / numba thread, so the
+    # workers do not oversubscribe the cores (set before numpy, MKL and numba load)
+    for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS",
+                 "NUMBA_NUM_THREADS"):
         os.environ.setdefault(_var, "1")
 
 import pytest

@@ -17,7 +17,6 @@ import pytest
 import activeshell as ash
 from activeshell.fem.element_geometry import element_geometry
 from activeshell.geometry.normals import edge_frames, nodal_normals
-from activeshell.geometry.remesh import furrow_sizes, remesh
 from activeshell.model.diagnostics import dissipation_and_power
 from activeshell.model.element_pass import CompiledLaws, compiled_point_geometry
 from activeshell.model.kinematics import build_kinematics
@@ -33,7 +32,9 @@ from activeshell.model.tension_stiffness import (
     passive_isotropic_tension,
     tension_stiffness,
 )
-from activeshell.solver.saddle import volume_flux
+from activeshell.solver.remeshing.sizes import furrow_sizes
+from activeshell.solver.remeshing.surface import MmgSizing, remesh
+from activeshell.solver.solve.element_work import volume_flux
 
 ROUND_OFF = 1e-12
 
@@ -47,8 +48,8 @@ def _neck_cell():
     squeeze = 1.0 - 0.45 * np.exp(-(x[:, 2] / 0.25) ** 2)
     squeezed = mesh.with_nodes(x * np.stack([squeeze, squeeze, np.ones_like(squeeze)], 1))
     cap = lambda p: furrow_sizes(p, (0.0, 0.0, 1.0), (0.0, 0.0, 0.0), 0.1, 0.03)  # noqa: E731
-    return remesh(squeezed, {"thickness": np.full(squeezed.n_nodes, 0.02)}, hausd=0.002,
-                  hsiz=0.12, size_cap=cap).mesh
+    return remesh(squeezed, {"thickness": np.full(squeezed.n_nodes, 0.02)},
+                  MmgSizing(hausd=0.002, hsiz=0.12, size_cap=cap)).mesh
 
 
 CELLS = {"ellipsoid": lambda: ash.ellipsoid((1.2, 1.0, 0.8), 0.12), "neck": _neck_cell}
@@ -58,7 +59,8 @@ TERMS = {
     "virtual_power-paper-complete": {"formulation": "virtual_power"},
     "virtual_power-symmetric-paper_code": {"formulation": "virtual_power",
                                            "coupling": "symmetric", "term_set": "paper_code"},
-    "rayleighian-capped": {"cross_curvature_limit": 0.3},
+    # the cap binds where T·κ > 0.025: on part of the sphere, on most of the neck
+    "rayleighian-capped": {"cross_curvature_limit": 0.025},
 }
 
 
@@ -145,3 +147,48 @@ def test_the_compiled_diagnostics_are_the_numpy_ones(cell, terms_name):
         scale = float(np.abs(densities_ref[name]) @ areas)
         assert abs(totals[name] - value) <= ROUND_OFF * scale, name
         assert _rel(densities[name], densities_ref[name]) < ROUND_OFF, name
+
+
+# --- whole solves: compiled and numpy element work in the same pipeline ----------------------
+
+def _solve(kernels, mesh, terms, request_kwargs):
+    from activeshell.solver.discretisation.triangulated import ShellSolver
+    from activeshell.solver.solve.request import SolveRequest
+
+    solver = ShellSolver(ash.Material(bending_rigidity=1e-4), ash.Terms(**terms),
+                         kernels=kernels)
+    return solver.solve(SolveRequest(mesh, **request_kwargs))
+
+
+@pytest.mark.parametrize("terms_name", sorted(TERMS))
+def test_a_solve_in_contact_is_the_same_with_either_element_work(terms_name):
+    # A cytokinesis band on the eighth sphere pressed by plates at |z| = 0.98, in a two-step
+    # solve (implicit tension with a lagged passive tension and a base): the contact's
+    # penalty is added to the element matrices the element work gives, on its active set.
+    # The element arrays agree to round-off (above), so the two solves do too: measured over
+    # the five term sets, the velocity to 1.7e-12 of its largest value, the pressure to 7e-14,
+    # the contact force to 1.4e-12 and every total to 3e-14 of the largest; asserted 1e-10.
+    # The active set (3 solves, the same contact area) is the same.
+    from activeshell.geometry.obstacles import PlatesObstacle
+    from activeshell.solver.contact import ContactStep
+
+    mesh = ash.eighth_sphere(1.0, 0.15)
+    band = ash.make_activity("gaussian_band", basal=1.0, overactivity=20.0, width=0.15,
+                             axis=(0.0, 0.0, 1.0))
+    rng = np.random.default_rng(11)
+    base = mesh.nodes + 1e-3 * rng.standard_normal(mesh.nodes.shape) * (mesh.nodes[:, [2]] > 0.2)
+    contact = ContactStep(PlatesObstacle(np.zeros(3), np.array([0.0, 0.0, 1.0]), 1.96), 100.0,
+                          0.04)
+    kwargs = dict(thickness=0.02, activity=band, volume_rate=0.0, implicit_dt=0.04,
+                  lagged_tension=0.05 * rng.random(mesh.n_nodes), base_nodes=base,
+                  contact=contact)
+    a = _solve("compiled", mesh, TERMS[terms_name], kwargs)
+    b = _solve("numpy", mesh, TERMS[terms_name], kwargs)
+    assert a.contact.solves == b.contact.solves and a.contact.area == pytest.approx(
+        b.contact.area, rel=1e-12)
+    assert _rel(a.velocity, b.velocity) < 1e-10
+    assert a.pressure == pytest.approx(b.pressure, rel=1e-10)
+    assert a.contact.force == pytest.approx(b.contact.force, rel=1e-10)
+    scale = max(abs(v) for v in b.totals.values())
+    for name, value in b.totals.items():
+        assert abs(a.totals[name] - value) < 1e-10 * scale, name

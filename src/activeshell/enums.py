@@ -129,6 +129,13 @@ class ThinCheck(StrEnum):
     WARN = "warn"    # solve on and report T·κ (time loops)
 
 
+class ElementKernels(StrEnum):
+    """How the triangulated surface's element work is done (the same to round-off)."""
+
+    COMPILED = "compiled"  # one compiled pass per element and point (numba)
+    NUMPY = "numpy"        # batched numpy arrays: the reference
+
+
 class Axis(StrEnum):
     """A coordinate axis, naming the mirror plane through 0 normal to it."""
 

@@ -33,6 +33,7 @@ from activeshell.activity.patterns import fix_kinds
 from activeshell.enums import (
     Axis,
     Coupling,
+    ElementKernels,
     Formulation,
     LinearSolverName,
     Profile,
@@ -178,6 +179,10 @@ class NumericsConfig(_Section):
     coupling: Coupling | None = _same(Terms, "coupling")
     solver: LinearSolverName = Field(LinearSolverName.AUTO, description="linear solver")
     quadrature_degree: Literal[4, 5] = 4
+    kernels: ElementKernels = Field(
+        ElementKernels.COMPILED, description="the triangulated surface's element work: "
+        "'compiled' (numba, one pass per element) or 'numpy' (the batched reference); the same "
+        "to round-off")
     terms_off: list[str] = Field(default_factory=list, description="constitutive terms to drop")
     cross_curvature_limit: float | None = _same(Terms, "cross_curvature_limit")
 

@@ -46,6 +46,7 @@ from activeshell.model.axisymmetric_kinematics import (
 from activeshell.model.constitutive import invariants
 from activeshell.model.parameters import Material, Terms
 from activeshell.solver.contact import free_rigid_modes
+from activeshell.solver.solve.element_work import ArrayElements
 from activeshell.solver.solve.inputs import Activity, Nodal, nodal_field, nodal_thickness
 from activeshell.solver.solve.pipeline import solve_request
 from activeshell.solver.solve.request import SolveRequest
@@ -102,11 +103,13 @@ class AxisymmetricSolver:
         kin = axisymmetric_kinematics(geo, normals)
         H, G = invariants(kin.curvature)
         layout = _Layout(meridian)
+        T, zeta = geo.interpolate(T_nodes), geo.interpolate(zeta_nodes)
+        elements = ArrayElements(kin.B, geo, T, zeta, kin.curvature, self.material, self.terms,
+                                 self.tension_stiffness, self.apply, meridian, layout.l2g)
         return _MeridianDiscretisation(
-            surface=meridian, geo=geo, B=kin.B, T=geo.interpolate(T_nodes),
-            zeta=geo.interpolate(zeta_nodes), curvature=kin.curvature, H=H, G=G, l2g=layout.l2g,
-            n_dofs=layout.n_dofs, held=layout.fixed, volume=meridian.volume, work=None,
-            layout=layout, normals=normals)
+            surface=meridian, geo=geo, elements=elements, T=T, zeta=zeta,
+            curvature=kin.curvature, H=H, G=G, l2g=layout.l2g, n_dofs=layout.n_dofs,
+            held=layout.fixed, volume=meridian.volume, layout=layout, normals=normals)
 
     def assemble_matrix(self, d: _MeridianDiscretisation, K_e: np.ndarray) -> sp.csr_matrix:
         """Sum the element matrices (duplicates summed by scipy)."""

@@ -14,7 +14,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from activeshell.activity import ActivityPattern
-from activeshell.enums import LinearSolverName, ThinCheck
+from activeshell.enums import ElementKernels, LinearSolverName, ThinCheck
 from activeshell.errors import ParameterError
 from activeshell.fem.assembly import MatrixPattern
 from activeshell.fem.element_geometry import element_geometry
@@ -23,6 +23,7 @@ from activeshell.geometry.measures import enclosed_volume
 from activeshell.geometry.mesh import SurfaceMesh
 from activeshell.geometry.normals import edge_frames, nodal_normals
 from activeshell.model.constitutive import invariants
+from activeshell.model.element_pass import CompiledLaws, compiled_point_geometry
 from activeshell.model.kinematics import build_kinematics
 from activeshell.model.parameters import Material, Terms
 from activeshell.model.tension_stiffness import tension_stiffness
@@ -36,6 +37,7 @@ from activeshell.solver.discretisation.triangulated_constraints import (
     symmetry_dofs,
 )
 from activeshell.solver.linear import LinearSolver, make_solver
+from activeshell.solver.solve.element_work import ArrayElements, CompiledElements
 from activeshell.solver.solve.inputs import Activity, Nodal, nodal_field, nodal_thickness
 from activeshell.solver.solve.pipeline import solve_request
 from activeshell.solver.solve.request import SolveRequest
@@ -114,13 +116,24 @@ class ShellSolver:
     ``thin_check=ThinCheck.ERROR`` rejects a thickness not smaller than the local radius of
     curvature; ``ThinCheck.WARN`` (time loops) lets the solve go on and reports T·κ in the
     result.
+
+    ``kernels``: the element work compiled (``"compiled"``, the default) or in batched numpy
+    (``"numpy"``, the reference the compiled kernels are tested against), the same to
+    round-off (:mod:`activeshell.solver.solve.element_work`).
     """
 
     def __init__(self, material: Material | None = None, terms: Terms | None = None,
                  solver: str | LinearSolver = LinearSolverName.AUTO, quadrature_degree: int = 4,
-                 planar: bool = False, thin_check: ThinCheck | str = ThinCheck.ERROR) -> None:
+                 planar: bool = False, thin_check: ThinCheck | str = ThinCheck.ERROR,
+                 kernels: ElementKernels | str = ElementKernels.COMPILED) -> None:
         self.material = material or Material()
         self.terms = terms or Terms()
+        try:
+            self.kernels = ElementKernels(kernels)
+        except ValueError:
+            raise ParameterError(f"kernels must be one of {', '.join(ElementKernels)}, got "
+                                 f"{kernels!r}") from None
+        self._laws = CompiledLaws(self.material, self.terms)
         self.linear = make_solver(solver) if isinstance(solver, str) else solver
         _arrays_without_huge_pages()
         if quadrature_degree < 4:
@@ -162,18 +175,27 @@ class ShellSolver:
         """Check the inputs; geometry, director frames, kinematics and point fields."""
         T_nodes = nodal_thickness(thickness, mesh)
         zeta_nodes = _activity_field(activity, mesh)
-        geo = element_geometry(mesh, self.quadrature_degree)
         d_edges = nodal_normals(mesh)[mesh.n_vertices:]
         frames = edge_frames(mesh, d_edges)
         topo = self._topology_for(mesh)
-        kin = build_kinematics(geo, mesh, d_edges, frames, out=topo.B_buffer)
-        topo.B_buffer = kin.B
+        if self.kernels is ElementKernels.COMPILED:
+            geo, kin = compiled_point_geometry(mesh, d_edges, self.quadrature_degree)
+            T, zeta = geo.interpolate(T_nodes), geo.interpolate(zeta_nodes)
+            elements = CompiledElements(self._laws, geo, kin, mesh, frames, T, zeta, topo.work)
+        else:
+            geo = element_geometry(mesh, self.quadrature_degree)
+            kin = build_kinematics(geo, mesh, d_edges, frames, out=topo.B_buffer)
+            topo.B_buffer = kin.B
+            T, zeta = geo.interpolate(T_nodes), geo.interpolate(zeta_nodes)
+            elements = ArrayElements(kin.B, geo, T, zeta, kin.curvature, self.material,
+                                     self.terms, self.tension_stiffness, self.apply, mesh,
+                                     topo.l2g, topo.work)
         H, G = invariants(kin.curvature)
-        return _Surface(surface=mesh, geo=geo, B=kin.B, T=geo.interpolate(T_nodes),
-                        zeta=geo.interpolate(zeta_nodes), curvature=kin.curvature, H=H, G=G,
-                        l2g=topo.l2g, n_dofs=topo.layout.n_dofs, held=topo.fixed_sym,
-                        volume=lambda nodes: enclosed_volume(mesh, nodes), work=topo.work,
-                        topo=topo, d_edges=d_edges, frames=frames)
+        return _Surface(surface=mesh, geo=geo, elements=elements, T=T, zeta=zeta,
+                        curvature=kin.curvature, H=H, G=G, l2g=topo.l2g,
+                        n_dofs=topo.layout.n_dofs, held=topo.fixed_sym,
+                        volume=lambda nodes: enclosed_volume(mesh, nodes), topo=topo,
+                        d_edges=d_edges, frames=frames)
 
     def assemble_matrix(self, d: _Surface, K_e: np.ndarray) -> sp.csr_matrix:
         """Sum the element matrices into the cached CSR pattern."""

@@ -112,5 +112,5 @@ class ContactedSystem:
         K_e[elements, :n_u, :n_u] += K_c
         f_e = np.zeros(d.l2g.shape) if s.f_e is None else s.f_e.copy()
         f_e[elements, :n_u] -= F_c
-        return System(s.pm, K_e, f_e, s.g_e, assemble_vector(d.l2g, f_e, d.n_dofs), s.g,
+        return System(K_e, f_e, s.g_e, assemble_vector(d.l2g, f_e, d.n_dofs), s.g,
                       self.kind.assemble_matrix(d, K_e), self.points.rigid_stiffness(active))

@@ -8,8 +8,6 @@ import numpy as np
 
 from activeshell.fem.assembly import assemble_vector
 from activeshell.model.constitutive import max_principal_curvature
-from activeshell.model.diagnostics import dissipation_and_power
-from activeshell.model.tension_stiffness import passive_isotropic_tension
 from activeshell.solver.solve.result import StepResult
 from activeshell.solver.solve.system import Discretisation, Discretiser, System
 from activeshell.solver.solve.time_scales import (
@@ -35,8 +33,7 @@ def diagnose(d: Discretisation, kind: Discretiser, system: System, x: np.ndarray
     pressure's power ``P ∫U·n dA`` among them), curvature and the tension time scale."""
     x_loc = x[d.l2g]
     residual = relative_residual(d, kind, system, x_loc, pressure)
-    E = kind.apply(d.B, x_loc)   # (ne, nq, 8)
-    totals, densities = dissipation_and_power(E, system.pm, d.geo)
+    E, totals, densities, passive_tension = d.elements.diagnostics(x_loc)
     flux = float(system.g @ x)
     totals["P_pressure"] = pressure * flux
     velocity, director_rate, theta = kind.fields(d, x)
@@ -46,7 +43,7 @@ def diagnose(d: Discretisation, kind: Discretiser, system: System, x: np.ndarray
         densities=densities, residual=residual, solver=kind.linear_name, n_dofs=d.n_dofs,
         mean_curvature=d.H, max_curvature=max_principal_curvature(d.H, d.G), geometry=d.geo,
         pressure_rate=pressure_rate,
-        passive_tension=passive_isotropic_tension(system.pm.stiffness, E),
+        passive_tension=passive_tension,
         bending_time=bending_relaxation_time(d.T, kind.material, kind.terms.passive_weight),
         tension_time=tension_relaxation_time(d.T, d.zeta, d.H, d.G, kind.material,
                                              kind.terms.passive_weight))

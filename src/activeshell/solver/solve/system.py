@@ -19,9 +19,9 @@ import numpy as np
 
 from activeshell.enums import ThinCheck
 from activeshell.geometry.surface import CellSurface
-from activeshell.model.operator import PointModel
 from activeshell.model.parameters import Material, Terms
 from activeshell.solver.contact import PointSpace
+from activeshell.solver.solve.element_work import ElementWork
 from activeshell.solver.solve.inputs import Activity, Nodal
 from activeshell.solver.solve.request import SolveRequest
 from activeshell.solver.solve.result import Geometry, StepResult
@@ -31,17 +31,18 @@ from activeshell.solver.solve.result import Geometry, StepResult
 class Discretisation:
     """What the shared steps need of one solve's discretisation; a kind adds its own fields.
 
-    ``B (ne, nq, 8, n_local)`` maps the element dofs to the strain rates at the points
-    (eq:discr-Delta_ind, eq:discr-Omega_ind, eq:discr-gamma_ind); the element's velocity dofs
-    come first, node by node. ``T``, ``zeta``, ``curvature``, ``H``, ``G`` are point fields,
-    ``l2g (ne, n_local)`` the dof map, ``held`` the dofs the symmetry or regularity
-    constraints replace (not part of the residual), ``volume`` the whole-cell volume of the
-    surface at other node positions, ``work`` reusable element-matrix buffers (or None).
+    ``elements`` forms the element system and the point diagnostics
+    (:mod:`activeshell.solver.solve.element_work`: the strain rates of eq:discr-Delta_ind,
+    eq:discr-Omega_ind, eq:discr-gamma_ind; the element's velocity dofs come first, node by
+    node). ``T``, ``zeta``, ``curvature``, ``H``, ``G`` are point fields, ``l2g (ne,
+    n_local)`` the dof map, ``held`` the dofs the symmetry or regularity constraints replace
+    (not part of the residual), ``volume`` the whole-cell volume of the surface at other node
+    positions.
     """
 
     surface: CellSurface
     geo: Geometry
-    B: np.ndarray
+    elements: ElementWork
     T: np.ndarray
     zeta: np.ndarray
     curvature: np.ndarray
@@ -51,7 +52,6 @@ class Discretisation:
     n_dofs: int
     held: np.ndarray
     volume: Callable[[np.ndarray], float]
-    work: dict | None
 
     def reduced_residual(self, residual: np.ndarray) -> np.ndarray:
         """The assembled residual on the equations the solve enforces (a kind with
@@ -65,7 +65,6 @@ class Discretisation:
 class System:
     """Element arrays and the assembled operator and right-hand sides."""
 
-    pm: PointModel
     K_e: np.ndarray
     f_e: np.ndarray | None
     g_e: np.ndarray
