@@ -21,7 +21,7 @@ class Transform(Protocol):
 
     name: str
 
-    def due(self, state: State) -> bool: ...
+    def due(self, state: State, record: StepRecord) -> bool: ...
 
     def apply(self, state: State, record: StepRecord) -> State: ...
 
@@ -92,7 +92,7 @@ def run_loop(stepper: Stepper, state: State, transforms: tuple[Transform, ...] =
 
 def _transform(state: State, record: StepRecord, transforms, observers) -> State:
     for t in transforms:
-        if t.due(state):
+        if t.due(state, record):
             t0 = time.perf_counter()
             state = t.apply(state, record)
             for o in observers:

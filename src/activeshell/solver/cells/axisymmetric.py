@@ -40,9 +40,11 @@ class AxisymmetricCell(CellKind):
     :class:`~activeshell.solver.discretisation.meridian.AxisymmetricSolver`. Its furrow plane
     is ``z = center[2]``; its points lie in the plane y = 0 as ``(r, 0, z)``."""
 
-    #: one sparse LU and Gauss points of its own; a curve has no MMG settings or mirror list
+    #: one sparse LU and Gauss points of its own, no compiled kernels; a curve has no MMG
+    #: settings, size ratio or mirror list
     ignored_settings = ("geometry.symmetry", "numerics.solver", "numerics.quadrature_degree",
-                        "remeshing.hausd", "remeshing.hgrad")
+                        "numerics.kernels", "remeshing.hausd", "remeshing.hgrad",
+                        "remeshing.size_ratio")
 
     # -- building -----------------------------------------------------------------------------
     def initial_mesh(self, geometry) -> Meridian:

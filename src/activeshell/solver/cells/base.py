@@ -162,6 +162,12 @@ class CellKind(ABC):
     def quality(self, mesh) -> np.ndarray:
         """Element qualities in (0, 1]."""
 
+    def coarser_than(self, mesh, max_curvature: np.ndarray, request: RemeshRequest,
+                     ratio: float) -> bool:
+        """Whether an edge of ``mesh`` is longer than ``ratio`` times the size a remeshing
+        with ``request`` would give it (a kind that does not size its mesh so: never)."""
+        return False
+
     @abstractmethod
     def remesh(self, mesh, thickness: np.ndarray, max_curvature: np.ndarray,
                request: RemeshRequest, carried: np.ndarray | None = None) -> RemeshOutcome:

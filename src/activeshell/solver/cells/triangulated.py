@@ -88,7 +88,8 @@ class TriangulatedCell(CellKind):
 
     def make_solver(self, material: Material, terms: Terms, numerics, geometry) -> ShellSolver:
         return ShellSolver(material, terms, numerics.solver, numerics.quadrature_degree,
-                           planar=geometry.shape is Shape.FLAT_PATCH, thin_check=ThinCheck.WARN)
+                           planar=geometry.shape is Shape.FLAT_PATCH, thin_check=ThinCheck.WARN,
+                           kernels=numerics.kernels)
 
     # -- measures of the stepper --------------------------------------------------------------
     def volume(self, mesh: SurfaceMesh) -> float:
@@ -149,6 +150,29 @@ class TriangulatedCell(CellKind):
 
     def quality(self, mesh: SurfaceMesh) -> np.ndarray:
         return element_quality(mesh)
+
+    def target_sizes(self, mesh: SurfaceMesh, max_curvature: np.ndarray,
+                     request: RemeshRequest) -> np.ndarray:
+        """The size MMG is asked for at each vertex: the curvature size (or the target size),
+        under the furrow cap."""
+        r = request
+        if r.points_per_radius > 0:
+            sizes = curvature_sizes(mesh, max_curvature, r.size, r.hmin, r.points_per_radius)
+        else:
+            sizes = np.full(mesh.n_vertices, r.size)
+        if r.cap is not None:
+            sizes = np.minimum(sizes, r.cap(mesh.nodes[: mesh.n_vertices]))
+        return sizes
+
+    def coarser_than(self, mesh: SurfaceMesh, max_curvature: np.ndarray,
+                     request: RemeshRequest, ratio: float) -> bool:
+        """An edge is longer than ``ratio`` times the mean of its ends' target sizes (MMG
+        leaves edges within about √2 of their size, so a ratio above that is not met by a
+        fresh mesh)."""
+        target = self.target_sizes(mesh, max_curvature, request)
+        a, b = mesh.edges[:, 0], mesh.edges[:, 1]
+        length = np.linalg.norm(mesh.nodes[a] - mesh.nodes[b], axis=1)
+        return bool(np.any(length > ratio * 0.5 * (target[a] + target[b])))
 
     def remesh(self, mesh: SurfaceMesh, thickness: np.ndarray, max_curvature: np.ndarray,
                request: RemeshRequest, carried: np.ndarray | None = None) -> RemeshOutcome:

@@ -18,10 +18,13 @@ from activeshell.solver.state import History, State
 
 
 class RemeshPolicy(Settings):
-    """Remesh every ``every`` steps and whenever the worst element quality falls below
-    ``min_quality``; sizes from the principal curvatures when ``points_per_radius > 0``."""
+    """Remesh every ``every`` steps, whenever the worst element quality falls below
+    ``min_quality``, and (``size_ratio``) whenever the mesh is coarser than its sizes ask;
+    sizes from the principal curvatures when ``points_per_radius > 0``, capped near the
+    furrow by ``furrow_size`` or by a fraction of the furrow's radius."""
 
-    every: int = Field(0, ge=0, description="remesh every N steps (0: only on the quality bound)")
+    every: int = Field(0, ge=0, description="remesh every N steps (0: only when the quality "
+                       "bound or the size ratio asks)")
     hausd: float = Field(0.002, gt=0, description="MMG Hausdorff distance (triangulated "
                          "surfaces only)")
     hsiz: float | None = Field(None, gt=0, description="target size (default geometry.h)")
@@ -37,6 +40,14 @@ class RemeshPolicy(Settings):
                                       "furrow_width of the furrow plane (none: no cap)")
     furrow_width: float = Field(0.03, gt=0, description="half-width of the refined furrow "
                                 "zone, distance from the furrow plane")
+    furrow_size_per_radius: float | None = Field(
+        None, gt=0, le=1.0, description="size at most this fraction of the furrow radius "
+        "within furrow_width of the furrow plane (never below hmin), so that the neck is "
+        "refined as it closes and not before; with furrow_size, the smaller of the two caps")
+    size_ratio: float | None = Field(
+        None, gt=1.0, description="remesh when an edge is longer than this times the size "
+        "its vertex asks for (the curvature size, the furrow cap): the mesh follows the neck "
+        "instead of a fixed period (triangulated surfaces only)")
 
 
 class Remesher:
@@ -56,26 +67,52 @@ class Remesher:
         self.furrow_plane = furrow_plane
         self.regulator = regulator
 
-    def _furrow_cap(self, points: np.ndarray) -> np.ndarray:
-        """The furrow size cap at ``points (n, 3)`` (used when ``furrow_size`` is set)."""
+    def furrow_cap_size(self, record: StepRecord) -> float | None:
+        """The size the furrow zone is capped at after the step of ``record``, whose row
+        gives the furrow's radius (None: no cap)."""
         p = self.policy
-        return furrow_sizes(points, *self.furrow_plane, p.furrow_width, p.furrow_size)
+        caps = []
+        if p.furrow_size is not None:
+            caps.append(p.furrow_size)
+        if p.furrow_size_per_radius is not None:
+            caps.append(max(p.furrow_size_per_radius * float(record.row.furrow_radius),
+                            self.hmin))
+        return min(caps) if caps else None
 
-    def due(self, state: State) -> bool:
+    @property
+    def hmin(self) -> float:
+        return self.policy.hmin or self.size / 4
+
+    def request(self, record: StepRecord) -> RemeshRequest:
+        """What a remeshing after the step of ``record`` asks: the curvature sizing and the
+        furrow cap at that step's furrow radius."""
+        p = self.policy
+        size = self.furrow_cap_size(record)
+        cap = None
+        if size is not None:
+            def cap(points: np.ndarray) -> np.ndarray:
+                return furrow_sizes(points, *self.furrow_plane, p.furrow_width, size)
+        return RemeshRequest(self.size, self.hmin, p.points_per_radius, p.hausd, p.hgrad, cap)
+
+    def due(self, state: State, record: StepRecord) -> bool:
+        """Whether ``state`` (after the step of ``record``) is remeshed: on the period, below
+        the quality bound, or coarser than the sizes of ``size_ratio`` ask."""
         p = self.policy
         if p.every and state.step % p.every == 0:
             return True
-        return bool(p.min_quality) and float(self.cell.quality(state.mesh).min()) < p.min_quality
+        if p.min_quality and float(self.cell.quality(state.mesh).min()) < p.min_quality:
+            return True
+        if p.size_ratio is not None:
+            return self.cell.coarser_than(state.mesh, record.snapshot.max_curvature,
+                                          self.request(record), p.size_ratio)
+        return False
 
     def apply(self, state: State, record: StepRecord) -> State:
         """A new mesh for ``state``, sized by the curvature of the step just taken, with the
         thickness carried over, and the lagged passive tension and the previous step of a
         two-step scheme where the state has them (interpolated at the same material
         points)."""
-        p = self.policy
-        request = RemeshRequest(self.size, p.hmin or self.size / 4, p.points_per_radius,
-                                p.hausd, p.hgrad,
-                                self._furrow_cap if p.furrow_size is not None else None)
+        request = self.request(record)
         columns = _carried_columns(state)
         out = self.cell.remesh(state.mesh, state.thickness, record.snapshot.max_curvature,
                                request, columns)
