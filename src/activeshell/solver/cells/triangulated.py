@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from activeshell.enums import Shape, ThinCheck, VolumeMode
+from activeshell.enums import LinearSolverName, Shape, ThinCheck, VolumeMode
 from activeshell.errors import ParameterError
 from activeshell.fem.diffusion import SurfaceDiffusion
 from activeshell.fem.element_geometry import element_geometry
@@ -33,6 +33,7 @@ from activeshell.geometry.symmetry import (
 from activeshell.model.parameters import Material, Terms
 from activeshell.solver.cells.base import CellKind, FieldFrame, FurrowMeasures
 from activeshell.solver.discretisation.triangulated import ShellSolver
+from activeshell.solver.linear import make_solver
 from activeshell.solver.remeshing.request import RemeshOutcome, RemeshRequest
 from activeshell.solver.remeshing.sizes import curvature_sizes
 from activeshell.solver.remeshing.surface import MmgSizing, remesh
@@ -102,7 +103,8 @@ class TriangulatedCell(CellKind):
         return mesh.encloses_volume
 
     def project(self, mesh: SurfaceMesh, geo, values: np.ndarray) -> np.ndarray:
-        return self._cache.get(P2Projector, mesh, P2Projector)(geo, values)
+        return self._cache.get(P2Projector, mesh, lambda m: P2Projector(
+            m, make_solver(LinearSolverName.AUTO)))(geo, values)
 
     def area_ratio(self, mesh: SurfaceMesh, new_nodes: np.ndarray) -> np.ndarray:
         return nodal_area_ratio(mesh, new_nodes)

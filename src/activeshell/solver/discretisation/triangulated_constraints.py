@@ -79,8 +79,12 @@ def admissible_rigid_modes(R: np.ndarray, fixed: np.ndarray) -> np.ndarray:
     if fixed.size == 0:
         basis = R
     else:
-        null = sla.null_space(R[fixed], rcond=1e-10)
-        basis = R @ null
+        # the null space of R[fixed] (n_fixed, 6) from its thin SVD: scipy's null_space takes
+        # the full one, whose U is n_fixed x n_fixed
+        A = R[fixed]
+        _, s, vh = np.linalg.svd(A, full_matrices=A.shape[0] < A.shape[1])
+        rank = int((s > 1e-10 * s.max()).sum()) if s.size and s.max() > 0 else 0
+        basis = R @ vh[rank:].T
     if basis.shape[1] == 0:
         return basis
     q, _ = np.linalg.qr(basis)
