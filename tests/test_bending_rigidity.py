@@ -20,7 +20,7 @@ import functools
 
 import numpy as np
 import pytest
-from conftest import PAPER, sphere_mesh
+from conftest import EXPLICIT_ADAPTIVE, PAPER, sphere_mesh
 from test_sphere_pressure import T0, ZETA
 
 import activeshell as ash
@@ -290,6 +290,39 @@ def test_3d_power_balance_closes_and_the_power_is_minus_dE_dt(formulation):
     assert gaps[1] < gaps[0] / 1.3 and gaps[2] < gaps[1] / 1.3 and gaps[2] < 2e-3, gaps
 
 
+@pytest.mark.parametrize("formulation", FORMULATIONS)
+@pytest.mark.parametrize("kind", KINDS)
+def test_the_linearly_implicit_elastic_moment_keeps_the_power_balance(kind, formulation):
+    # A two-step solve on the spheroid (its base Δt' w below the surface, w a swelling that
+    # grows with z², so that the explicit part's motion Ū = w has a bending rate), the elastic
+    # term driving it towards a sphere, V̇ = 0.2: the moment k_b [2H + Δt'(tr Ω(U) -
+    # tr Ω(Ū))] a puts c (m·E)(m·δE) into the operator and c tr Ω(Ū) on the right-hand side,
+    # and its power -∫ c (tr Ω - tr Ω(Ū)) tr Ω dA joins P_bending_elastic_moment:
+    # w ΣD = ΣP_term + P V̇ closes to round-off (asserted 1e-9). No activity and T = v_p/k_d:
+    # the isotropic tension, whose implicit stiffness has no power column, is zero. The
+    # moment taken implicitly differs from the load by O(Δt') as Δt' -> 0: halving Δt'
+    # halves the velocity difference (measured ratios 1.95-1.98 over both kinds and
+    # formulations at Δt' = 2e-4 -> 1e-4; asserted 5 %)
+    surface = _surface(kind, 32 if kind == "axisymmetric" else 0.2)
+    solver = _solver(kind, _material(), ash.Terms(formulation=formulation))
+    x = surface.nodes
+    swelling = 0.1 * x / np.linalg.norm(x, axis=1, keepdims=True) * (1.0 + x[:, -1:] ** 2)
+    T = PAPER.polymerization / PAPER.depolymerization
+    differences = []
+    for dt in (2e-4, 1e-4):  # c = k_b Δt' well below the passive bending's w μ T³/3
+        common = dict(volume_rate=0.2, implicit_dt=dt, base_nodes=x - dt * swelling)
+        load = solver.solve(SolveRequest(surface, T, 0.0, **common))
+        res = solver.solve(SolveRequest(surface, T, 0.0, implicit_bending=True, **common))
+        for r in (load, res):
+            t = r.totals
+            dissipation = t["D_stretch"] + t["D_bend"] + t["D_cross"] + t["D_shear"]
+            inputs = sum(v for k, v in t.items() if k.startswith("P_"))
+            assert PASSIVE_WEIGHT[formulation] * dissipation == pytest.approx(inputs, rel=1e-9)
+        assert res.bending_time == float("inf") and load.bending_time < 1.0
+        differences.append(np.abs(res.velocity - load.velocity).max())
+    assert differences[0] / differences[1] == pytest.approx(2.0, rel=0.05)
+
+
 @pytest.mark.parametrize("shape", [(1.0, 1.3), (1.0, 0.7)], ids=["prolate", "oblate"])
 @pytest.mark.parametrize("formulation", FORMULATIONS)
 @pytest.mark.parametrize("kind", KINDS)
@@ -367,24 +400,50 @@ def test_a_bending_length_above_the_cell_size_is_refused(example):
     ash.Simulation.from_file(example, ["material.bending_rigidity=1e-3"]).initial_state()
 
 
-def test_the_step_is_bounded_by_the_elastic_bending_time_and_stays_stable():
-    # the elastic moment is a load taken at the start of the step; a change of 2H decays at
-    # 2 k_b / (w μ T³) against the passive bending moment, so k_b = 3e-3 at T ≈ 0.02 needs
-    # Δt ≲ 2.4e-3 (w = 2). Before the bound the tension limit allowed Δt ≈ 0.009 and the run
-    # blew up (max speed 0.26 -> 230 by t = 1.39, the meridian crossing itself); with it, every
-    # step is within tension_cfl times the bending time and the speed stays at its start value
+STIFF_BENDING = ["geometry.h=0.032", "activity.overactivity=10",
+                 "material.bending_rigidity=3e-3", "time.t_end=1.5", "output.progress=false"]
+
+
+def _stiff_bending_rows(extra: list[str]):
+    sim = ash.Simulation.from_file("examples/cytokinesis_division_axisymmetric.toml",
+                                   [*STIFF_BENDING, *extra])
+    return sim, sim.run(None, progress=False).rows
+
+
+def test_the_explicit_elastic_moment_bounds_the_step_and_stays_stable():
+    # taken as a load at the start of the step (the explicit update), the elastic moment drives
+    # the curvature mode at λ = 3 k_b / (w μ T³) (docs/model.md §8.2), so k_b = 3e-3 at
+    # T ≈ 0.02 needs Δt λ below forward Euler's 2. Before the bound the tension limit allowed
+    # Δt ≈ 0.009 (Δt λ ≈ 5.5) and the run blew up (max speed 0.26 -> 230 by t = 1.39, the
+    # meridian crossing itself); with it every step keeps Δt λ <= 1.5 tension_cfl and the
+    # speed stays at its start value
+    from activeshell.solver.schemes import EXPLICIT_BENDING_MARGIN
     from activeshell.solver.solve.time_scales import bending_relaxation_time
 
-    sim = ash.Simulation.from_file("examples/cytokinesis_division_axisymmetric.toml",
-                                   ["geometry.h=0.032", "activity.overactivity=10",
-                                    "material.bending_rigidity=3e-3", "time.t_end=1.5",
-                                    "output.progress=false"])
-    rows = sim.run(None, progress=False).rows
+    sim, rows = _stiff_bending_rows(EXPLICIT_ADAPTIVE)
     material = sim.material
     # each step is sized at the solve before it, whose thinnest point may differ a little
     # (rows: nodal minimum; the bound: quadrature points): 5 % slack
     for row in rows[1:-1]:
         bound = bending_relaxation_time(np.array([row["thickness_min"]]), material, 2.0)
-        assert row["dt"] <= 0.5 * bound * 1.05
+        assert row["dt"] <= 0.5 * EXPLICIT_BENDING_MARGIN * bound * 1.05
     assert max(r["max_speed"] for r in rows) < 0.3
     assert bending_relaxation_time(np.array([0.02]), ash.Material(), 2.0) == float("inf")
+
+
+def test_the_linearly_implicit_elastic_moment_is_stable_far_beyond_the_explicit_limit():
+    # Under the linearly implicit update the moment is taken at the step's end,
+    # k_b [2H + Δt'(tr Ω(U) - tr Ω(Ū))] a (BendingStabilisation): the same stiff case runs at
+    # the example's fixed Δt = 0.04, Δt λ ≈ 22 (BDF2's explicit limit is 4/3), with the speed
+    # at its start value; with the moment left a load (time.implicit_bending = false) the
+    # speed grows 0.19 -> 0.62 -> 7.8 -> 16 in four steps, until the thin-shell stop
+    from activeshell.solver.solve.time_scales import bending_relaxation_time
+
+    sim, rows = _stiff_bending_rows(["time.adaptive=false", "time.t_end=1.6"])
+    assert all(r["dt"] == pytest.approx(0.04) for r in rows[:-1])  # the last row: t_end
+    rate = 1.0 / bending_relaxation_time(np.array([0.02]), sim.material, 2.0)
+    assert 0.04 * rate > 15
+    assert max(r["max_speed"] for r in rows) < 0.3
+    _, rows = _stiff_bending_rows(["time.adaptive=false", "time.t_end=0.4",
+                                   "time.implicit_bending=false"])
+    assert max(r["max_speed"] for r in rows) > 5.0

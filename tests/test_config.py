@@ -77,8 +77,6 @@ MISTAKES = [
     ({"time": {"scheme": "bdf2", "geometry_update": "linearly_implicit",
                "thickness_scheme": "exponential"}},
      r"thickness_scheme must be 'semi_implicit'.*or 'conservative'"),
-    ({"time": {"scheme": "bdf2", "geometry_update": "linearly_implicit", "tolerance": 1e-3}},
-     r"scheme = 'bdf2' has no error control"),
     ({"activity": {"kind": "gausian_band"}}, r"unknown activity kind 'gausian_band'.*did you "
                                              r"mean 'gaussian_band'"),
     ({"volume": {"mode": "rate"}}, r"mode 'rate' needs volume\.formula"),

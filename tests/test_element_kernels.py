@@ -192,3 +192,47 @@ def test_a_solve_in_contact_is_the_same_with_either_element_work(terms_name):
     scale = max(abs(v) for v in b.totals.values())
     for name, value in b.totals.items():
         assert abs(a.totals[name] - value) < 1e-10 * scale, name
+
+
+@pytest.mark.parametrize("terms_name", ["rayleighian-complete", "virtual_power-paper-complete"])
+def test_both_element_works_agree_with_the_linearly_implicit_elastic_moment(cell, terms_name):
+    # the elastic moment taken at the step's end (BendingStabilisation, c = k_b Δt'): the
+    # element matrices gain c Σ w (m·B)ᵀ(m·B), the loads -c Σ w tr Ω_prev (m·B), and the
+    # power of the moment -∫ c (tr Ω - tr Ω_prev) tr Ω; the numpy and the compiled element
+    # work form them alike, to round-off
+    from activeshell.solver.solve.element_work import (
+        ArrayElements,
+        BendingStabilisation,
+        CompiledElements,
+    )
+    from activeshell.solver.solve.request import SolveRequest
+
+    mesh, nodal, d_edges, frames, geo, kin = cell
+    material = ash.Material(bending_rigidity=1e-4)
+    terms = ash.Terms(**TERMS[terms_name])
+    T, zeta = geo.interpolate(nodal["T"]), geo.interpolate(nodal["zeta"])
+    rng = np.random.default_rng(9)
+    bending = BendingStabilisation(1e-4 * 0.04, rng.standard_normal(T.shape))
+    request = SolveRequest(mesh, nodal["T"], nodal["zeta"], implicit_dt=0.04)
+    l2g = np.zeros((mesh.n_elements, 24), dtype=int)
+    ref = ArrayElements(kin.B, geo, T, zeta, kin.curvature, material, terms, tension_stiffness,
+                        lambda A, x: np.matmul(A, x[:, None, :, None])[..., 0], mesh, l2g)
+    cgeo, ckin = compiled_point_geometry(mesh, d_edges, 4)
+    fast = CompiledElements(CompiledLaws(material, terms), cgeo, ckin, mesh, frames, T, zeta)
+    trace = kin.B[:, :, 3, :] + kin.B[:, :, 4, :]          # m·B, m picking tr Ω
+    cw = bending.coefficient * geo.weights
+    added = np.einsum("eq,eqi,eqj->eij", cw, trace, trace)
+    loaded = -np.einsum("eq,eqi->ei", cw * bending.rate, trace)
+    for work in (ref, fast):   # the stabilisation's arrays, as differences of two systems
+        K0, f0, _ = (a.copy() for a in work.system(request, None))
+        K1, f1, _ = work.system(request, None, bending)
+        assert _rel(K1 - K0, added) < 1e-9 and _rel(f1 - f0, loaded) < 1e-9
+    K, f, g = (a.copy() for a in ref.system(request, None, bending))
+    K2, f2, g2 = fast.system(request, None, bending)
+    assert _rel(K2, K) < ROUND_OFF and _rel(f2, f) < ROUND_OFF and _rel(g2, g) < ROUND_OFF
+    x_loc = rng.standard_normal((mesh.n_elements, 24))
+    _, totals, densities, _ = ref.diagnostics(x_loc)
+    _, totals2, densities2, _ = fast.diagnostics(x_loc)
+    name = "P_bending_elastic_moment"
+    scale = float(np.abs(densities[name]) @ geo.weights.sum(axis=1))
+    assert abs(totals2[name] - totals[name]) <= ROUND_OFF * scale

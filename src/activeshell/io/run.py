@@ -186,6 +186,10 @@ class RunDirectory:
                 arrays["history_regulator"] = state.history.regulator
             if state.history.mean_curvature is not None:
                 arrays["history_mean_curvature"] = state.history.mean_curvature
+            if state.history.has_older:
+                arrays.update(history_older_displacement=state.history.older_displacement,
+                              history_older_thickness=state.history.older_thickness,
+                              history_older_dt=np.array(state.history.older_dt))
         if state.regulator is not None:
             arrays["regulator"] = state.regulator
 
@@ -236,7 +240,10 @@ def load_checkpoint(path: Path, cell: CellKind) -> State:
         history = None
         if "history_dt" in d:
             optional = {key: d[f"history_{key}"].copy() if f"history_{key}" in d else None
-                        for key in ("regulator", "mean_curvature")}
+                        for key in ("regulator", "mean_curvature", "older_displacement",
+                                    "older_thickness")}
+            if "history_older_dt" in d:
+                optional["older_dt"] = float(d["history_older_dt"])
             history = History(d["history_displacement"].copy(), d["history_thickness"].copy(),
                               float(d["history_dt"]), **optional)
         regulator = d["regulator"].copy() if "regulator" in d else None

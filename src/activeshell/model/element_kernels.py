@@ -188,7 +188,7 @@ def _point_model(T, zeta, b, mu, kd, vp, kb, kpen, cross_limit, flags, active_on
 @numba.njit(cache=True, parallel=True)
 def element_system(frames, normals, weights, dp2, dcr, director, grad_d, curvature, phi, psi,
                    edge_frames, element_edges, T, zeta, passive, params, flags, active_on,
-                   implicit_dt, offset, K_out, f_out, g_out, n_chunks):
+                   implicit_dt, offset, bend_c, bend_rate, K_out, f_out, g_out, n_chunks):
     """Element matrices ``K_out (ne, 24, 24)``, loads ``f_out (ne, 24)`` and volume-flux
     vectors ``g_out (ne, 24)`` of the formulation (eq:discr-Rayleighian or eq:weak_form).
 
@@ -199,7 +199,9 @@ def element_system(frames, normals, weights, dp2, dcr, director, grad_d, curvatu
     ``implicit_dt K_τ`` on the velocity dofs, with τ the isotropic tension of the in-plane
     terms plus ``passive (ne, nq)`` (where that has points), counted where it pulls; and an
     ``offset (ne, 18)`` (x - base at the element's velocity dofs, where it has rows) loads
-    ``-K_τ offset``."""
+    ``-K_τ offset``. ``bend_c`` > 0 adds the linearly implicit elastic moment
+    ``bend_c (tr Ω - bend_rate) a`` (``bend_rate (ne, nq)``, the previous solve's ``tr Ω``;
+    :class:`activeshell.solver.solve.element_work.BendingStabilisation`)."""
     ne, nq = weights.shape
     mu, kd, vp, kb, kpen, cross_limit = (params[0], params[1], params[2], params[3],
                                          params[4], params[5])
@@ -240,6 +242,11 @@ def element_system(frames, normals, weights, dp2, dcr, director, grad_d, curvatu
                                 element_edges, B)
                 _point_model(T[e, q], zeta[e, q], b, mu, kd, vp, kb, kpen, cross_limit, flags,
                              active_on, D, S, act)
+                if bend_c > 0.0:   # the implicit part of the moment: c (m·E) m, m = tr Ω
+                    S[3, 3] += bend_c
+                    S[3, 4] += bend_c
+                    S[4, 3] += bend_c
+                    S[4, 4] += bend_c
                 # S B, skipping the blocks S has none of (N, M against γ)
                 for k in range(8):
                     for j in range(24):
@@ -273,6 +280,9 @@ def element_system(frames, normals, weights, dp2, dcr, director, grad_d, curvatu
                             sigma[base + k] += act[t, k]
                         if ACTIVE_IN_N[t]:
                             tau += 0.5 * (act[t, 0] + act[t, 1])
+                if bend_c > 0.0:   # and its explicit part, -c tr Ω_prev m
+                    sigma[3] -= bend_c * bend_rate[e, q]
+                    sigma[4] -= bend_c * bend_rate[e, q]
                 for i in range(24):
                     acc = 0.0
                     for k in range(6):
@@ -325,12 +335,14 @@ def _add_tension_stiffness(e, q, wtau, frames, normals, dp2, Kt, tangential, nor
 @numba.njit(cache=True, parallel=True)
 def point_diagnostics(frames, weights, dp2, dcr, director, grad_d, curvature, psi,
                       edge_frames, element_edges, T, zeta, params, flags, active_on, x_loc,
-                      E_out, dens_out, tau_out, n_chunks):
+                      bend_c, bend_rate, E_out, dens_out, tau_out, n_chunks):
     """For the element dofs ``x_loc (ne, 24)`` of a solution: the strain rates
     ``E_out (ne, nq, 8)``, the densities ``dens_out (ne, nq, 12)`` of the dissipations
     (:data:`DISSIPATIONS`, the quadratic forms of ``D``) and of the power ``-σ_t·E`` of each
     active term (the order of ACTIVE_ORDER; 0 for a term that is off), and the passive
-    isotropic tension ``τ_p = ½ tr (S E)_N`` in ``tau_out (ne, nq)``."""
+    isotropic tension ``τ_p = ½ tr (S E)_N`` in ``tau_out (ne, nq)``. With ``bend_c`` > 0 the
+    elastic moment's power includes the linearly implicit part's, ``-c (tr Ω - bend_rate)
+    tr Ω`` (``S`` here is the formulation's alone)."""
     ne, nq = weights.shape
     mu, kd, vp, kb, kpen, cross_limit = (params[0], params[1], params[2], params[3],
                                          params[4], params[5])
@@ -366,6 +378,9 @@ def point_diagnostics(frames, weights, dp2, dcr, director, grad_d, curvature, ps
                     for k in range(3):
                         acc += act[t, k] * E[base + k]
                     dens_out[e, q, 4 + t] = -acc
+                if bend_c > 0.0:
+                    trace = E[3] + E[4]
+                    dens_out[e, q, 11] -= bend_c * (trace - bend_rate[e, q]) * trace
                 acc = 0.0
                 for j in range(8):
                     acc += (S[0, j] + S[1, j]) * E[j]
@@ -379,3 +394,21 @@ def _quad(E, D, r0, r1, c0, c1):
         for m in range(c0, c1):
             acc += E[k] * D[k, m] * E[m]
     return acc
+
+
+@numba.njit(cache=True, parallel=True)
+def point_strain_rates(frames, dp2, dcr, director, grad_d, psi, edge_frames, element_edges,
+                       x_loc, E_out, n_chunks):
+    """The strain rates ``E_out (ne, nq, 8) = B x`` of the element dofs ``x_loc (ne, 24)``."""
+    ne, nq = E_out.shape[0], E_out.shape[1]
+    for chunk in numba.prange(n_chunks):
+        B = np.empty((8, 24))
+        for e in range(chunk * ne // n_chunks, (chunk + 1) * ne // n_chunks):
+            for q in range(nq):
+                strain_operator(e, q, frames, dp2, dcr, director, grad_d, psi, edge_frames,
+                                element_edges, B)
+                for k in range(8):
+                    acc = 0.0
+                    for i in range(24):
+                        acc += B[k, i] * x_loc[e, i]
+                    E_out[e, q, k] = acc

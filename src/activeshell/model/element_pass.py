@@ -54,6 +54,13 @@ def compiled_point_geometry(mesh, edge_normals: np.ndarray, degree: int = 4
     return geo, PointKinematics(director, grad_d, curvature)
 
 
+def _bending_args(bending) -> tuple[float, np.ndarray]:
+    """The kernels' ``(bend_c, bend_rate)`` of a bending stabilisation (none: ``(0, [])``)."""
+    if bending is None:
+        return 0.0, np.zeros((0, 0))
+    return float(bending.coefficient), np.ascontiguousarray(bending.rate, dtype=float)
+
+
 class CompiledLaws:
     """The element system and diagnostics of one material and term set, compiled."""
 
@@ -76,11 +83,14 @@ class CompiledLaws:
     def system(self, geo: ElementGeometry, kin: PointKinematics, mesh, edge_frames: np.ndarray,
                T: np.ndarray, zeta: np.ndarray, implicit_dt: float = 0.0,
                passive: np.ndarray | None = None, offset: np.ndarray | None = None,
-               work: dict | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+               work: dict | None = None, bending=None
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(K_e (ne, 24, 24), f_e (ne, 24), g_e (ne, 24))``: the element matrices with
         ``implicit_dt K_τ`` (τ the in-plane active tension plus ``passive (ne, nq)``), the
         loads (less ``K_τ offset`` for a two-step base, ``offset (ne, 18)``) and the volume
-        flux. ``work`` keeps the output buffers between calls on one topology."""
+        flux. ``work`` keeps the output buffers between calls on one topology; ``bending``
+        (a :class:`~activeshell.solver.solve.element_work.BendingStabilisation`, or None)
+        adds the linearly implicit elastic moment."""
         ne = geo.weights.shape[0]
         work = {} if work is None else work
         if work.get("K") is None or work["K"].shape[0] != ne:
@@ -92,12 +102,22 @@ class CompiledLaws:
             kin.curvature, geo.p2, geo.cr, edge_frames, mesh.element_edges, T, zeta,
             none if passive is None else passive, self.params, self.flags, self.active_on,
             float(implicit_dt), none if offset is None else np.ascontiguousarray(offset),
-            K, f, g, kernels.element_blocks(ne))
+            *_bending_args(bending), K, f, g, kernels.element_blocks(ne))
         return K, f, g
+
+    def strain_rates(self, geo: ElementGeometry, kin: PointKinematics, mesh,
+                     edge_frames: np.ndarray, x_loc: np.ndarray) -> np.ndarray:
+        """The strain rates ``E (ne, nq, 8)`` of the element dofs ``x_loc (ne, 24)``."""
+        ne, nq = geo.weights.shape
+        E = np.empty((ne, nq, 8))
+        kernels.point_strain_rates(geo.frames, geo.dp2, geo.dcr, kin.director, kin.grad_d,
+                                   geo.cr, edge_frames, mesh.element_edges,
+                                   np.ascontiguousarray(x_loc), E, kernels.element_blocks(ne))
+        return E
 
     def diagnostics(self, geo: ElementGeometry, kin: PointKinematics, mesh,
                     edge_frames: np.ndarray, T: np.ndarray, zeta: np.ndarray,
-                    x_loc: np.ndarray
+                    x_loc: np.ndarray, bending=None
                     ) -> tuple[np.ndarray, dict[str, float], dict[str, np.ndarray], np.ndarray]:
         """``(E, totals, densities, τ_p)`` of the element dofs ``x_loc (ne, 24)``: the strain
         rates, the integrals and element means of every dissipation and of the power of
@@ -108,8 +128,8 @@ class CompiledLaws:
         kernels.point_diagnostics(
             geo.frames, geo.weights, geo.dp2, geo.dcr, kin.director, kin.grad_d,
             kin.curvature, geo.cr, edge_frames, mesh.element_edges, T, zeta, self.params,
-            self.flags, self.active_on, np.ascontiguousarray(x_loc), E, dens, tau,
-            kernels.element_blocks(ne))
+            self.flags, self.active_on, np.ascontiguousarray(x_loc), *_bending_args(bending), E,
+            dens, tau, kernels.element_blocks(ne))
         names = list(kernels.DISSIPATIONS) + ["P_" + n for n in ACTIVE_ORDER]
         kept = list(kernels.DISSIPATIONS) + ["P_" + n for n in self.active]
         totals = {n: geo.integrate(dens[..., names.index(n)]) for n in kept}

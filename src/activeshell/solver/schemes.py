@@ -93,10 +93,16 @@ class StepController(ABC):
                   c.cfl * steps.cell.distortion_time(mesh, snap.result.velocity)]
         if not c.implicit_geometry:
             limits.append(c.tension_cfl * snap.result.tension_time)
-        limits.append(c.tension_cfl * snap.result.bending_time)  # explicit in either update
+        # the explicit elastic moment: Δt λ <= 1.5 tension_cfl, three quarters of forward
+        # Euler's limit at tension_cfl = 1 (inf when the solve took the moment implicitly)
+        limits.append(c.tension_cfl * EXPLICIT_BENDING_MARGIN * snap.result.bending_time)
         if rate > 0:
             limits.append(c.max_thickness_change / rate)
         return max(min(limits), c.dt_min)
+
+
+#: the explicit elastic moment's step, in relaxation times 1/λ, at ``tension_cfl`` = 1
+EXPLICIT_BENDING_MARGIN = 1.5
 
 
 class SingleStep(StepController):
@@ -253,26 +259,74 @@ class TwoStep(StepController):
             history = History(state.mesh.nodes - advance.state.mesh.nodes, state.thickness, dt,
                               state.regulator, curvature)
             return replace(advance, state=replace(advance.state, history=history))
-        weights = _bdf2_weights(dt / h.dt)
-        a, b, beta = weights
+        c = self.control
         x, T = state.mesh.nodes, state.thickness
-        nodes = x - b * h.displacement + beta * dt * snap.result.velocity
+        solves: list[Snapshot] = []
+        rejected, error = 0, 0.0
+        while True:
+            weights = _bdf2_weights(dt / h.dt)
+            nodes = x - weights.b * h.displacement + weights.beta * dt * snap.result.velocity
+            thickness = steps.thickness.two_step(snap, h, nodes, weights)
+            if thickness is None:
+                raise _positivity_error(state, dt)
+            if c.tolerance is None or not h.has_older:
+                break
+            error = local_error(state, h, dt, nodes, thickness) / c.tolerance
+            if error <= 1.0 or dt <= c.dt_min:
+                break
+            rejected += 1
+            dt = max(dt * max(0.2, 0.9 * error ** (-1.0 / 3.0)), c.dt_min)
+            snap = self.solve(steps, state, dt)
+            solves.append(snap)
         moved = state.mesh.with_nodes(nodes)
-        thickness = steps.thickness.two_step(snap, h, nodes, weights)
-        if thickness is None:
-            raise _positivity_error(state, dt)
         regulator = None
         if steps.regulator is not None:
             regulator = steps.regulator.two_step(
                 state.mesh, state.regulator, state.mesh.with_nodes(x + h.displacement),
                 h.regulator, moved, dt, weights)
+        next_dt = self.next_dt(steps, snap, dt)
+        if c.tolerance is not None and h.has_older:
+            # the local error is O(Δt³); the step ratio stays below 2 (BDF2 is zero-stable
+            # for ratios below 1 + √2)
+            grow = min(2.0, 0.9 * error ** (-1.0 / 3.0)) if error > 0 else 2.0
+            next_dt = max(min(next_dt, dt * grow), c.dt_min)
         following = replace(
             state, step=state.step + 1, time=state.time + dt, mesh=moved,
-            thickness=thickness, dt=self.next_dt(steps, snap, dt),
+            thickness=thickness, dt=next_dt,
             remeshed=RemeshDiagnostics(), lagged_tension=snap.passive_tension,
-            history=History(x - nodes, T, dt, state.regulator, snap.mean_curvature),
+            history=History(x - nodes, T, dt, state.regulator, snap.mean_curvature,
+                            h.displacement, h.thickness, h.dt),
             regulator=regulator)
-        return Advance(snap, following, update_time=time.perf_counter() - t0)
+        return Advance(snap, following, tuple(solves), time.perf_counter() - t0, float(error),
+                       rejected)
+
+
+def local_error(state: State, history: History, dt: float, nodes: np.ndarray,
+                thickness: np.ndarray) -> float:
+    """The local error of a BDF2 step from ``state`` to ``nodes`` and ``thickness`` in ``dt``
+    (the largest node error relative to the cell's extent, and the largest relative thickness
+    error), from the step's distance to the quadratic through the three previous states.
+
+    With ``h, h1, h2`` the last three steps and ``ω = h/h1``, the variable-step BDF2 has the
+    local error ``-h³ (1+ω)² / (6 ω (1+2ω)) y‴``, and the quadratic through
+    ``y_{n-2}, y_{n-1}, y_n`` misses ``y_{n+1}`` by ``y‴ h (h+h1)(h+h1+h2) / 6``: the error is
+    ``h (1+ω) / ((1+2ω)(h+h1+h2))`` times the step's distance to the quadratic (2/9 of it at
+    equal steps)."""
+    h, h1, h2 = dt, history.dt, history.older_dt
+    omega = h / h1
+    # the quadratic's weights at t_n + h on y_n, y_{n-1}, y_{n-2}
+    w0 = (h + h1) * (h + h1 + h2) / (h1 * (h1 + h2))
+    w1 = -h * (h + h1 + h2) / (h1 * h2)
+    w2 = h * (h + h1) / ((h1 + h2) * h2)
+    factor = h * (1 + omega) / ((1 + 2 * omega) * (h + h1 + h2))
+    x = state.mesh.nodes
+    previous = x + history.displacement
+    older = previous + history.older_displacement
+    dx = factor * np.abs(nodes - (w0 * x + w1 * previous + w2 * older))
+    predicted_T = w0 * state.thickness + w1 * history.thickness + w2 * history.older_thickness
+    dT = factor * np.abs(thickness - predicted_T) / thickness
+    size = float(np.ptp(x, axis=0).max())
+    return max(float(dx.max()) / size, float(dT.max()))
 
 
 def _bdf2_weights(omega: float) -> Bdf2Weights:

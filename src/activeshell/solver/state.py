@@ -25,13 +25,22 @@ class History:
     """The previous step, as a two-step scheme needs it: ``x_{n-1} - x_n`` at the nodes, the
     nodal ``T_{n-1}``, ``Δt_{n-1}``, and the nodal mean curvature of the previous step's solve
     (the conservative thickness form takes H halfway through the step; None in a checkpoint
-    written before it was kept), carried by a remesh as nodal fields."""
+    written before it was kept), carried by a remesh as nodal fields. The step before it,
+    ``x_{n-2} - x_{n-1}``, ``T_{n-2}`` and ``Δt_{n-2}``, is kept too (None after the first
+    step) for the local error estimate of an error-controlled step."""
 
     displacement: np.ndarray
     thickness: np.ndarray
     dt: float
     regulator: np.ndarray | None = None  # c_{n-1} (a ``[regulator]`` run)
     mean_curvature: np.ndarray | None = None
+    older_displacement: np.ndarray | None = None
+    older_thickness: np.ndarray | None = None
+    older_dt: float | None = None
+
+    @property
+    def has_older(self) -> bool:
+        return self.older_dt is not None
 
 
 class Bdf2Weights(NamedTuple):

@@ -175,7 +175,8 @@ class Stepper:
                 implicit_dt=moved if self.control.implicit_geometry else 0.0,
                 lagged_tension=state.lagged_tension if lagging else None,
                 base_nodes=None if at is None else at.base_nodes,
-                contact=self.contact(state.time + dt)))
+                contact=self.contact(state.time + dt),
+                implicit_bending=self.control.implicit_geometry and self.control.implicit_bending))
         else:
             res = self.solver.solve(SolveRequest(mesh, thickness, activity, volume_rate=rate,
                                                  contact=self.contact(state.time)))

@@ -63,6 +63,12 @@ class TimeControl(Settings):
         "passive (viscous) tension of the previous solve, so that the shape modes a fast "
         "imposed swelling's own tension relaxes are stable too (docs/model.md §7.4)")
 
+    implicit_bending: bool = Field(
+        True, description="with the linearly implicit update, take the elastic bending "
+        "moment (material.bending_rigidity) at the step's end as well, to first order: stable "
+        "at any step, where the moment as a load limits the step to about "
+        "w μ T³/(3 k_b) (docs/model.md §8.2)")
+
     scheme: TimeScheme = Field(
         TimeScheme.EULER, description="'euler': one first-order step (the paper's); "
         "'extrapolated': 2 × (two half steps) − (one step), second order in Δt for the "
@@ -72,9 +78,11 @@ class TimeControl(Settings):
         "linearly implicit update and the semi-implicit or conservative thickness scheme; "
         "docs/model.md §7.6)")
     tolerance: float | None = Field(
-        None, gt=0, description="local error per step by step doubling: the largest node "
-        "displacement error relative to the cell size, and the largest relative thickness "
-        "error; a step above it is rejected and retried (None: no error control)")
+        None, gt=0, description="local error per step: the largest node displacement error "
+        "relative to the cell size, and the largest relative thickness error, estimated by "
+        "step doubling (one-step schemes) or by the step's distance to the quadratic "
+        "through the last three states (bdf2); a step above it is rejected and retried, and "
+        "the next step is sized by it (None: no error control)")
 
     @model_validator(mode="after")
     def _step_fits(self):
@@ -90,8 +98,6 @@ class TimeControl(Settings):
                 raise ValueError("scheme = 'bdf2' takes the thickness in a two-step form: "
                                  "thickness_scheme must be 'semi_implicit' (eq:thickness_"
                                  "discrete) or 'conservative' (T dA carried with the surface)")
-            if self.tolerance is not None:
-                raise ValueError("scheme = 'bdf2' has no error control: remove tolerance")
         return self
 
     def check_turnover(self, material: Material, *,
@@ -113,8 +119,10 @@ class TimeControl(Settings):
 
     @property
     def doubles_steps(self) -> bool:
-        """Each step is also taken as two half steps (error control or extrapolation)."""
-        return self.tolerance is not None or self.scheme is TimeScheme.EXTRAPOLATED
+        """Each step is also taken as two half steps (the one-step schemes' error control, or
+        the extrapolation)."""
+        return ((self.tolerance is not None and not self.two_step)
+                or self.scheme is TimeScheme.EXTRAPOLATED)
 
     def step_size(self, time: float, proposed: float) -> float:
         """The step to take at ``time`` (clipped so that ``t_end`` is hit exactly)."""

@@ -145,6 +145,15 @@ class AxisymmetricSolver:
         timings.update(factor=t1 - t0, solve=time.perf_counter() - t1)
         return x[:, 0], x[:, 1]
 
+    def motion_dofs(self, d: _MeridianDiscretisation, previous_nodes: np.ndarray, dt: float
+                    ) -> np.ndarray:
+        """``U = (x - x_prev)/dt`` at the nodes; ``θ`` the turn of the vertex normals over
+        ``dt`` (``ω = θ p``, p the normal turned a quarter)."""
+        meridian = d.surface
+        previous = meridian.with_nodes(previous_nodes).vertex_normals()
+        theta = np.einsum("vi,vi->v", (d.normals - previous) / dt, perpendicular(d.normals))
+        return np.concatenate([((meridian.nodes - previous_nodes) / dt).ravel(), theta])
+
     def without_rigid_motion(self, d: _MeridianDiscretisation, x: np.ndarray) -> np.ndarray:
         """A whole cell without its translation along the axis (a mirrored one, or one a
         contact holds, has none)."""

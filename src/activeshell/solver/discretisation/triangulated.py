@@ -229,6 +229,15 @@ class ShellSolver:
         project = rigid_projector(d.geo, d.surface, d.topo.layout, modes)
         return project(sol[:, 0]), project(sol[:, 1])
 
+    def motion_dofs(self, d: _Surface, previous_nodes: np.ndarray, dt: float) -> np.ndarray:
+        """``U = (x - x_prev)/dt`` at the nodes; ``θ`` the change of the edge directors (the
+        nodal normals of either surface, in-plane on the mirror planes) over ``dt``, in this
+        surface's edge frames."""
+        mesh = d.surface
+        previous = nodal_normals(mesh.with_nodes(previous_nodes))[mesh.n_vertices:]
+        theta = np.einsum("ei,eik->ek", (d.d_edges - previous) / dt, d.frames)
+        return np.concatenate([((mesh.nodes - previous_nodes) / dt).ravel(), theta.ravel()])
+
     def without_rigid_motion(self, d: _Surface, x: np.ndarray) -> np.ndarray:
         """``x`` itself: the rigid modes are projected out of ``x_f`` and ``x_g`` already."""
         return x

@@ -125,8 +125,8 @@ class Remesher:
 
 def _carried_columns(state: State) -> np.ndarray | None:
     """The state's other nodal fields as columns: the regulator, the lagged tension, then the
-    history's displacement, thickness, mean curvature and regulator (None: the state has none
-    of them)."""
+    history's displacement, thickness, mean curvature, regulator, and the older step's
+    displacement and thickness (None: the state has none of them)."""
     parts = []
     if state.regulator is not None:
         parts.append(state.regulator[:, None])
@@ -138,6 +138,9 @@ def _carried_columns(state: State) -> np.ndarray | None:
             parts.append(state.history.mean_curvature[:, None])
         if state.history.regulator is not None:
             parts.append(state.history.regulator[:, None])
+        if state.history.has_older:
+            parts += [state.history.older_displacement,
+                      state.history.older_thickness[:, None]]
     return np.hstack(parts) if parts else None
 
 
@@ -154,12 +157,20 @@ def _with_carried(state: State, columns: np.ndarray | None, cell: CellKind) -> S
     history = state.history
     if history is not None:
         previous = curvature = None
+        older = {}
+        if history.has_older:
+            k = history.older_displacement.shape[1] + 1   # the displacement and T_{n-2}
+            displacement = cell.held_on_mirrors(state.mesh, columns[:, -k:-1])
+            older = dict(older_displacement=displacement, older_thickness=columns[:, -1],
+                         older_dt=history.older_dt)
+            columns = columns[:, :-k]
         if history.regulator is not None:
             previous, columns = columns[:, -1], columns[:, :-1]
         if history.mean_curvature is not None:
             curvature, columns = columns[:, -1], columns[:, :-1]
         displacement = cell.held_on_mirrors(state.mesh, columns[:, :-1])
-        history = History(displacement, columns[:, -1], history.dt, previous, curvature)
+        history = History(displacement, columns[:, -1], history.dt, previous, curvature,
+                          **older)
     return replace(state, lagged_tension=lagged, history=history, regulator=regulator)
 
 

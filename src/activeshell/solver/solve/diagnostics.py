@@ -44,6 +44,8 @@ def diagnose(d: Discretisation, kind: Discretiser, system: System, x: np.ndarray
         mean_curvature=d.H, max_curvature=max_principal_curvature(d.H, d.G), geometry=d.geo,
         pressure_rate=pressure_rate,
         passive_tension=passive_tension,
-        bending_time=bending_relaxation_time(d.T, kind.material, kind.terms.passive_weight),
+        # a linearly implicit elastic moment sets no step limit
+        bending_time=(float("inf") if d.elements.bending is not None else
+                      bending_relaxation_time(d.T, kind.material, kind.terms.passive_weight)),
         tension_time=tension_relaxation_time(d.T, d.zeta, d.H, d.G, kind.material,
                                              kind.terms.passive_weight))

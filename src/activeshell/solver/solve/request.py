@@ -32,8 +32,11 @@ class SolveRequest:
     solve to the active one there (``time.implicit_tension = "total"``). ``base_nodes``: the
     step ends at ``base_nodes + implicit_dt U`` (the two-step scheme ``time.scheme =
     "bdf2"``), where the volume target and the implicit tension are then taken. ``contact``:
-    a confinement's contact, implicit in the step (:mod:`activeshell.solver.contact`). The
-    diagnostics stay those of the laws on the current surface.
+    a confinement's contact, implicit in the step (:mod:`activeshell.solver.contact`).
+    ``implicit_bending``: with ``implicit_dt`` > 0 and an elastic bending rigidity, the elastic
+    moment is taken at the step's end too, linearly implicit
+    (:class:`~activeshell.solver.solve.element_work.BendingStabilisation`). The diagnostics
+    stay those of the laws on the current surface.
     """
 
     surface: CellSurface
@@ -45,6 +48,7 @@ class SolveRequest:
     lagged_tension: Nodal | None = None
     base_nodes: np.ndarray | None = None
     contact: ContactStep | None = None
+    implicit_bending: bool = False
 
     @property
     def anchor(self) -> np.ndarray:

@@ -111,6 +111,12 @@ class Discretiser(StepSolver, PointSpace, Protocol):
                      ) -> tuple[np.ndarray, np.ndarray]:
         """``(x_f, x_g)`` for the two right-hand-side columns ``rhs = [-f, g]``."""
 
+    def motion_dofs(self, d: Discretisation, previous_nodes: np.ndarray, dt: float
+                    ) -> np.ndarray:
+        """The dof vector of the motion that carries ``previous_nodes`` onto the solve's
+        surface in ``dt``: ``(x - x_prev)/dt`` at the nodes, and the director rate of the
+        change of the directors between the two surfaces."""
+
     def without_rigid_motion(self, d: Discretisation, x: np.ndarray) -> np.ndarray:
         """``x`` without the rigid motion the solve leaves free."""
 

@@ -30,19 +30,21 @@ def tension_relaxation_time(T: np.ndarray, zeta: np.ndarray, H: np.ndarray, G: n
 
 def bending_relaxation_time(T: np.ndarray, material: Material,
                             passive_weight: float = 1.0) -> float:
-    """``min w μ T³ / (2 k_b)`` over the quadrature points: the relaxation time of a change of
-    mean curvature under the elastic bending moment (docs/model.md §8), inf without k_b.
+    """``min w μ T³ / (3 k_b)`` over the quadrature points: the relaxation time of a change of
+    curvature under the elastic bending moment (docs/model.md §8.2), inf without k_b.
 
-    The elastic moment ``k_b (2H) a`` is a load, taken at the start of the step. Against the
-    passive bending moment ``w μT³/3 𝒜Ω`` (an isotropic rate ``Ω = ω a`` gives ``w μT³ ω a``,
-    and ``d(2H)/dt = 2ω``) a perturbation of 2H decays at ``2 k_b / (w μ T³)``, whatever its
-    wavelength, so the explicit step needs Δt below twice this time. Measured on the
-    division cell (w = 2, T ≈ 0.0194, Δt ≈ 0.009): k_b = 1e-3 (Δt/time = 1.2) runs, k_b = 3e-3
-    (3.7) blows up."""
+    Taken as a load at the start of the step, the elastic moment ``k_b (2H) a`` drives a normal
+    mode of wavenumber q at ``k_b q⁴`` per unit displacement, and the passive bending moment
+    resists it with ``w μ T³ q⁴ / 3``: the mode decays at ``λ = 3 k_b / (w μ T³)``, whatever
+    its wavelength, and an explicit step must keep ``Δt λ`` below forward Euler's 2 (BDF2's
+    4/3). Measured on the division cell (w = 2, T ≈ 0.0194, Δt ≈ 0.009): k_b = 1e-3
+    (Δt λ = 1.8) runs, k_b = 3e-3 (5.6) blows up. Under a linearly implicit step the moment is
+    taken implicitly instead (:class:`~activeshell.solver.solve.element_work.
+    BendingStabilisation`) and sets no limit."""
     k_b = material.bending_rigidity
     if k_b <= 0:
         return float("inf")
     # a thickness not positive at a point (a P2 interpolant dipping below 0 beside a spike)
     # has no relaxation time left: 0, so the step falls to dt_min and the run ends there
     return float(passive_weight * material.viscosity * max(float(T.min()), 0.0) ** 3
-                 / (2.0 * k_b))
+                 / (3.0 * k_b))
