@@ -18,7 +18,11 @@ import activeshell as ash
 from activeshell.fem.element_geometry import element_geometry
 from activeshell.geometry.normals import edge_frames, nodal_normals
 from activeshell.model.diagnostics import dissipation_and_power
-from activeshell.model.element_pass import CompiledLaws, compiled_point_geometry
+from activeshell.model.element_pass import (
+    CompiledLaws,
+    CompiledSurface,
+    compiled_point_geometry,
+)
 from activeshell.model.kinematics import build_kinematics
 from activeshell.model.operator import (
     ACTIVE_TERMS,
@@ -116,13 +120,14 @@ def test_the_compiled_element_system_is_the_numpy_one(cell, terms_name, implicit
         f_ref[:, :18] -= np.einsum("eij,ej->ei", K_tau, offset)
     cgeo, ckin = compiled_point_geometry(mesh, d_edges, 4)
     laws = CompiledLaws(material, terms)
-    K, f, g = laws.system(cgeo, ckin, mesh, frames, T, zeta, dt,
-                          passive if implicit else None, offset)
+    surface = CompiledSurface(cgeo, ckin, mesh, frames, T, zeta)
+    K, f, g = (a.copy() for a in laws.system(surface, dt, passive if implicit else None,
+                                             offset))
     assert _rel(K, K_ref) < ROUND_OFF
     assert _rel(f, f_ref) < ROUND_OFF
     assert _rel(g, volume_flux(geo, 24)) < ROUND_OFF
     if implicit:   # the tension stiffness alone, as the difference of the two systems
-        K0, _, _ = laws.system(cgeo, ckin, mesh, frames, T, zeta, 0.0, None, None)
+        K0, _, _ = laws.system(surface, 0.0, None, None)
         assert _rel((K - K0)[:, :18, :18] / dt, K_tau) < 1e-10   # a difference of sums
 
 
@@ -138,7 +143,7 @@ def test_the_compiled_diagnostics_are_the_numpy_ones(cell, terms_name):
     totals_ref, densities_ref = dissipation_and_power(E_ref, pm, geo)
     cgeo, ckin = compiled_point_geometry(mesh, d_edges, 4)
     E, totals, densities, tau = CompiledLaws(material, terms).diagnostics(
-        cgeo, ckin, mesh, frames, T, zeta, x_loc)
+        CompiledSurface(cgeo, ckin, mesh, frames, T, zeta), x_loc)
     assert _rel(E, E_ref) < ROUND_OFF
     assert _rel(tau, passive_isotropic_tension(pm.stiffness, E_ref)) < ROUND_OFF
     assert set(totals) == set(totals_ref)
@@ -215,10 +220,14 @@ def test_both_element_works_agree_with_the_linearly_implicit_elastic_moment(cell
     bending = BendingStabilisation(1e-4 * 0.04, rng.standard_normal(T.shape))
     request = SolveRequest(mesh, nodal["T"], nodal["zeta"], implicit_dt=0.04)
     l2g = np.zeros((mesh.n_elements, 24), dtype=int)
-    ref = ArrayElements(kin.B, geo, T, zeta, kin.curvature, material, terms, tension_stiffness,
-                        lambda A, x: np.matmul(A, x[:, None, :, None])[..., 0], mesh, l2g)
+    from activeshell.solver.discretisation.triangulated import ShellSolver
+
+    pm = point_model(T, zeta, kin.curvature, material, terms)
+    ref = ArrayElements(kin.B, geo, pm, ShellSolver(material, terms, kernels="numpy"), mesh,
+                        l2g)
     cgeo, ckin = compiled_point_geometry(mesh, d_edges, 4)
-    fast = CompiledElements(CompiledLaws(material, terms), cgeo, ckin, mesh, frames, T, zeta)
+    fast = CompiledElements(CompiledLaws(material, terms),
+                            CompiledSurface(cgeo, ckin, mesh, frames, T, zeta))
     trace = kin.B[:, :, 3, :] + kin.B[:, :, 4, :]          # m·B, m picking tr Ω
     cw = bending.coefficient * geo.weights
     added = np.einsum("eq,eqi,eqj->eij", cw, trace, trace)

@@ -38,6 +38,18 @@ R2 = 1.0 / SQRT2
 #: the order of the dissipation densities written by :func:`point_diagnostics`
 DISSIPATIONS = ("D_stretch", "D_bend", "D_cross", "D_shear")
 
+# The kernels take their arrays in tuples (numba types each tuple once):
+#   mesh      (nodes, triangles, element_edges, edge_normals)
+#   reference (phi (nq, 6), dphi_ref (nq, 6, 2), rule_w (nq,), psi (nq, 3), dcr_ref (3, 2)):
+#             the reference element's tables
+#   pts       (points, frames, normals, weights, dp2, dcr, director, grad_d, curvature): the
+#             point arrays of ``point_geometry``
+#   edges     (edge_frames (n_edges, 3, 2), element_edges (ne, 3))
+#   laws      (params, flags, active_on): ``params = [μ, k_d, v_p, k_b, k_pen, cross_limit]``
+#             (cross_limit 0: none); ``flags = [stretching, bending, cross, shear, symmetric
+#             coupling, paper_code, rayleighian, symmetric operator]``; ``active_on (8,)`` the
+#             active terms in the order of :data:`~activeshell.model.point_laws.ACTIVE_ORDER`
+
 
 def element_blocks(n_elements: int) -> int:
     """How many blocks of elements the threads share (the kernels' ``n_blocks``): a few per
@@ -46,15 +58,14 @@ def element_blocks(n_elements: int) -> int:
 
 
 @numba.njit(cache=True, parallel=True)
-def point_geometry(nodes, triangles, element_edges, edge_normals, phi, dphi_ref, rule_w,
-                   psi, dcr_ref, points, frames, normals, weights, dp2, dcr, director, grad_d,
-                   curvature, n_chunks):
-    """Fill the point arrays of every element from its P2 nodes and its edges' normals.
-
-    ``phi (nq, 6)``, ``dphi_ref (nq, 6, 2)``, ``rule_w (nq,)``, ``psi (nq, 3)`` and
-    ``dcr_ref (3, 2)`` are the reference element's tables; the outputs are ``points, normals,
-    director (ne, nq, 3)``, ``frames, grad_d (ne, nq, 3, 2)``, ``weights (ne, nq)``,
-    ``dp2 (ne, nq, 6, 2)``, ``dcr (ne, nq, 3, 2)``, ``curvature (ne, nq, 2, 2)``."""
+def point_geometry(mesh, reference, pts, n_chunks):
+    """Fill the point arrays ``pts`` of every element from its P2 nodes and its edges' normals
+    (``mesh``, ``reference``: the tuples above): ``points, normals, director (ne, nq, 3)``,
+    ``frames, grad_d (ne, nq, 3, 2)``, ``weights (ne, nq)``, ``dp2 (ne, nq, 6, 2)``,
+    ``dcr (ne, nq, 3, 2)``, ``curvature (ne, nq, 2, 2)``."""
+    nodes, triangles, element_edges, edge_normals = mesh
+    phi, dphi_ref, rule_w, psi, dcr_ref = reference
+    points, frames, normals, weights, dp2, dcr, director, grad_d, curvature = pts
     ne, nq = weights.shape
     for chunk in numba.prange(n_chunks):
         jac = np.empty((3, 2))
@@ -125,11 +136,12 @@ def point_geometry(nodes, triangles, element_edges, edge_normals, phi, dphi_ref,
 
 
 @numba.njit(cache=True)
-def strain_operator(e, q, frames, dp2, dcr, director, grad_d, psi, edge_frames, element_edges,
-                    B):
+def strain_operator(e, q, pts, psi, edges, B):
     """``B (8, 24)`` at point ``q`` of element ``e``: the Mandel strain rates ``[Δ, Ω, γ]`` of
     the element dofs (``U`` of the six nodes, ``3 n + c``, then ``θ`` of the three edges,
     ``18 + 2 j + k``); the same map as :func:`activeshell.model.kinematics.build_kinematics`."""
+    frames, dp2, dcr, director, grad_d = pts[1], pts[4], pts[5], pts[6], pts[7]
+    edge_frames, element_edges = edges
     B[:, :] = 0.0
     for n in range(6):
         g0 = dp2[e, q, n, 0]
@@ -166,45 +178,49 @@ def strain_operator(e, q, frames, dp2, dcr, director, grad_d, psi, edge_frames, 
 
 
 @numba.njit(cache=True)
-def _point_model(T, zeta, b, mu, kd, vp, kb, kpen, cross_limit, flags, active_on, D, S, act):
-    """Moduli ``D``, the stiffness ``S`` of the element matrix (``D + Dᵀ`` under the
-    rayleighian, ``flags[6]``, else ``D``) and the active resultants ``act (8, 3)`` at one
-    point (terms that are off are zero)."""
+def _point_model(T, zeta, b, laws, scratch):
+    """Into ``scratch = (D, S, act)``: the moduli ``D``, the stiffness ``S`` of the element
+    matrix (``D + Dᵀ`` under the rayleighian, ``flags[6]``, else ``D``) and the active
+    resultants ``act (8, 3)`` at one point (terms that are off are zero)."""
+    params, flags, active_on = laws
+    D, S, act = scratch
     H = 0.5 * (b[0, 0] + b[1, 1])
     G = b[0, 0] * b[1, 1] - b[0, 1] * b[1, 0]
-    moduli(T, b, H, G, mu, kpen, cross_limit, flags, D)
+    moduli(T, b, H, G, params, flags, D)
     if flags[6]:
         for i in range(8):
             for j in range(8):
                 S[i, j] = D[i, j] + D[j, i]
     else:
         S[:, :] = D
-    active_resultants(T, zeta, b, H, G, mu, kd, vp, kb, flags[5], act)
+    active_resultants(T, zeta, b, H, G, params, flags[5], act)
     for t in range(8):
         if not active_on[t]:
             act[t, :] = 0.0
 
 
 @numba.njit(cache=True, parallel=True)
-def element_system(frames, normals, weights, dp2, dcr, director, grad_d, curvature, phi, psi,
-                   edge_frames, element_edges, T, zeta, passive, params, flags, active_on,
-                   implicit_dt, offset, bend_c, bend_rate, K_out, f_out, g_out, n_chunks):
-    """Element matrices ``K_out (ne, 24, 24)``, loads ``f_out (ne, 24)`` and volume-flux
-    vectors ``g_out (ne, 24)`` of the formulation (eq:discr-Rayleighian or eq:weak_form).
+def element_system(pts, shape, edges, fields, laws, implicit, out, n_chunks):
+    """Element matrices, loads and volume-flux vectors ``out = (K (ne, 24, 24), f (ne, 24),
+    g (ne, 24))`` of the formulation (eq:discr-Rayleighian or eq:weak_form).
 
-    ``T, zeta (ne, nq)`` at the points; ``params = [μ, k_d, v_p, k_b, k_pen, cross_limit]``
-    (cross_limit 0: none); ``flags = [stretching, bending, cross, shear, symmetric coupling,
-    paper_code, rayleighian, symmetric operator]``; ``active_on (8,)`` the active terms in the
-    order of :data:`~activeshell.model.point_laws.ACTIVE_ORDER`. ``implicit_dt`` > 0 adds
+    ``shape = (phi (nq, 6), psi (nq, 3))`` the P2 and CR values at the points; ``fields =
+    (T, zeta, passive)`` at the points (``passive`` empty: none); ``implicit =
+    (implicit_dt, offset, bend_c, bend_rate)``; the other tuples as above. ``implicit_dt`` > 0
+    adds
     ``implicit_dt K_τ`` on the velocity dofs, with τ the isotropic tension of the in-plane
     terms plus ``passive (ne, nq)`` (where that has points), counted where it pulls; and an
     ``offset (ne, 18)`` (x - base at the element's velocity dofs, where it has rows) loads
     ``-K_τ offset``. ``bend_c`` > 0 adds the linearly implicit elastic moment
     ``bend_c (tr Ω - bend_rate) a`` (``bend_rate (ne, nq)``, the previous solve's ``tr Ω``;
     :class:`activeshell.solver.solve.element_work.BendingStabilisation`)."""
+    normals, weights, curvature = pts[2], pts[3], pts[8]
+    phi, psi = shape
+    T, zeta, passive = fields
+    flags, active_on = laws[1], laws[2]
+    implicit_dt, offset, bend_c, bend_rate = implicit
+    K_out, f_out, g_out = out
     ne, nq = weights.shape
-    mu, kd, vp, kb, kpen, cross_limit = (params[0], params[1], params[2], params[3],
-                                         params[4], params[5])
     has_passive = passive.shape[0] > 0
     has_offset = offset.shape[0] > 0
     any_n = has_passive
@@ -238,10 +254,8 @@ def element_system(frames, normals, weights, dp2, dcr, director, grad_d, curvatu
                 for i in range(2):
                     for j in range(2):
                         b[i, j] = curvature[e, q, i, j]
-                strain_operator(e, q, frames, dp2, dcr, director, grad_d, psi, edge_frames,
-                                element_edges, B)
-                _point_model(T[e, q], zeta[e, q], b, mu, kd, vp, kb, kpen, cross_limit, flags,
-                             active_on, D, S, act)
+                strain_operator(e, q, pts, psi, edges, B)
+                _point_model(T[e, q], zeta[e, q], b, laws, (D, S, act))
                 if bend_c > 0.0:   # the implicit part of the moment: c (m·E) m, m = tr Ω
                     S[3, 3] += bend_c
                     S[3, 4] += bend_c
@@ -293,7 +307,7 @@ def element_system(frames, normals, weights, dp2, dcr, director, grad_d, curvatu
                     for c in range(3):
                         g[3 * a + c] += wp * normals[e, q, c]
                 if tension and tau > 0.0:
-                    _add_tension_stiffness(e, q, w * tau, frames, normals, dp2, Kt, t33, n33)
+                    _add_tension_stiffness(e, q, w * tau, pts, (Kt, t33, n33))
             if symmetric:
                 for i in range(24):
                     for j in range(i):
@@ -311,11 +325,13 @@ def element_system(frames, normals, weights, dp2, dcr, director, grad_d, curvatu
 
 
 @numba.njit(cache=True)
-def _add_tension_stiffness(e, q, wtau, frames, normals, dp2, Kt, tangential, normal):
+def _add_tension_stiffness(e, q, wtau, pts, scratch):
     """``Kt += w τ d²(dA)``: the second variation of the area element in the velocity dofs,
     ``(φ_a,1 φ_b,2 - φ_a,2 φ_b,1)(e1 ⊗ e2 - e2 ⊗ e1) + (∇φ_a·∇φ_b)(n ⊗ n)``
-    (:func:`activeshell.model.tension_stiffness.tension_stiffness`); ``tangential`` and
-    ``normal`` are (3, 3) scratch arrays."""
+    (:func:`activeshell.model.tension_stiffness.tension_stiffness`); ``scratch = (Kt,
+    tangential, normal)``, the last two (3, 3) scratch arrays."""
+    frames, normals, dp2 = pts[1], pts[2], pts[4]
+    Kt, tangential, normal = scratch
     for i in range(3):
         for j in range(3):
             tangential[i, j] = (frames[e, q, i, 0] * frames[e, q, j, 1]
@@ -333,19 +349,20 @@ def _add_tension_stiffness(e, q, wtau, frames, normals, dp2, Kt, tangential, nor
 
 
 @numba.njit(cache=True, parallel=True)
-def point_diagnostics(frames, weights, dp2, dcr, director, grad_d, curvature, psi,
-                      edge_frames, element_edges, T, zeta, params, flags, active_on, x_loc,
-                      bend_c, bend_rate, E_out, dens_out, tau_out, n_chunks):
-    """For the element dofs ``x_loc (ne, 24)`` of a solution: the strain rates
-    ``E_out (ne, nq, 8)``, the densities ``dens_out (ne, nq, 12)`` of the dissipations
+def point_diagnostics(pts, psi, edges, fields, laws, bending, out, n_chunks):
+    """For the element dofs ``x_loc (ne, 24)`` of a solution (``fields = (T, zeta, x_loc)``),
+    into ``out = (E_out, dens_out, tau_out)``: the strain rates ``E_out (ne, nq, 8)``, the
+    densities ``dens_out (ne, nq, 12)`` of the dissipations
     (:data:`DISSIPATIONS`, the quadratic forms of ``D``) and of the power ``-σ_t·E`` of each
     active term (the order of ACTIVE_ORDER; 0 for a term that is off), and the passive
-    isotropic tension ``τ_p = ½ tr (S E)_N`` in ``tau_out (ne, nq)``. With ``bend_c`` > 0 the
-    elastic moment's power includes the linearly implicit part's, ``-c (tr Ω - bend_rate)
-    tr Ω`` (``S`` here is the formulation's alone)."""
+    isotropic tension ``τ_p = ½ tr (S E)_N`` in ``tau_out (ne, nq)``. With ``bending =
+    (bend_c, bend_rate)``, ``bend_c`` > 0, the elastic moment's power includes the linearly
+    implicit part's, ``-c (tr Ω - bend_rate) tr Ω`` (``S`` here is the formulation's alone)."""
+    weights, curvature = pts[3], pts[8]
+    T, zeta, x_loc = fields
+    bend_c, bend_rate = bending
+    E_out, dens_out, tau_out = out
     ne, nq = weights.shape
-    mu, kd, vp, kb, kpen, cross_limit = (params[0], params[1], params[2], params[3],
-                                         params[4], params[5])
     for chunk in numba.prange(n_chunks):
         B = np.empty((8, 24))
         D = np.empty((8, 8))
@@ -358,10 +375,8 @@ def point_diagnostics(frames, weights, dp2, dcr, director, grad_d, curvature, ps
                 for i in range(2):
                     for j in range(2):
                         b[i, j] = curvature[e, q, i, j]
-                strain_operator(e, q, frames, dp2, dcr, director, grad_d, psi, edge_frames,
-                                element_edges, B)
-                _point_model(T[e, q], zeta[e, q], b, mu, kd, vp, kb, kpen, cross_limit, flags,
-                             active_on, D, S, act)
+                strain_operator(e, q, pts, psi, edges, B)
+                _point_model(T[e, q], zeta[e, q], b, laws, (D, S, act))
                 for k in range(8):
                     acc = 0.0
                     for i in range(24):
@@ -397,16 +412,14 @@ def _quad(E, D, r0, r1, c0, c1):
 
 
 @numba.njit(cache=True, parallel=True)
-def point_strain_rates(frames, dp2, dcr, director, grad_d, psi, edge_frames, element_edges,
-                       x_loc, E_out, n_chunks):
+def point_strain_rates(pts, psi, edges, x_loc, E_out, n_chunks):
     """The strain rates ``E_out (ne, nq, 8) = B x`` of the element dofs ``x_loc (ne, 24)``."""
     ne, nq = E_out.shape[0], E_out.shape[1]
     for chunk in numba.prange(n_chunks):
         B = np.empty((8, 24))
         for e in range(chunk * ne // n_chunks, (chunk + 1) * ne // n_chunks):
             for q in range(nq):
-                strain_operator(e, q, frames, dp2, dcr, director, grad_d, psi, edge_frames,
-                                element_edges, B)
+                strain_operator(e, q, pts, psi, edges, B)
                 for k in range(8):
                     acc = 0.0
                     for i in range(24):

@@ -78,12 +78,14 @@ def tensor_c4(al, be, mu, de, b, H, paper_code) -> float:
 
 
 @numba.njit(cache=True)
-def moduli(T, b, H, G, mu, kpen, cross_limit, flags, D):
+def moduli(T, b, H, G, params, flags, D):
     """The passive modulus ``D (8, 8)`` of eq:N_composite, eq:M_composite and eq:phi at one
     point (``σ_passive = D E``), as :func:`activeshell.model.operator.point_model` builds it.
 
-    ``flags``: stretching, bending, cross, shear, symmetric coupling, paper_code term set;
-    ``cross_limit`` > 0 caps T·κ in the cross modulus (``numerics.cross_curvature_limit``)."""
+    ``params = [μ, k_d, v_p, k_b, k_pen, cross_limit]``, ``cross_limit`` > 0 capping T·κ in the
+    cross modulus (``numerics.cross_curvature_limit``); ``flags``: stretching, bending, cross,
+    shear, symmetric coupling, paper_code term set."""
+    mu, kpen, cross_limit = params[0], params[4], params[5]
     D[:, :] = 0.0
     T3 = T * T * T
     for i in range(3):
@@ -123,7 +125,7 @@ def _mandel(out, k, s00, s11, s01):
 
 
 @numba.njit(cache=True)
-def active_resultants(T, zeta, b, H, G, mu, kd, vp, kb, paper_code, out):
+def active_resultants(T, zeta, b, H, G, params, paper_code, out):
     """The resultant of every term of :data:`ACTIVE_ORDER` at one point, ``out (8, 3)``
     (Mandel, of its own block N or M), with ``Q = q a`` (module docstring):
 
@@ -139,7 +141,9 @@ def active_resultants(T, zeta, b, H, G, mu, kd, vp, kb, paper_code, out):
     ========================== ==================================================
 
     with ``B = 2(G - H²) a + 6H b + 10 b²``. The paper's code's forms (``paper_code``): B
-    without the factor (k_d - v_p/T), and ``D_s:Q = q (2G a - 4H b - 4 b²)``."""
+    without the factor (k_d - v_p/T), and ``D_s:Q = q (2G a - 4H b - 4 b²)``. ``params`` as in
+    :func:`moduli`."""
+    mu, kd, vp, kb = params[0], params[1], params[2], params[3]
     p, r, s = b[0, 0], b[0, 1], b[1, 1]
     bb00, bb11, bb01 = p * p + r * r, s * s + r * r, r * (p + s)   # b bᵀ = b²
     T3 = T * T * T

@@ -44,6 +44,7 @@ from activeshell.model.axisymmetric_kinematics import (
     perpendicular,
 )
 from activeshell.model.constitutive import invariants
+from activeshell.model.operator import point_model
 from activeshell.model.parameters import Material, Terms
 from activeshell.solver.contact import free_rigid_modes
 from activeshell.solver.solve.element_work import ArrayElements
@@ -104,8 +105,8 @@ class AxisymmetricSolver:
         H, G = invariants(kin.curvature)
         layout = _Layout(meridian)
         T, zeta = geo.interpolate(T_nodes), geo.interpolate(zeta_nodes)
-        elements = ArrayElements(kin.B, geo, T, zeta, kin.curvature, self.material, self.terms,
-                                 self.tension_stiffness, self.apply, meridian, layout.l2g)
+        pm = point_model(T, zeta, kin.curvature, self.material, self.terms)
+        elements = ArrayElements(kin.B, geo, pm, self, meridian, layout.l2g)
         return _MeridianDiscretisation(
             surface=meridian, geo=geo, elements=elements, T=T, zeta=zeta,
             curvature=kin.curvature, H=H, G=G, l2g=layout.l2g, n_dofs=layout.n_dofs,

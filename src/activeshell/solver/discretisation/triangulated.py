@@ -23,8 +23,13 @@ from activeshell.geometry.measures import enclosed_volume
 from activeshell.geometry.mesh import SurfaceMesh
 from activeshell.geometry.normals import edge_frames, nodal_normals
 from activeshell.model.constitutive import invariants
-from activeshell.model.element_pass import CompiledLaws, compiled_point_geometry
+from activeshell.model.element_pass import (
+    CompiledLaws,
+    CompiledSurface,
+    compiled_point_geometry,
+)
 from activeshell.model.kinematics import build_kinematics
+from activeshell.model.operator import point_model
 from activeshell.model.parameters import Material, Terms
 from activeshell.model.tension_stiffness import tension_stiffness
 from activeshell.solver.contact import free_rigid_modes
@@ -90,21 +95,6 @@ class _Surface(Discretisation):
     frames: np.ndarray
 
 
-def _arrays_without_huge_pages() -> None:
-    """Ask numpy not to put its large arrays on transparent huge pages (its default on Linux).
-
-    A 3D step makes element temporaries of tens of MB that live for one call (the tension
-    stiffness, the element matrices). On huge pages the kernel now and then stalls to find
-    contiguous memory for them: a 0.06-s call took up to 0.8 s. Without them the assembly of
-    10 hypo-osmotic steps on the paper's mesh took 4.4-5.4 s instead of 8.0 s (three runs
-    each), with the same results bit for bit. numpy's switch is private; where it is missing,
-    nothing changes."""
-    multiarray = getattr(getattr(np, "_core", None), "multiarray", None)
-    switch = getattr(multiarray, "_set_madvise_hugepage", None)
-    if switch is not None:
-        switch(False)
-
-
 class ShellSolver:
     """Reusable step solver: caches the CSR pattern and the solver's symbolic analysis while the
     mesh connectivity is unchanged (meshes made by ``mesh.with_nodes`` share it).
@@ -135,7 +125,6 @@ class ShellSolver:
                                  f"{kernels!r}") from None
         self._laws = CompiledLaws(self.material, self.terms)
         self.linear = make_solver(solver) if isinstance(solver, str) else solver
-        _arrays_without_huge_pages()
         if quadrature_degree < 4:
             raise ParameterError("quadrature degree must be >= 4 (P2 products with curvature)")
         self.quadrature_degree = quadrature_degree
@@ -181,15 +170,15 @@ class ShellSolver:
         if self.kernels is ElementKernels.COMPILED:
             geo, kin = compiled_point_geometry(mesh, d_edges, self.quadrature_degree)
             T, zeta = geo.interpolate(T_nodes), geo.interpolate(zeta_nodes)
-            elements = CompiledElements(self._laws, geo, kin, mesh, frames, T, zeta, topo.work)
+            elements = CompiledElements(
+                self._laws, CompiledSurface(geo, kin, mesh, frames, T, zeta), topo.work)
         else:
             geo = element_geometry(mesh, self.quadrature_degree)
             kin = build_kinematics(geo, mesh, d_edges, frames, out=topo.B_buffer)
             topo.B_buffer = kin.B
             T, zeta = geo.interpolate(T_nodes), geo.interpolate(zeta_nodes)
-            elements = ArrayElements(kin.B, geo, T, zeta, kin.curvature, self.material,
-                                     self.terms, self.tension_stiffness, self.apply, mesh,
-                                     topo.l2g, topo.work)
+            pm = point_model(T, zeta, kin.curvature, self.material, self.terms)
+            elements = ArrayElements(kin.B, geo, pm, self, mesh, topo.l2g, topo.work)
         H, G = invariants(kin.curvature)
         return _Surface(surface=mesh, geo=geo, elements=elements, T=T, zeta=zeta,
                         curvature=kin.curvature, H=H, G=G, l2g=topo.l2g,

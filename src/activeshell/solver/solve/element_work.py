@@ -14,16 +14,14 @@ Both give the same arrays to round-off (``tests/test_element_kernels.py``); the 
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
 
 from activeshell.model.diagnostics import dissipation_and_power
-from activeshell.model.element_pass import CompiledLaws, PointKinematics
-from activeshell.model.operator import element_loads, element_matrices, point_model
-from activeshell.model.parameters import Material, Terms
+from activeshell.model.element_pass import CompiledLaws, CompiledSurface
+from activeshell.model.operator import PointModel, element_loads, element_matrices
 from activeshell.model.tension_stiffness import isotropic_tension, passive_isotropic_tension
 from activeshell.solver.solve.request import SolveRequest
 from activeshell.solver.solve.result import Geometry
@@ -86,18 +84,16 @@ class ElementWork(Protocol):
 
 
 class ArrayElements:
-    """The numpy element work (module docstring): ``B (ne, nq, 8, n_local)`` and the point
-    fields of the discretisation of ``surface`` with dof map ``l2g``, the kind's
-    ``tension_stiffness(geo, τ)`` and ``apply(A, x)`` (its own summation order), and ``work``
-    buffers kept between calls on one topology."""
+    """The numpy element work (module docstring): ``B (ne, nq, 8, n_local)``, the point
+    geometry and the point model ``pm`` (:func:`activeshell.model.operator.point_model`) of the
+    discretisation of ``surface`` with dof map ``l2g``, the ``kind`` whose
+    ``tension_stiffness(geo, τ)`` and ``apply(A, x)`` (its own summation order) it uses, and
+    ``work`` buffers kept between calls on one topology."""
 
-    def __init__(self, B: np.ndarray, geo: Any, T: np.ndarray, zeta: np.ndarray,
-                 curvature: np.ndarray, material: Material, terms: Terms,
-                 tension_stiffness: Callable, apply: Callable, surface: Any, l2g: np.ndarray,
-                 work: dict | None = None) -> None:
-        self.B, self.geo, self.surface, self.l2g = B, geo, surface, l2g
-        self.pm = point_model(T, zeta, curvature, material, terms)
-        self._tension_stiffness, self._apply = tension_stiffness, apply
+    def __init__(self, B: np.ndarray, geo: Any, pm: PointModel, kind: Any, surface: Any,
+                 l2g: np.ndarray, work: dict | None = None) -> None:
+        self.B, self.geo, self.pm, self.surface, self.l2g = B, geo, pm, surface, l2g
+        self._tension_stiffness, self._apply = kind.tension_stiffness, kind.apply
         self.work = work
         self.bending: BendingStabilisation | None = None
 
@@ -143,15 +139,13 @@ class ArrayElements:
 
 
 class CompiledElements:
-    """The compiled element work of a triangulated surface (module docstring): its point
-    geometry and director kinematics, edge frames, point thickness and activity, the
-    compiled laws of the material and term set, and ``work`` buffers."""
+    """The compiled element work of a triangulated surface (module docstring): the compiled
+    laws of the material and term set, the solve's surface as the kernels take it, and
+    ``work`` buffers."""
 
-    def __init__(self, laws: CompiledLaws, geo: Any, kin: PointKinematics, mesh,
-                 edge_frames: np.ndarray, T: np.ndarray, zeta: np.ndarray,
+    def __init__(self, laws: CompiledLaws, surface: CompiledSurface,
                  work: dict | None = None) -> None:
-        self.laws, self.geo, self.kin, self.mesh = laws, geo, kin, mesh
-        self.edge_frames, self.T, self.zeta, self.work = edge_frames, T, zeta, work
+        self.laws, self.surface, self.work = laws, surface, work
         self.bending: BendingStabilisation | None = None
 
     def system(self, request: SolveRequest, passive: np.ndarray | None,
@@ -160,17 +154,16 @@ class CompiledElements:
         self.bending = bending
         offset = None
         if request.implicit_dt > 0 and request.base_nodes is not None:
-            offset = (self.mesh.nodes - request.base_nodes)[self.mesh.triangles].reshape(-1, 18)
-        return self.laws.system(self.geo, self.kin, self.mesh, self.edge_frames, self.T,
-                                self.zeta, request.implicit_dt, passive, offset, self.work,
+            mesh = self.surface.mesh
+            offset = (mesh.nodes - request.base_nodes)[mesh.triangles].reshape(-1, 18)
+        return self.laws.system(self.surface, request.implicit_dt, passive, offset, self.work,
                                 bending)
 
     def strain_rates(self, x_loc: np.ndarray) -> np.ndarray:
-        return self.laws.strain_rates(self.geo, self.kin, self.mesh, self.edge_frames, x_loc)
+        return self.laws.strain_rates(self.surface, x_loc)
 
     def diagnostics(self, x_loc: np.ndarray) -> Diagnostics:
-        return self.laws.diagnostics(self.geo, self.kin, self.mesh, self.edge_frames, self.T,
-                                     self.zeta, x_loc, self.bending)
+        return self.laws.diagnostics(self.surface, x_loc, self.bending)
 
 
 def volume_flux(geo: Geometry, n_local: int) -> np.ndarray:
